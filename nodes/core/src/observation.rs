@@ -1,0 +1,94 @@
+//! What a policy sees: the next waypoints in the vehicle frame (the paper's
+//! intermediate representation, from ground truth or the perception network)
+//! and the vehicle's own state (speed, orientation, angular rates).
+
+use serde::{Deserialize, Serialize};
+
+/// How many waypoints the paper regresses and every policy receives.
+pub const NUM_WAYPOINTS: usize = 5;
+
+/// One waypoint relative to the vehicle, in metres. `x` is the offset along the
+/// viewing axis (forward), `y` the offset along its normal (left positive) and
+/// `z` the height above the vehicle (zero for the car).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Waypoint {
+    pub x: f32,
+    pub y: f32,
+    pub z: f32,
+}
+
+/// The next [`NUM_WAYPOINTS`] points along the lane centre (car) or the racing
+/// line through the next gates (UAV), nearest first.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Waypoints(pub [Waypoint; NUM_WAYPOINTS]);
+
+/// Roll, pitch and yaw in radians (ZYX convention, REP-103).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Orientation {
+    pub roll: f32,
+    pub pitch: f32,
+    pub yaw: f32,
+}
+
+/// The vehicle's own state, as an IMU plus odometry would report it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VehicleState {
+    /// Forward speed (along the heading), m/s.
+    pub speed: f32,
+    /// Velocity in the heading frame — forward, left, up, rotated by yaw only, so
+    /// `up` is the climb rate whatever the attitude — m/s. The waypoints use the same frame.
+    pub velocity: [f32; 3],
+    /// Attitude in the world frame.
+    pub orientation: Orientation,
+    /// Body angular rates (roll rate, pitch rate, yaw rate), rad/s.
+    pub angular_rate: [f32; 3],
+    /// Height above the ground, m (0 for the car).
+    pub altitude: f32,
+}
+
+/// Everything a policy is given at one control step.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    pub waypoints: Waypoints,
+    pub state: VehicleState,
+}
+
+impl Waypoints {
+    /// The waypoints as a flat vector (x0, y0, z0, x1, ...).
+    pub fn to_flat(&self) -> Vec<f32> {
+        self.0.iter().flat_map(|w| [w.x, w.y, w.z]).collect()
+    }
+
+    /// True when every coordinate is finite.
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().all(|w| w.x.is_finite() && w.y.is_finite() && w.z.is_finite())
+    }
+}
+
+impl Observation {
+    /// True when every field is finite, so that a policy can use it.
+    pub fn is_finite(&self) -> bool {
+        let s = &self.state;
+        self.waypoints.is_finite()
+            && s.speed.is_finite()
+            && s.velocity.iter().all(|v| v.is_finite())
+            && [s.orientation.roll, s.orientation.pitch, s.orientation.yaw].iter().all(|v| v.is_finite())
+            && s.angular_rate.iter().all(|v| v.is_finite())
+            && s.altitude.is_finite()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_order_and_finiteness() {
+        let mut o = Observation::default();
+        o.waypoints.0[1] = Waypoint { x: 1.0, y: 2.0, z: 3.0 };
+        assert_eq!(&o.waypoints.to_flat()[3..6], &[1.0, 2.0, 3.0]);
+        assert!(o.is_finite());
+        o.state.angular_rate[2] = f32::NAN;
+        assert!(!o.is_finite());
+    }
+}

@@ -1,0 +1,92 @@
+//! `oil eval`: the paper's protocol for one or more policies on a set of
+//! tracks, printed as the paper's table or as JSON, with optional trajectory plots.
+
+use crate::defaults::Split;
+use crate::plot::plot_trajectory;
+use crate::report::{markdown_table, PolicyScores};
+use crate::setup::{load_tracks, VehicleArgs};
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use oil_sim::protocol::{evaluate, EpisodeResult};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    vehicle: VehicleArgs,
+    /// Policy: teacher:K, teacher:1,3,4 or teachers (all five).
+    #[arg(long, default_value = "teachers")]
+    policy: String,
+    /// Track file (repeatable; default: the 4 committed test tracks).
+    #[arg(long = "track")]
+    tracks: Vec<PathBuf>,
+    /// Use the committed training tracks instead of the test tracks.
+    #[arg(long, conflicts_with = "tracks")]
+    train: bool,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write each trajectory, coloured by speed, as a PNG into this folder.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+pub fn run(a: EvalArgs) -> Result<()> {
+    let setup = a.vehicle.setup()?;
+    let tracks = load_tracks(setup.vehicle, &a.tracks, if a.train { Split::Train } else { Split::Test })?;
+    let policies = setup.policies(&a.policy)?;
+    let jobs: Vec<(usize, usize)> = (0..policies.len()).flat_map(|p| (0..tracks.len()).map(move |t| (p, t))).collect();
+    let bar = ProgressBar::new(jobs.len() as u64).with_style(
+        ProgressStyle::with_template("{spinner} eval {pos}/{len} runs [{elapsed_precise}] {wide_bar}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    if a.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
+    let results: Vec<EpisodeResult> = runs
+        .into_par_iter()
+        .map(|(t, mut policy)| {
+            let r = evaluate(&tracks[t], &setup.sim, &setup.protocol, policy.as_mut());
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut all: Vec<PolicyScores> = policies.iter().map(|p| PolicyScores { policy: p.name().to_string(), tracks: Vec::new() }).collect();
+    for (&(p, _), r) in jobs.iter().zip(&results) {
+        all[p].tracks.push(r.score.clone());
+        if r.rejected_commands > 0 {
+            tracing::warn!(
+                policy = all[p].policy,
+                track = r.score.name(),
+                count = r.rejected_commands,
+                "commands were not finite and replaced by the safe command"
+            );
+        }
+    }
+    if let Some(dir) = &a.plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (&(p, t), r) in jobs.iter().zip(&results) {
+            let path = dir.join(format!("{}_{}.png", all[p].policy, tracks[t].name()));
+            plot_trajectory(&tracks[t], r, &format!("{} on {}", all[p].policy, tracks[t].name()), &path)?;
+        }
+    }
+    if a.json {
+        let value = if all.len() == 1 {
+            all[0].to_json(setup.vehicle)
+        } else {
+            serde_json::json!({
+                "vehicle": setup.vehicle.as_str(),
+                "policies": all.iter().map(|p| p.to_json(setup.vehicle)).collect::<Vec<_>>(),
+            })
+        };
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        let title = format!("{} — {} on {} tracks", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
+        println!("{}", markdown_table(setup.vehicle, &title, &all));
+    }
+    Ok(())
+}

@@ -1,0 +1,70 @@
+//! `oil track generate` and `oil track info`.
+
+use crate::setup::load_tracks;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use oil_core::VehicleKind;
+use oil_sim::track::generate;
+use oil_sim::Track;
+use std::path::PathBuf;
+
+#[derive(Subcommand)]
+pub enum TrackCommand {
+    /// Generate a closed track from a seed and write it as YAML.
+    Generate(GenerateArgs),
+    /// Print a track's length, checkpoints or gates, and tightest turn.
+    Info {
+        #[arg(long, default_value = "car")]
+        vehicle: VehicleKind,
+        /// Track file (repeatable; default: the committed test tracks).
+        #[arg(long = "track")]
+        tracks: Vec<PathBuf>,
+    },
+}
+
+#[derive(Args)]
+pub struct GenerateArgs {
+    #[arg(long)]
+    vehicle: VehicleKind,
+    #[arg(long)]
+    seed: u64,
+    /// Output file (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Track name (default: <vehicle>_seed<S>).
+    #[arg(long)]
+    name: Option<String>,
+}
+
+pub fn run(cmd: TrackCommand) -> Result<()> {
+    match cmd {
+        TrackCommand::Generate(a) => {
+            let name = a.name.unwrap_or_else(|| format!("{}_seed{}", a.vehicle, a.seed));
+            let track = match a.vehicle {
+                VehicleKind::Car => Track::Car(generate::car_track(&name, a.seed)?),
+                VehicleKind::Uav => Track::Uav(generate::uav_track(&name, a.seed)?),
+            };
+            let text = track.to_yaml();
+            match a.out {
+                Some(p) => std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?,
+                None => print!("{text}"),
+            }
+        }
+        TrackCommand::Info { vehicle, tracks } => {
+            for t in load_tracks(vehicle, &tracks, crate::defaults::Split::Test)? {
+                match &t {
+                    Track::Car(c) => println!(
+                        "{}: car, lap {:.0} m, width {} m, {} checkpoints, tightest radius {:.1} m",
+                        c.name,
+                        c.length(),
+                        c.width_m,
+                        c.checkpoints().len(),
+                        c.min_radius()
+                    ),
+                    Track::Uav(u) => println!("{}: uav, lap {:.0} m, {} gates, {} cones", u.name, u.length(), u.gates.len(), u.cones.len()),
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,49 @@
+//! `oil`: the command-line front end of Observational Imitation Learning.
+//! Thin: it reads files and flags, calls the libraries under nodes/ and prints.
+
+mod commands;
+mod defaults;
+mod image_io;
+mod plot;
+mod report;
+mod setup;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+/// Observational Imitation Learning for a car and a racing UAV.
+#[derive(Parser)]
+#[command(name = "oil", version, about, long_about = None)]
+struct Cli {
+    /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`.
+    #[arg(long, global = true, default_value = "warn")]
+    log: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate and inspect tracks.
+    #[command(subcommand)]
+    Track(commands::track::TrackCommand),
+    /// Render one camera frame at a point of a track to a PNG.
+    Render(commands::render::RenderArgs),
+    /// Run the paper's scoring protocol for a policy and print its table.
+    Eval(commands::eval::EvalArgs),
+    /// Measure the simulator's speed (ratios against baselines from the same run).
+    #[command(subcommand)]
+    Bench(commands::bench::BenchCommand),
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cli.log));
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    match cli.command {
+        Command::Track(c) => commands::track::run(c),
+        Command::Render(a) => commands::render::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Bench(c) => commands::bench::run(c),
+    }
+}

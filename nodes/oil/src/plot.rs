@@ -1,0 +1,135 @@
+//! Trajectory figures like the paper's qualitative results: the track from
+//! above and the vehicle's path coloured by speed, with resets marked.
+
+use anyhow::{anyhow, Result};
+use oil_sim::protocol::EpisodeResult;
+use oil_sim::Track;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif`.
+pub fn register_font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
+            tracing::warn!("embedded font could not be registered; plots will have no text");
+        }
+    });
+}
+
+/// Blue (slow) to red (fast).
+pub fn speed_colour(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let stops = [(0.0, (49, 54, 149)), (0.35, (69, 117, 180)), (0.55, (116, 196, 118)), (0.75, (254, 224, 64)), (1.0, (215, 48, 39))];
+    for w in stops.windows(2) {
+        let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+        if t <= t1 {
+            let f = (t - t0) / (t1 - t0);
+            let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f) as u8;
+            return RGBColor(mix(c0.0, c1.0), mix(c0.1, c1.1), mix(c0.2, c1.2));
+        }
+    }
+    RGBColor(215, 48, 39)
+}
+
+/// Draws `result`'s trajectory on `track` into a PNG at `path`.
+pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path: &Path) -> Result<()> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let (path_pts, half_width): (Vec<(f64, f64)>, f64) = match track {
+        Track::Car(c) => (c.centerline().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), c.width_m as f64 * 0.5),
+        Track::Uav(u) => (u.racing_line().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), 0.0),
+    };
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in &path_pts {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
+    }
+    let pad = 15.0;
+    let span = (x1 - x0).max(y1 - y0) + 2.0 * pad;
+    let (cx, cy) = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
+    let root = BitMapBackend::new(path, (900, 960)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (top, bottom) = root.split_vertically(900);
+    let mut chart = ChartBuilder::on(&top)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d((cx - span / 2.0)..(cx + span / 2.0), (cy - span / 2.0)..(cy + span / 2.0))
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| err(&e))?;
+    let closed = |pts: &[(f64, f64)]| -> Vec<(f64, f64)> {
+        let mut v = pts.to_vec();
+        if let Some(f) = pts.first() {
+            v.push(*f);
+        }
+        v
+    };
+    if half_width > 0.0 {
+        let n = path_pts.len();
+        for side in [-1.0, 1.0] {
+            let edge: Vec<(f64, f64)> = (0..n)
+                .map(|i| {
+                    let (a, b) = (path_pts[i], path_pts[(i + 1) % n]);
+                    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                    let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+                    (a.0 - dy / l * half_width * side, a.1 + dx / l * half_width * side)
+                })
+                .collect();
+            chart.draw_series(LineSeries::new(closed(&edge), BLACK.mix(0.5).stroke_width(1))).map_err(|e| err(&e))?;
+        }
+    }
+    chart.draw_series(LineSeries::new(closed(&path_pts), RGBColor(160, 160, 160).stroke_width(1))).map_err(|e| err(&e))?;
+    if let Track::Uav(u) = track {
+        for g in &u.gates {
+            let (c, l) = (g.center(), g.lateral_axis() * (g.width_m * 0.5 + 0.15));
+            let seg = vec![((c.x - l.x) as f64, (c.y - l.y) as f64), ((c.x + l.x) as f64, (c.y + l.y) as f64)];
+            chart.draw_series(LineSeries::new(seg, RGBColor(255, 110, 20).stroke_width(4))).map_err(|e| err(&e))?;
+        }
+        for cone in &u.cones {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (cone.position[0] as f64, cone.position[1] as f64),
+                    2,
+                    RGBColor(250, 100, 20).filled(),
+                )))
+                .map_err(|e| err(&e))?;
+        }
+    }
+    let vmax = result.trajectory.iter().map(|s| s.speed).fold(1.0f32, f32::max) as f64;
+    chart
+        .draw_series(
+            result
+                .trajectory
+                .iter()
+                .map(|s| Circle::new((s.position[0] as f64, s.position[1] as f64), 2, speed_colour(s.speed as f64 / vmax).filled())),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .draw_series(
+            result
+                .trajectory
+                .iter()
+                .filter(|s| s.reset)
+                .map(|s| Cross::new((s.position[0] as f64, s.position[1] as f64), 6, BLACK.stroke_width(2))),
+        )
+        .map_err(|e| err(&e))?;
+    // Colour bar.
+    let bar_w = 600;
+    for i in 0..bar_w {
+        let x = 150 + i;
+        bottom.draw(&Rectangle::new([(x, 10), (x + 1, 30)], speed_colour(i as f64 / bar_w as f64).filled())).map_err(|e| err(&e))?;
+    }
+    let style = ("sans-serif", 16).into_font();
+    bottom.draw(&Text::new("0 m/s", (95, 14), style.clone())).map_err(|e| err(&e))?;
+    bottom.draw(&Text::new(format!("{vmax:.1} m/s (x = reset)"), (760, 14), style)).map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! The paper's tables (Markdown) and the JSON form of evaluation results.
+
+use oil_core::VehicleKind;
+use oil_sim::protocol::{mean_score, TrackScore};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+
+/// One policy's scores on every track, in track order.
+pub struct PolicyScores {
+    pub policy: String,
+    pub tracks: Vec<TrackScore>,
+}
+
+impl PolicyScores {
+    /// The average over the tracks.
+    pub fn mean(&self) -> Option<TrackScore> {
+        mean_score(&self.tracks)
+    }
+
+    /// `{"vehicle", "policy", "tracks": [...], "mean": {...}}`.
+    pub fn to_json(&self, vehicle: VehicleKind) -> Value {
+        json!({
+            "vehicle": vehicle.as_str(),
+            "policy": self.policy,
+            "tracks": self.tracks,
+            "mean": self.mean().map(|m| mean_json(&m)),
+        })
+    }
+}
+
+fn mean_json(m: &TrackScore) -> Value {
+    match m {
+        TrackScore::Car { error_m, time_s, resets, .. } => json!({"error_m": error_m, "time_s": time_s, "resets": resets}),
+        TrackScore::Uav { gates_passed, gates_total, time_s, resets, .. } => json!({
+            "gates_passed": gates_passed,
+            "gates_total": gates_total,
+            "gates_pct": 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,
+            "time_s": time_s,
+            "resets": resets,
+        }),
+    }
+}
+
+fn cells(s: &TrackScore) -> [String; 3] {
+    match s {
+        TrackScore::Car { error_m, time_s, resets, .. } => [format!("{error_m:.2}"), format!("{time_s:.2}"), resets.to_string()],
+        TrackScore::Uav { gates_passed, gates_total, time_s, resets, .. } => [
+            format!("{gates_passed}/{gates_total} ({:.0}%)", 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64),
+            format!("{time_s:.2}"),
+            resets.to_string(),
+        ],
+    }
+}
+
+/// The per-track table with the average row, one column group per policy, in
+/// the layout of the paper's "Regular Baselines" tables.
+pub fn markdown_table(vehicle: VehicleKind, title: &str, all: &[PolicyScores]) -> String {
+    let metric = match vehicle {
+        VehicleKind::Car => "error (m)",
+        VehicleKind::Uav => "gates",
+    };
+    let mut out = String::new();
+    let _ = writeln!(out, "### {title}\n");
+    let mut head = "| track |".to_string();
+    let mut rule = "|---|".to_string();
+    for p in all {
+        let _ = write!(head, " {} {metric} | {} time (s) | {} resets |", p.policy, p.policy, p.policy);
+        rule.push_str("---:|---:|---:|");
+    }
+    let _ = writeln!(out, "{head}\n{rule}");
+    let n = all.first().map(|p| p.tracks.len()).unwrap_or(0);
+    for i in 0..n {
+        let _ = write!(out, "| {} |", all[0].tracks[i].name());
+        for p in all {
+            let [a, b, c] = cells(&p.tracks[i]);
+            let _ = write!(out, " {a} | {b} | {c} |");
+        }
+        out.push('\n');
+    }
+    let _ = write!(out, "| **Avg.** |");
+    for p in all {
+        match p.mean() {
+            Some(m) => {
+                let [a, b, c] = cells(&m);
+                let _ = write!(out, " **{a}** | **{b}** | {c} |");
+            }
+            None => out.push_str(" - | - | - |"),
+        }
+    }
+    out.push('\n');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_has_a_row_per_track_and_an_average() {
+        let p = PolicyScores {
+            policy: "teacher1".into(),
+            tracks: vec![
+                TrackScore::Car { name: "a".into(), error_m: 1.0, time_s: 10.0, resets: 0 },
+                TrackScore::Car { name: "b".into(), error_m: 3.0, time_s: 30.0, resets: 2 },
+            ],
+        };
+        let t = markdown_table(VehicleKind::Car, "x", &[p]);
+        assert!(t.contains("| a | 1.00 | 10.00 | 0 |"), "{t}");
+        assert!(t.contains("| **Avg.** | **2.00** | **20.00** | 2 |"), "{t}");
+    }
+}

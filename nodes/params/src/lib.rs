@@ -1,0 +1,28 @@
+//! ROS 2 parameter files, read the way `ros2 run --ros-args --params-file` reads
+//! them: a top-level key per node (`simulator:`, `/ns/node:` or the wildcard
+//! `/**:`), each with a `ros__parameters:` mapping whose nested keys flatten to
+//! dotted parameter names (`camera.width`). Later sources override earlier
+//! ones: wildcard, then the node's own section, then `-p name:=value`.
+//!
+//! The typed configuration of every layer is obtained with
+//! [`Params::deserialize`], so a wrong value names the parameter and the file.
+//! This crate parses text; reading files is the caller's business.
+
+mod file;
+mod params;
+
+pub use file::ParamFile;
+pub use params::Params;
+
+/// What went wrong reading parameters. Every variant names where the text came from.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamError {
+    #[error("{origin}: not valid YAML: {message}")]
+    Yaml { origin: String, message: String },
+    #[error("{origin}: {message}")]
+    Layout { origin: String, message: String },
+    #[error("{origin}: parameter `{name}`: {message}")]
+    Value { origin: String, name: String, message: String },
+    #[error("override `{0}` is not of the form name:=value")]
+    Override(String),
+}

@@ -1,0 +1,23 @@
+//! The simulator of OIL: tracks and gates, car and UAV dynamics on rapier,
+//! a CPU ray-casting camera, ground-truth waypoints, the paper's scoring
+//! protocol and trajectory rewards, snapshot/restore and parallel rollouts.
+//!
+//! Everything here is pure: no files, no sockets, no wall clock. Time is the
+//! simulation's own fixed step; every random draw comes from a seed.
+
+pub mod camera;
+pub mod car;
+pub mod config;
+pub mod geometry;
+pub mod render;
+pub mod simulator;
+pub mod track;
+pub mod uav;
+pub mod waypoints;
+
+pub use config::SimConfig;
+pub use simulator::{RestoreError, SimState, Simulator, StepInfo, TerminalReason, TrackPosition};
+pub use track::Track;
+pub mod protocol;
+pub mod reward;
+pub mod rollout;

@@ -1,0 +1,291 @@
+//! The paper's scoring protocol ("Experimental Setup").
+//!
+//! Car: one lap; scored by the mean distance to the lane centre and the lap
+//! time; invisible checkpoints every 50 m must each be reached within 15 s of
+//! the previous one, or the car is reset at the next checkpoint (the time
+//! counts). UAV: two laps; scored by the share of gates flown through and the
+//! total time; the next gate must be reached within 10 s, or the UAV is reset
+//! at it and the gate counts as missed.
+//!
+//! A vehicle in a terminal state (off the road, crashed) stays where it is
+//! until its timeout runs out, then it is reset like any other late vehicle:
+//! crashing never saves time. The mean error counts only the steps driven.
+
+use crate::simulator::{Simulator, TerminalReason};
+use crate::track::{CarTrack, Track, UavTrack};
+use crate::SimConfig;
+use nalgebra::Vector3;
+use oil_core::{Observation, Policy};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Protocol constants (paper defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProtocolConfig {
+    /// Car: seconds allowed between checkpoints.
+    pub car_checkpoint_timeout_s: f64,
+    /// UAV: seconds allowed between gates.
+    pub uav_gate_timeout_s: f64,
+    /// UAV: laps to fly.
+    pub uav_laps: usize,
+    /// UAV: a crossing of a gate's plane counts (as passed or missed) only within
+    /// this many gate sizes of its centre.
+    pub gate_capture_sizes: f32,
+    /// Keep every n-th step in the recorded trajectory (1 = all).
+    pub trajectory_stride: usize,
+}
+
+impl Default for ProtocolConfig {
+    fn default() -> Self {
+        ProtocolConfig {
+            car_checkpoint_timeout_s: 15.0,
+            uav_gate_timeout_s: 10.0,
+            uav_laps: 2,
+            gate_capture_sizes: 3.0,
+            trajectory_stride: 1,
+        }
+    }
+}
+
+/// The score of one run on one track, in the paper's metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TrackScore {
+    Car { name: String, error_m: f64, time_s: f64, resets: u32 },
+    Uav { name: String, gates_passed: u32, gates_total: u32, time_s: f64, resets: u32 },
+}
+
+impl TrackScore {
+    /// The track's name.
+    pub fn name(&self) -> &str {
+        match self {
+            TrackScore::Car { name, .. } | TrackScore::Uav { name, .. } => name,
+        }
+    }
+
+    /// Completion time, seconds.
+    pub fn time_s(&self) -> f64 {
+        match self {
+            TrackScore::Car { time_s, .. } | TrackScore::Uav { time_s, .. } => *time_s,
+        }
+    }
+
+    /// Resets the protocol had to make.
+    pub fn resets(&self) -> u32 {
+        match self {
+            TrackScore::Car { resets, .. } | TrackScore::Uav { resets, .. } => *resets,
+        }
+    }
+}
+
+/// One recorded point of a trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrajectorySample {
+    pub t: f64,
+    pub position: [f32; 3],
+    pub speed: f32,
+    /// The vehicle was put back on the track just before this sample.
+    pub reset: bool,
+}
+
+/// A full protocol run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    pub score: TrackScore,
+    pub trajectory: Vec<TrajectorySample>,
+    /// Control steps executed (frozen time excluded).
+    pub steps: u64,
+    /// Commands that were NaN or for the wrong vehicle and were replaced by the safe command.
+    pub rejected_commands: u64,
+    /// When and why the vehicle reached a terminal state (each then waited for its reset).
+    pub terminals: Vec<(f64, TerminalReason)>,
+}
+
+/// Runs the protocol for `policy` on `track` with ground-truth waypoints.
+pub fn evaluate(track: &Track, sim_cfg: &SimConfig, protocol: &ProtocolConfig, policy: &mut dyn Policy) -> EpisodeResult {
+    evaluate_with(track, sim_cfg, protocol, policy, &mut Simulator::observe)
+}
+
+/// Runs the protocol with observations from `observe` (e.g. waypoints predicted
+/// by a perception network from the rendered image instead of ground truth).
+pub fn evaluate_with(
+    track: &Track,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    observe: &mut dyn FnMut(&Simulator) -> Observation,
+) -> EpisodeResult {
+    match track {
+        Track::Car(t) => run_car(Arc::new(t.clone()), sim_cfg, protocol, policy, observe),
+        Track::Uav(t) => run_uav(Arc::new(t.clone()), sim_cfg, protocol, policy, observe),
+    }
+}
+
+struct Recorder<'a> {
+    protocol: &'a ProtocolConfig,
+    trajectory: Vec<TrajectorySample>,
+    steps: u64,
+    rejected: u64,
+    pending_reset: bool,
+    terminals: Vec<(f64, TerminalReason)>,
+}
+
+impl Recorder<'_> {
+    fn drive(
+        &mut self,
+        sim: &mut Simulator,
+        policy: &mut dyn Policy,
+        observe: &mut dyn FnMut(&Simulator) -> Observation,
+    ) -> crate::StepInfo {
+        let obs = observe(sim);
+        let cmd = policy.act(&obs, sim.dt());
+        let info = sim.step(cmd);
+        if info.rejected.is_some() {
+            self.rejected += 1;
+        }
+        if let Some(reason) = info.reason {
+            self.terminals.push((sim.time(), reason));
+        }
+        if self.steps % self.protocol.trajectory_stride.max(1) as u64 == 0 || self.pending_reset {
+            self.trajectory.push(TrajectorySample {
+                t: sim.time(),
+                position: sim.position(),
+                speed: sim.speed(),
+                reset: self.pending_reset,
+            });
+            self.pending_reset = false;
+        }
+        self.steps += 1;
+        info
+    }
+}
+
+fn run_car(
+    track: Arc<CarTrack>,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    observe: &mut dyn FnMut(&Simulator) -> Observation,
+) -> EpisodeResult {
+    let checkpoints = track.checkpoints();
+    let mut sim = Simulator::new_car(track.clone(), Arc::new(sim_cfg.clone()));
+    policy.reset();
+    let mut rec = Recorder { protocol, trajectory: Vec::new(), steps: 0, rejected: 0, pending_reset: false, terminals: Vec::new() };
+    let timeout = protocol.car_checkpoint_timeout_s;
+    let (mut next, mut last_cp_time, mut resets) = (0usize, 0.0f64, 0u32);
+    let (mut err_sum, mut err_n) = (0.0f64, 0u64);
+    while next < checkpoints.len() {
+        if sim.is_terminal() {
+            sim.wait((last_cp_time + timeout - sim.time()).max(0.0));
+        } else {
+            let info = rec.drive(&mut sim, policy, observe);
+            if !info.terminal {
+                err_sum += info.error_m as f64;
+                err_n += 1;
+            }
+            let progress = sim.track_position().progress as f32;
+            while next < checkpoints.len() && progress >= checkpoints[next] {
+                next += 1;
+                last_cp_time = sim.time();
+            }
+        }
+        if next < checkpoints.len() && sim.time() - last_cp_time >= timeout - 1e-9 {
+            sim.place_at(checkpoints[next] as f64);
+            next += 1;
+            last_cp_time = sim.time();
+            resets += 1;
+            rec.pending_reset = true;
+            policy.reset();
+        }
+    }
+    let score = TrackScore::Car {
+        name: track.name.clone(),
+        error_m: if err_n > 0 { err_sum / err_n as f64 } else { 0.0 },
+        time_s: sim.time(),
+        resets,
+    };
+    EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals }
+}
+
+fn run_uav(
+    track: Arc<UavTrack>,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    observe: &mut dyn FnMut(&Simulator) -> Observation,
+) -> EpisodeResult {
+    let n = track.gates.len();
+    let total = n * protocol.uav_laps.max(1);
+    let lap = track.length() as f64;
+    let mut sim = Simulator::new_uav(track.clone(), Arc::new(sim_cfg.clone()));
+    policy.reset();
+    let mut rec = Recorder { protocol, trajectory: Vec::new(), steps: 0, rejected: 0, pending_reset: false, terminals: Vec::new() };
+    let timeout = protocol.uav_gate_timeout_s;
+    let radius = sim_cfg.uav.radius_m;
+    let (mut target, mut passed, mut resets, mut last_time) = (0usize, 0u32, 0u32, 0.0f64);
+    while target < total {
+        if sim.is_terminal() {
+            sim.wait((last_time + timeout - sim.time()).max(0.0));
+        } else {
+            let before = Vector3::from(sim.position());
+            rec.drive(&mut sim, policy, observe);
+            let after = Vector3::from(sim.position());
+            let gate = &track.gates[target % n];
+            let (c, normal) = (gate.center(), gate.normal());
+            let (d0, d1) = ((before - c).dot(&normal), (after - c).dot(&normal));
+            if d0 < 0.0 && d1 >= 0.0 {
+                let x = before + (after - before) * (d0 / (d0 - d1));
+                if (x - c).norm() <= protocol.gate_capture_sizes * gate.width_m.max(gate.height_m) {
+                    if gate.opening_contains(&x, radius) {
+                        passed += 1;
+                    }
+                    target += 1;
+                    last_time = sim.time();
+                }
+            }
+        }
+        if target < total && sim.time() - last_time >= timeout - 1e-9 {
+            // Reset just past the gate that was not reached; it counts as missed.
+            let s = track.gate_arc_lengths()[target % n] as f64 + 1.0;
+            sim.place_at((target / n) as f64 * lap + s);
+            target += 1;
+            last_time = sim.time();
+            resets += 1;
+            rec.pending_reset = true;
+            policy.reset();
+        }
+    }
+    let score = TrackScore::Uav { name: track.name.clone(), gates_passed: passed, gates_total: total as u32, time_s: sim.time(), resets };
+    EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals }
+}
+
+/// The per-track scores' average, in the same metrics (gates summed).
+pub fn mean_score(scores: &[TrackScore]) -> Option<TrackScore> {
+    let n = scores.len() as f64;
+    match scores.first()? {
+        TrackScore::Car { .. } => {
+            let (mut e, mut t, mut r) = (0.0, 0.0, 0);
+            for s in scores {
+                if let TrackScore::Car { error_m, time_s, resets, .. } = s {
+                    e += error_m;
+                    t += time_s;
+                    r += resets;
+                }
+            }
+            Some(TrackScore::Car { name: "mean".into(), error_m: e / n, time_s: t / n, resets: r })
+        }
+        TrackScore::Uav { .. } => {
+            let (mut p, mut g, mut t, mut r) = (0, 0, 0.0, 0);
+            for s in scores {
+                if let TrackScore::Uav { gates_passed, gates_total, time_s, resets, .. } = s {
+                    p += gates_passed;
+                    g += gates_total;
+                    t += time_s;
+                    r += resets;
+                }
+            }
+            Some(TrackScore::Uav { name: "mean".into(), gates_passed: p, gates_total: g, time_s: t / n, resets: r })
+        }
+    }
+}

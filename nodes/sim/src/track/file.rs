@@ -1,0 +1,190 @@
+//! The track file format: YAML, one file per track, readable and diffable.
+//!
+//! ```yaml
+//! vehicle: car            # or uav
+//! name: car_test_1
+//! seed: 1001
+//! width_m: 10.0           # car only
+//! checkpoint_spacing_m: 50.0
+//! control_points:         # car: lane-centre control points [x, y], metres
+//!   - [0.0, 0.0]
+//! gates:                  # uav: in flying order
+//!   - {position: [x, y, z], yaw_deg: 90.0, width_m: 2.4, height_m: 2.4}
+//! cones:                  # uav: scenery
+//!   - {position: [x, y]}
+//! ```
+
+use super::{CarTrack, Cone, Gate, Track, TrackError, UavTrack};
+use oil_core::VehicleKind;
+use serde::Deserialize;
+use std::fmt::Write as _;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CarTrackFile {
+    #[allow(dead_code)]
+    vehicle: VehicleKind,
+    name: String,
+    seed: u64,
+    width_m: f32,
+    checkpoint_spacing_m: f32,
+    control_points: Vec<[f32; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UavTrackFile {
+    #[allow(dead_code)]
+    vehicle: VehicleKind,
+    name: String,
+    seed: u64,
+    gates: Vec<Gate>,
+    #[serde(default)]
+    cones: Vec<Cone>,
+}
+
+impl Track {
+    /// Parses a track file; `origin` (the path) names it in errors.
+    pub fn from_yaml(text: &str, origin: &str) -> Result<Track, TrackError> {
+        let syntax = |message: String| TrackError::Syntax { origin: origin.to_string(), message };
+        let value: serde_norway::Value = serde_norway::from_str(text).map_err(|e| syntax(e.to_string()))?;
+        let field = |field: &str, message: String| TrackError::Field { origin: origin.to_string(), field: field.to_string(), message };
+        let vehicle = value
+            .get("vehicle")
+            .ok_or_else(|| field("vehicle", "missing: expected `car` or `uav`".into()))?
+            .as_str()
+            .ok_or_else(|| field("vehicle", "must be the string `car` or `uav`".into()))?
+            .parse::<VehicleKind>()
+            .map_err(|e| field("vehicle", e.to_string()))?;
+        let de_err = |e: serde_path_to_error::Error<serde_norway::Error>| {
+            let path = e.path().to_string();
+            let message = e.into_inner().to_string();
+            if path == "." || path.is_empty() {
+                syntax(message)
+            } else {
+                field(&path, message)
+            }
+        };
+        match vehicle {
+            VehicleKind::Car => {
+                let f: CarTrackFile = serde_path_to_error::deserialize(value).map_err(de_err)?;
+                check_positive(f.width_m, 2.0, "width_m", origin)?;
+                check_positive(f.checkpoint_spacing_m, 1.0, "checkpoint_spacing_m", origin)?;
+                if f.control_points.len() < 4 {
+                    return Err(field("control_points", format!("needs at least 4 points, has {}", f.control_points.len())));
+                }
+                for (i, p) in f.control_points.iter().enumerate() {
+                    if !p.iter().all(|v| v.is_finite()) {
+                        return Err(field(&format!("control_points[{i}]"), "coordinates must be finite numbers".into()));
+                    }
+                }
+                Ok(Track::Car(CarTrack::new(f.name, f.seed, f.width_m, f.checkpoint_spacing_m, f.control_points)))
+            }
+            VehicleKind::Uav => {
+                let f: UavTrackFile = serde_path_to_error::deserialize(value).map_err(de_err)?;
+                if f.gates.len() < 3 {
+                    return Err(field("gates", format!("needs at least 3 gates, has {}", f.gates.len())));
+                }
+                for (i, g) in f.gates.iter().enumerate() {
+                    if !g.position.iter().all(|v| v.is_finite()) || !g.yaw_deg.is_finite() {
+                        return Err(field(&format!("gates[{i}]"), "position and yaw_deg must be finite numbers".into()));
+                    }
+                    check_positive(g.width_m, 0.5, &format!("gates[{i}].width_m"), origin)?;
+                    check_positive(g.height_m, 0.5, &format!("gates[{i}].height_m"), origin)?;
+                    if g.position[2] - g.height_m * 0.5 < 0.0 {
+                        return Err(field(&format!("gates[{i}].position"), "the opening reaches below the ground".into()));
+                    }
+                }
+                Ok(Track::Uav(UavTrack::new(f.name, f.seed, f.gates, f.cones)))
+            }
+        }
+    }
+
+    /// Parses a track file and checks that it is for `vehicle`.
+    pub fn from_yaml_for(text: &str, origin: &str, vehicle: VehicleKind) -> Result<Track, TrackError> {
+        let t = Track::from_yaml(text, origin)?;
+        if t.vehicle() != vehicle {
+            return Err(TrackError::WrongVehicle { origin: origin.to_string(), expected: vehicle, found: t.vehicle() });
+        }
+        Ok(t)
+    }
+
+    /// Writes the track in the file format, one point per line.
+    pub fn to_yaml(&self) -> String {
+        let mut s = String::new();
+        match self {
+            Track::Car(t) => {
+                let _ = writeln!(s, "# OIL car track: lane-centre control points (closed centripetal Catmull-Rom spline), metres");
+                let _ = writeln!(s, "vehicle: car\nname: {}\nseed: {}", t.name, t.seed);
+                let _ = writeln!(s, "width_m: {}\ncheckpoint_spacing_m: {}", t.width_m, t.checkpoint_spacing_m);
+                let _ = writeln!(s, "control_points:");
+                for p in &t.control_points {
+                    let _ = writeln!(s, "  - [{:.2}, {:.2}]", p[0], p[1]);
+                }
+            }
+            Track::Uav(t) => {
+                let _ = writeln!(s, "# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery");
+                let _ = writeln!(s, "vehicle: uav\nname: {}\nseed: {}", t.name, t.seed);
+                let _ = writeln!(s, "gates:");
+                for g in &t.gates {
+                    let _ = writeln!(
+                        s,
+                        "  - {{position: [{:.2}, {:.2}, {:.2}], yaw_deg: {:.1}, width_m: {:.2}, height_m: {:.2}}}",
+                        g.position[0], g.position[1], g.position[2], g.yaw_deg, g.width_m, g.height_m
+                    );
+                }
+                let _ = writeln!(s, "cones:");
+                for c in &t.cones {
+                    let _ = writeln!(s, "  - {{position: [{:.2}, {:.2}]}}", c.position[0], c.position[1]);
+                }
+            }
+        }
+        s
+    }
+}
+
+fn check_positive(v: f32, min: f32, name: &str, origin: &str) -> Result<(), TrackError> {
+    if v.is_finite() && v >= min {
+        Ok(())
+    } else {
+        Err(TrackError::Field {
+            origin: origin.to_string(),
+            field: name.to_string(),
+            message: format!("must be a number >= {min}, got {v}"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CAR: &str = "vehicle: car\nname: t\nseed: 1\nwidth_m: 10\ncheckpoint_spacing_m: 50\ncontrol_points:\n  - [0, 0]\n  - [100, 0]\n  - [100, 100]\n  - [0, 100]\n";
+
+    #[test]
+    fn round_trips() {
+        let t = Track::from_yaml(CAR, "a.yaml").unwrap();
+        let again = Track::from_yaml(&t.to_yaml(), "b.yaml").unwrap();
+        assert_eq!(t, again);
+        assert_eq!(t.name(), "t");
+    }
+
+    #[test]
+    fn errors_name_file_and_field() {
+        let bad = CAR.replace("width_m: 10", "width_m: wide");
+        let e = Track::from_yaml(&bad, "tracks/x.yaml").unwrap_err().to_string();
+        assert!(e.contains("tracks/x.yaml") && e.contains("width_m"), "{e}");
+        let bad = CAR.replace("width_m: 10", "width_m: -3");
+        let e = Track::from_yaml(&bad, "x.yaml").unwrap_err().to_string();
+        assert!(e.contains("width_m") && e.contains(">= 2"), "{e}");
+        let bad = CAR.replace("  - [100, 0]\n", "  - [100]\n");
+        let e = Track::from_yaml(&bad, "x.yaml").unwrap_err().to_string();
+        assert!(e.contains("control_points[1]"), "{e}");
+        let e = Track::from_yaml("vehicle: boat\n", "x.yaml").unwrap_err().to_string();
+        assert!(e.contains("vehicle") && e.contains("boat"), "{e}");
+        let e = Track::from_yaml("name: [unclosed\n", "y.yaml").unwrap_err().to_string();
+        assert!(e.contains("y.yaml"), "{e}");
+        let e = Track::from_yaml_for(CAR, "c.yaml", VehicleKind::Uav).unwrap_err().to_string();
+        assert!(e.contains("expected a uav"), "{e}");
+    }
+}

@@ -1,0 +1,182 @@
+//! Seeded track generation: a smooth closed loop through jittered control
+//! points around a circle, some pulled inwards to make tight turns, rejected
+//! and redrawn until it has no self-overlap, drivable curvature and a real mix
+//! of straights and tight turns. The same seed always gives the same track.
+
+use super::{CarTrack, Cone, Gate, TrackError, UavTrack};
+use crate::geometry::ClosedPath;
+use nalgebra::Vector3;
+use oil_core::VehicleKind;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f32::consts::TAU;
+
+const ATTEMPTS: u32 = 400;
+
+fn loop_points(rng: &mut ChaCha8Rng, n: usize, radius: f32, pull_prob: f64) -> Vec<[f32; 2]> {
+    (0..n)
+        .map(|i| {
+            let jitter = rng.random_range(-0.3f32..0.3) * TAU / n as f32;
+            let a = TAU * i as f32 / n as f32 + jitter;
+            let mut r = radius * rng.random_range(0.6f32..1.05);
+            if rng.random_bool(pull_prob) {
+                r *= rng.random_range(0.45f32..0.7);
+            }
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect()
+}
+
+/// True when two parts of `path` that are far apart along it come closer than `min_gap`.
+fn overlaps(path: &ClosedPath, min_gap: f32, min_arc: f32) -> bool {
+    let step = 2.0;
+    let l = path.length();
+    let n = (l / step) as usize;
+    let pts: Vec<Vector3<f32>> = (0..n).map(|i| path.point_at(i as f32 * step)).collect();
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let arc = ((j - i) as f32 * step).min(l - (j - i) as f32 * step);
+            if arc > min_arc && (pts[i] - pts[j]).xy().norm() < min_gap {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// Generates a car track from `seed`.
+pub fn car_track(name: &str, seed: u64) -> Result<CarTrack, TrackError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let width = 10.0;
+    for _ in 0..ATTEMPTS {
+        let n = rng.random_range(10..=15);
+        let radius = rng.random_range(90.0f32..140.0);
+        let ctrl = loop_points(&mut rng, n, radius, 0.35);
+        let ctrl: Vec<[f32; 2]> = ctrl.iter().map(|p| [(p[0] * 100.0).round() / 100.0, (p[1] * 100.0).round() / 100.0]).collect();
+        let track = CarTrack::new(name.to_string(), seed, width, 50.0, ctrl);
+        let l = track.length();
+        if !(550.0..=1300.0).contains(&l) {
+            continue;
+        }
+        let min_r = track.min_radius();
+        if !(14.0..=32.0).contains(&min_r) {
+            continue;
+        }
+        let cl = track.centerline();
+        let straight =
+            (0..(l / 2.0) as usize).filter(|i| cl.curvature_at(*i as f32 * 2.0, 10.0).abs() < 1.0 / 150.0).count() as f32 / (l / 2.0);
+        if straight < 0.2 {
+            continue;
+        }
+        if overlaps(cl, width * 2.5, width * 5.0) {
+            continue;
+        }
+        return Ok(track);
+    }
+    Err(TrackError::Generation { vehicle: VehicleKind::Car, seed, attempts: ATTEMPTS })
+}
+
+/// Generates a UAV gate course from `seed`.
+pub fn uav_track(name: &str, seed: u64) -> Result<UavTrack, TrackError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    'attempt: for _ in 0..ATTEMPTS {
+        let n = rng.random_range(8..=11);
+        let radius = rng.random_range(40.0f32..65.0);
+        let ctrl = loop_points(&mut rng, n, radius, 0.25);
+        let ground_loop = CarTrack::new(String::new(), seed, 4.0, 50.0, ctrl);
+        let path = ground_loop.centerline();
+        let l = path.length();
+        let n_gates = (l / rng.random_range(24.0f32..32.0)).round() as usize;
+        if !(7..=14).contains(&n_gates) {
+            continue;
+        }
+        let z0 = rng.random_range(3.5f32..4.5);
+        let amp = rng.random_range(0.5f32..2.0);
+        let waves = rng.random_range(1..=3) as f32;
+        let phase = rng.random_range(0.0f32..TAU);
+        let mut gates: Vec<Gate> = (0..n_gates)
+            .map(|i| {
+                let s = l * i as f32 / n_gates as f32;
+                let p = path.point_at(s);
+                let size = (rng.random_range(2.6f32..3.4) * 10.0).round() / 10.0;
+                let z = (z0 + amp * (TAU * waves * s / l + phase).sin()).max(size * 0.5 + 0.6);
+                Gate { position: [round2(p.x), round2(p.y), round2(z)], yaw_deg: 0.0, width_m: size, height_m: size }
+            })
+            .collect();
+        let draft = UavTrack::new(name.to_string(), seed, gates.clone(), Vec::new());
+        let line = draft.racing_line();
+        for (g, s) in gates.iter_mut().zip(draft.gate_arc_lengths()) {
+            g.yaw_deg = (line.heading_at(*s).to_degrees() * 10.0).round() / 10.0;
+        }
+        if overlaps(line, 14.0, 30.0) {
+            continue;
+        }
+        let min_r = (0..(line.length() / 2.0) as usize)
+            .map(|i| 1.0 / line.curvature_at(i as f32 * 2.0, 6.0).abs().max(1e-6))
+            .fold(f32::INFINITY, f32::min);
+        if min_r < 7.0 {
+            continue;
+        }
+        for i in 0..gates.len() {
+            let a = Vector3::from(gates[i].position);
+            let b = Vector3::from(gates[(i + 1) % gates.len()].position);
+            if (a - b).norm() < 12.0 {
+                continue 'attempt;
+            }
+        }
+        let mut cones = Vec::new();
+        let ll = line.length();
+        let mut s = 6.0;
+        let mut side = 1.0f32;
+        while s < ll {
+            let p = line.point_at(s);
+            let t = line.tangent_at(s);
+            let left = Vector3::new(-t.y, t.x, 0.0);
+            let c = p + left * side * rng.random_range(4.0f32..7.0);
+            let clear_of_line = line.project(&Vector3::new(c.x, c.y, p.z), None).lateral.abs() > 3.0;
+            let clear_of_gates =
+                gates.iter().all(|g| (Vector3::new(c.x, c.y, 0.0) - Vector3::new(g.position[0], g.position[1], 0.0)).norm() > 4.0);
+            if clear_of_line && clear_of_gates {
+                cones.push(Cone { position: [round2(c.x), round2(c.y)] });
+            }
+            side = -side;
+            s += rng.random_range(9.0f32..15.0);
+        }
+        return Ok(UavTrack::new(name.to_string(), seed, gates, cones));
+    }
+    Err(TrackError::Generation { vehicle: VehicleKind::Uav, seed, attempts: ATTEMPTS })
+}
+
+fn round2(v: f32) -> f32 {
+    (v * 100.0).round() / 100.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_track() {
+        assert_eq!(car_track("a", 7).unwrap(), car_track("a", 7).unwrap());
+        assert_ne!(car_track("a", 7).unwrap().control_points, car_track("a", 8).unwrap().control_points);
+        assert_eq!(uav_track("u", 3).unwrap(), uav_track("u", 3).unwrap());
+    }
+
+    #[test]
+    fn car_tracks_mix_straights_and_tight_turns() {
+        let t = car_track("a", 11).unwrap();
+        assert!(t.min_radius() <= 32.0 && t.min_radius() >= 14.0, "{}", t.min_radius());
+        assert!(t.checkpoints().len() >= 10);
+    }
+
+    #[test]
+    fn uav_gates_are_on_the_racing_line_and_face_along_it() {
+        let t = uav_track("u", 5).unwrap();
+        let line = t.racing_line();
+        for (g, s) in t.gates.iter().zip(t.gate_arc_lengths()) {
+            assert!((line.point_at(*s) - g.center()).norm() < 0.3);
+            assert!(g.normal().dot(&line.tangent_at(*s)) > 0.95);
+            assert!(g.position[2] - g.height_m / 2.0 > 0.5);
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! A UAV course: racing gates in flying order (3D pose and opening size), cones
+//! as scenery, and the racing line through the gate centres.
+
+use crate::geometry::{catmull_rom_closed, ClosedPath};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Spacing of the resampled racing line, metres.
+pub const RACING_LINE_SPACING_M: f32 = 0.5;
+/// Thickness of a gate's frame bars, metres.
+pub const GATE_BAR_M: f32 = 0.15;
+
+/// One racing gate: a square frame standing on a pole.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Gate {
+    /// Centre of the opening (x, y, z), metres.
+    pub position: [f32; 3],
+    /// Direction of flight through the gate, degrees (yaw, counter-clockwise from +x).
+    pub yaw_deg: f32,
+    /// Inner width of the opening, metres.
+    pub width_m: f32,
+    /// Inner height of the opening, metres.
+    pub height_m: f32,
+}
+
+/// A traffic cone on the ground (scenery).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Cone {
+    pub position: [f32; 2],
+}
+
+/// A closed gate course.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UavTrack {
+    pub name: String,
+    pub seed: u64,
+    pub gates: Vec<Gate>,
+    pub cones: Vec<Cone>,
+    #[serde(skip)]
+    racing_line: ClosedPath,
+    #[serde(skip)]
+    gate_s: Vec<f32>,
+}
+
+impl Gate {
+    /// Centre of the opening.
+    pub fn center(&self) -> Vector3<f32> {
+        Vector3::from(self.position)
+    }
+
+    /// Unit direction of flight through the gate (horizontal).
+    pub fn normal(&self) -> Vector3<f32> {
+        let y = self.yaw_deg.to_radians();
+        Vector3::new(y.cos(), y.sin(), 0.0)
+    }
+
+    /// Unit vector along the gate's width, to the left of the flight direction.
+    pub fn lateral_axis(&self) -> Vector3<f32> {
+        let y = self.yaw_deg.to_radians();
+        Vector3::new(-y.sin(), y.cos(), 0.0)
+    }
+
+    /// Is `p` (a point in the gate's plane) inside the opening, `margin` metres from the frame?
+    pub fn opening_contains(&self, p: &Vector3<f32>, margin: f32) -> bool {
+        let rel = p - self.center();
+        rel.dot(&self.lateral_axis()).abs() <= self.width_m * 0.5 - margin && rel.z.abs() <= self.height_m * 0.5 - margin
+    }
+}
+
+impl UavTrack {
+    /// Builds the course and its racing line.
+    pub fn new(name: String, seed: u64, gates: Vec<Gate>, cones: Vec<Cone>) -> UavTrack {
+        let ctrl: Vec<Vector3<f32>> = gates.iter().map(Gate::center).collect();
+        let dense = catmull_rom_closed(&ctrl, 64);
+        let racing_line = ClosedPath::resample(&dense, RACING_LINE_SPACING_M);
+        let gate_s = gates.iter().map(|g| racing_line.project(&g.center(), None).s).collect();
+        UavTrack { name, seed, gates, cones, racing_line, gate_s }
+    }
+
+    /// The racing line: a smooth closed curve through every gate centre.
+    pub fn racing_line(&self) -> &ClosedPath {
+        &self.racing_line
+    }
+
+    /// Arc length of each gate along the racing line.
+    pub fn gate_arc_lengths(&self) -> &[f32] {
+        &self.gate_s
+    }
+
+    /// Lap length along the racing line, metres.
+    pub fn length(&self) -> f32 {
+        self.racing_line.length()
+    }
+}

@@ -1,0 +1,116 @@
+# OIL: the car setup, in ROS 2 parameter-file format
+# (`oil node NAME --ros-args --params-file params/car.yaml`; `oil ... --params params/car.yaml`).
+# Every value shown is the default; a file may set only some of them.
+
+simulator:
+  ros__parameters:
+    rate_hz: 60.0                # physics and control rate
+    car:
+      mass_kg: 1200.0
+      yaw_inertia: 1800.0
+      cg_to_front_m: 1.2
+      cg_to_rear_m: 1.4
+      max_steer_deg: 30.0
+      steer_rate_deg_s: 240.0
+      engine_force_n: 3000.0
+      engine_power_w: 60000.0
+      brake_force_n: 12000.0
+      drag_coefficient: 0.45
+      rolling_resistance_n: 150.0
+      cornering_stiffness_front: 70000.0
+      cornering_stiffness_rear: 80000.0
+      friction: 0.9              # grip limit ~ 0.9 g of lateral acceleration
+      pacejka_shape: 1.4
+      length_m: 4.2
+      width_m: 1.8
+    camera:                      # pinhole, 90 degree horizontal field of view
+      width: 320
+      height: 180
+      fx: 160.0
+      fy: 160.0
+      cx: 160.0
+      cy: 90.0
+      mount_position: [0.5, 0.0, 1.3]   # forward, left, up from the car's centre, metres
+      mount_pitch_deg: -6.0
+    waypoints:
+      first_m: 5.0               # first waypoint 5 m ahead along the lane centre
+      spacing_m: 5.0             # then every 5 m: 5, 10, 15, 20, 25 m
+
+evaluator:
+  ros__parameters:
+    car_checkpoint_timeout_s: 15.0   # paper: reset at the next checkpoint after 15 s
+    uav_gate_timeout_s: 10.0
+    uav_laps: 2
+    gate_capture_sizes: 3.0
+    trajectory_stride: 2
+
+# Five imperfect PID teachers. Steering: PID on the bearing of waypoint
+# `lookahead`; speed: PID towards min(cruise_speed, sqrt(corner_accel / curvature)).
+teacher_1:
+  ros__parameters:
+    name: teacher1
+    character: precise and slow - steers hard at the nearest waypoint, takes every curve gently
+    lookahead: 0
+    steer_kp: 2.4
+    steer_ki: 0.1
+    steer_kd: 0.1
+    cruise_speed: 12.0
+    corner_accel: 3.0
+    min_speed: 6.0
+    speed_kp: 0.5
+    speed_ki: 0.1
+
+teacher_2:
+  ros__parameters:
+    name: teacher2
+    character: reckless - flat out, barely brakes for curves, leaves the road in tight turns
+    lookahead: 2
+    steer_kp: 1.3
+    steer_ki: 0.0
+    steer_kd: 0.05
+    cruise_speed: 27.0
+    corner_accel: 9.5
+    min_speed: 12.0
+    speed_kp: 0.6
+    speed_ki: 0.0
+teacher_3:
+  ros__parameters:
+    name: teacher3
+    character: balanced - quick on straights, brakes for curves, a little loose on the line
+    lookahead: 2
+    steer_kp: 1.3
+    steer_ki: 0.05
+    steer_kd: 0.1
+    cruise_speed: 21.0
+    corner_accel: 6.0
+    min_speed: 8.0
+    speed_kp: 0.5
+    speed_ki: 0.05
+
+teacher_4:
+  ros__parameters:
+    name: teacher4
+    character: fast corner-cutter - aims far ahead, so it drifts off the centre in turns
+    lookahead: 3
+    steer_kp: 1.0
+    steer_ki: 0.0
+    steer_kd: 0.05
+    cruise_speed: 25.0
+    corner_accel: 7.0
+    min_speed: 9.0
+    speed_kp: 0.5
+    speed_ki: 0.05
+
+teacher_5:
+  ros__parameters:
+    name: teacher5
+    character: late braker - precise on straights, very fast, overshoots tight turns
+    lookahead: 0
+    steer_kp: 2.5
+    steer_ki: 0.0
+    steer_kd: 0.0
+    cruise_speed: 28.0
+    corner_accel: 10.5
+    min_speed: 10.0
+    speed_kp: 0.6
+    speed_ki: 0.0

@@ -1,0 +1,133 @@
+# OIL: the racing-UAV setup, in ROS 2 parameter-file format.
+# Every value shown is the default; a file may set only some of them.
+
+simulator:
+  ros__parameters:
+    rate_hz: 60.0
+    uav:
+      mass_kg: 1.0
+      inertia: [0.012, 0.012, 0.02]
+      thrust_to_weight: 2.5      # hover throttle = 0.4
+      max_tilt_deg: 40.0         # angle mode: aileron/elevator set roll/pitch
+      max_yaw_rate_deg_s: 200.0  # rudder sets the yaw rate
+      attitude_kp: 90.0
+      attitude_kd: 16.0
+      yaw_rate_kp: 12.0
+      drag_linear: 0.2
+      drag_quadratic: 0.04
+      radius_m: 0.2
+    camera:
+      width: 320
+      height: 180
+      fx: 160.0
+      fy: 160.0
+      cx: 160.0
+      cy: 90.0
+      mount_position: [0.1, 0.0, 0.05]
+      mount_pitch_deg: 8.0       # racing cameras look up
+    waypoints:
+      first_m: 4.0               # along the racing line through the gates
+      spacing_m: 4.0
+    uav_max_deviation_m: 12.0    # further from the racing line is lost (terminal)
+    uav_ceiling_m: 25.0
+
+evaluator:
+  ros__parameters:
+    car_checkpoint_timeout_s: 15.0
+    uav_gate_timeout_s: 10.0     # paper: reset at the next gate after 10 s
+    uav_laps: 2                  # paper: two laps
+    gate_capture_sizes: 3.0      # a gate-plane crossing this many sizes away does not count
+    trajectory_stride: 2
+
+# Five imperfect PID teachers: yaw to waypoint `lookahead`, bank against the
+# first waypoint's lateral offset, throttle for height, pitch for speed.
+teacher_1:
+  ros__parameters:
+    name: teacher1
+    character: precise and slow - gentle speeds, tight tracking of the line
+    lookahead: 1
+    yaw_kp: 1.6
+    yaw_kd: 0.1
+    lateral_kp: 0.18
+    lateral_kd: 0.08
+    altitude_kp: 0.25
+    altitude_ki: 0.05
+    altitude_kd: 0.12
+    hover_throttle: 0.4
+    cruise_speed: 7.0
+    corner_accel: 4.0
+    min_speed: 3.0
+    speed_kp: 0.1
+    max_elevator: 0.35
+teacher_2:
+  ros__parameters:
+    name: teacher2
+    character: reckless - tilts far forward, fast, runs wide in turns and clips gates
+    lookahead: 2
+    yaw_kp: 1.3
+    yaw_kd: 0.05
+    lateral_kp: 0.12
+    lateral_kd: 0.05
+    altitude_kp: 0.2
+    altitude_ki: 0.0
+    altitude_kd: 0.08
+    hover_throttle: 0.4
+    cruise_speed: 15.0
+    corner_accel: 10.0
+    min_speed: 8.0
+    speed_kp: 0.12
+    max_elevator: 0.9
+teacher_3:
+  ros__parameters:
+    name: teacher3
+    character: balanced - brisk on straights, slows for turns
+    lookahead: 1
+    yaw_kp: 1.5
+    yaw_kd: 0.1
+    lateral_kp: 0.15
+    lateral_kd: 0.07
+    altitude_kp: 0.22
+    altitude_ki: 0.05
+    altitude_kd: 0.1
+    hover_throttle: 0.4
+    cruise_speed: 11.0
+    corner_accel: 7.0
+    min_speed: 4.0
+    speed_kp: 0.1
+    max_elevator: 0.6
+teacher_4:
+  ros__parameters:
+    name: teacher4
+    character: fast on straights, loose height control, sinks into gate frames
+    lookahead: 2
+    yaw_kp: 1.4
+    yaw_kd: 0.08
+    lateral_kp: 0.12
+    lateral_kd: 0.05
+    altitude_kp: 0.15
+    altitude_ki: 0.0
+    altitude_kd: 0.07
+    hover_throttle: 0.4
+    cruise_speed: 13.0
+    corner_accel: 9.0
+    min_speed: 5.0
+    speed_kp: 0.1
+    max_elevator: 0.75
+teacher_5:
+  ros__parameters:
+    name: teacher5
+    character: twitchy - high yaw gain without damping, overshoots every turn
+    lookahead: 1
+    yaw_kp: 2.6
+    yaw_kd: 0.0
+    lateral_kp: 0.2
+    lateral_kd: 0.06
+    altitude_kp: 0.3
+    altitude_ki: 0.0
+    altitude_kd: 0.05
+    hover_throttle: 0.4
+    cruise_speed: 9.0
+    corner_accel: 6.0
+    min_speed: 5.0
+    speed_kp: 0.14
+    max_elevator: 0.6

@@ -1,0 +1,96 @@
+//! The `oil` binary end to end: eval's table and JSON, determinism across
+//! runs, trajectory plots, frame rendering and track generation.
+
+mod common;
+
+use serde_json::Value;
+
+#[test]
+fn eval_json_has_the_documented_shape_and_is_deterministic() {
+    let args = ["eval", "--vehicle", "car", "--policy", "teacher:1", "--json"];
+    let a = common::oil_ok(&args);
+    assert_eq!(a, common::oil_ok(&args), "two runs differ");
+    let v: Value = serde_json::from_str(&a).unwrap();
+    assert_eq!(v["vehicle"], "car");
+    assert_eq!(v["policy"], "teacher1");
+    let tracks = v["tracks"].as_array().unwrap();
+    assert_eq!(tracks.len(), 4);
+    for t in tracks {
+        assert!(t["name"].as_str().unwrap().starts_with("car_test_"));
+        assert!(t["error_m"].as_f64().unwrap() > 0.0 && t["time_s"].as_f64().unwrap() > 10.0);
+        assert!(t["resets"].is_u64());
+    }
+    let mean_time: f64 = tracks.iter().map(|t| t["time_s"].as_f64().unwrap()).sum::<f64>() / 4.0;
+    assert!((v["mean"]["time_s"].as_f64().unwrap() - mean_time).abs() < 1e-9);
+
+    let u: Value = serde_json::from_str(&common::oil_ok(&["eval", "--vehicle", "uav", "--policy", "teacher:3", "--json"])).unwrap();
+    for t in u["tracks"].as_array().unwrap() {
+        assert!(t["gates_passed"].as_u64().unwrap() <= t["gates_total"].as_u64().unwrap());
+    }
+}
+
+#[test]
+fn teachers_table_has_every_teacher_and_track() {
+    let out = common::oil_ok(&["eval", "--vehicle", "uav", "--policy", "teachers"]);
+    for k in 1..=5 {
+        assert!(out.contains(&format!("teacher{k} gates")), "{out}");
+    }
+    for i in 1..=4 {
+        assert!(out.contains(&format!("| uav_test_{i} |")), "{out}");
+    }
+    assert!(out.contains("**Avg.**"));
+}
+
+#[test]
+fn plots_and_renders_are_pngs_of_the_right_size() {
+    let dir = std::env::temp_dir().join(format!("oil-cli-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    common::oil_ok(&["eval", "--vehicle", "car", "--policy", "teacher:2", "--track", "params/tracks/car/test_2.yaml", "--plot", d]);
+    let plot = dir.join("teacher2_car_test_2.png");
+    let (w, h) = png_size(&plot);
+    assert!(w >= 600 && h >= 600);
+    let frame = dir.join("frame.png");
+    common::oil_ok(&["render", "--vehicle", "uav", "--at", "30", "--out", frame.to_str().unwrap()]);
+    assert_eq!(png_size(&frame), (320, 180));
+    common::oil_ok(&[
+        "render",
+        "--vehicle",
+        "car",
+        "--at",
+        "30",
+        "-p",
+        "simulator.camera.width:=160",
+        "-p",
+        "simulator.camera.cx:=80",
+        "--out",
+        frame.to_str().unwrap(),
+    ]);
+    assert_eq!(png_size(&frame), (160, 180));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[1..4], b"PNG");
+    (u32::from_be_bytes(bytes[16..20].try_into().unwrap()), u32::from_be_bytes(bytes[20..24].try_into().unwrap()))
+}
+
+#[test]
+fn track_generate_is_deterministic_and_matches_the_committed_file() {
+    let a = common::oil_ok(&["track", "generate", "--vehicle", "car", "--seed", "203", "--name", "car_test_3"]);
+    assert_eq!(a, common::read("params/tracks/car/test_3.yaml"));
+    let b = common::oil_ok(&["track", "generate", "--vehicle", "uav", "--seed", "77"]);
+    assert_eq!(b, common::oil_ok(&["track", "generate", "--vehicle", "uav", "--seed", "77"]));
+    assert_ne!(b, common::oil_ok(&["track", "generate", "--vehicle", "uav", "--seed", "78"]));
+}
+
+#[test]
+fn bad_flags_and_params_are_clear_errors() {
+    let out = common::oil(&["eval", "--vehicle", "boat"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("boat"));
+    let out = common::oil(&["eval", "--policy", "teacher:9"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("teacher 9"));
+    let out = common::oil(&["eval", "-p", "simulator.rate_hz:=fast"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("rate_hz"), "{err}");
+}
