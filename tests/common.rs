@@ -35,26 +35,9 @@ pub fn params(vehicle: VehicleKind) -> ParamFile {
 /// The committed simulator configuration (params file over the defaults).
 pub fn sim_config(vehicle: VehicleKind) -> SimConfig {
     let file = params(vehicle);
-    let p = file.params_for("/simulator");
-    let mut merged = oil_params::Params::new("defaults");
-    let v = serde_json::to_value(SimConfig::for_vehicle(vehicle)).unwrap();
-    flatten(&mut merged, "", &v);
-    merged.merge(&p);
-    let cfg: SimConfig = merged.deserialize().unwrap();
+    let cfg = file.params_for("/simulator").overlay_on(&SimConfig::for_vehicle(vehicle)).unwrap();
     assert_eq!(cfg, SimConfig::for_vehicle(vehicle), "params/{vehicle}.yaml and the built-in defaults disagree");
     cfg
-}
-
-fn flatten(p: &mut oil_params::Params, prefix: &str, v: &serde_json::Value) {
-    match v {
-        serde_json::Value::Object(m) => {
-            for (k, c) in m {
-                let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                flatten(p, &name, c);
-            }
-        }
-        other => p.insert(prefix.to_string(), other.clone(), "defaults"),
-    }
 }
 
 pub fn teachers(vehicle: VehicleKind) -> Vec<BoxedPolicy> {

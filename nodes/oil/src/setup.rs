@@ -58,36 +58,11 @@ impl VehicleArgs {
             sim: SimConfig::default(),
             protocol: ProtocolConfig::default(),
         };
-        let mut sim = SimConfig::for_vehicle(self.vehicle);
-        let sim_params = setup.node_params("simulator")?;
-        if sim_params.names().next().is_some() {
-            sim = merge_defaults(&sim, &sim_params)?;
-        }
+        let sim = setup.node_params("simulator")?.overlay_on(&SimConfig::for_vehicle(self.vehicle))?;
         sim.validate().map_err(|e| anyhow::anyhow!("{origin}: simulator: {e}"))?;
         setup.sim = sim;
-        setup.protocol = setup.node_params("evaluator")?.deserialize()?;
+        setup.protocol = setup.node_params("evaluator")?.overlay_on(&ProtocolConfig::default())?;
         Ok(setup)
-    }
-}
-
-/// Overlays `params` on the serialized `defaults`, so that a file may set only some fields.
-pub fn merge_defaults<T: serde::Serialize + serde::de::DeserializeOwned>(defaults: &T, params: &Params) -> Result<T> {
-    let mut base = Params::new("defaults");
-    let value = serde_json::to_value(defaults)?;
-    flatten_into(&mut base, "", &value);
-    base.merge(params);
-    Ok(base.deserialize()?)
-}
-
-fn flatten_into(p: &mut Params, prefix: &str, v: &serde_json::Value) {
-    match v {
-        serde_json::Value::Object(m) => {
-            for (k, child) in m {
-                let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                flatten_into(p, &name, child);
-            }
-        }
-        other => p.insert(prefix.to_string(), other.clone(), "defaults"),
     }
 }
 

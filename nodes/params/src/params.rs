@@ -2,6 +2,7 @@
 
 use crate::ParamError;
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 
@@ -79,6 +80,34 @@ impl Params {
     }
 }
 
+impl Params {
+    /// Builds `T` from `defaults` with these parameters on top, so that a file
+    /// may set only some fields of a configuration.
+    pub fn overlay_on<T: Serialize + DeserializeOwned>(&self, defaults: &T) -> Result<T, ParamError> {
+        let value = serde_json::to_value(defaults).map_err(|e| ParamError::Value {
+            origin: "defaults".into(),
+            name: String::new(),
+            message: e.to_string(),
+        })?;
+        let mut base = Params::new(self.origin.clone());
+        flatten_into(&mut base, "", &value);
+        base.merge(self);
+        base.deserialize()
+    }
+}
+
+fn flatten_into(p: &mut Params, prefix: &str, v: &Value) {
+    match v {
+        Value::Object(m) => {
+            for (k, child) in m {
+                let name = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten_into(p, &name, child);
+            }
+        }
+        other => p.insert(prefix.to_string(), other.clone(), "defaults"),
+    }
+}
+
 fn insert_nested(root: &mut Map<String, Value>, name: &str, value: Value) {
     match name.split_once('.') {
         None => {
@@ -101,7 +130,7 @@ mod tests {
     use super::*;
     use serde::Deserialize;
 
-    #[derive(Debug, Deserialize, PartialEq)]
+    #[derive(Debug, serde::Serialize, Deserialize, PartialEq)]
     #[serde(deny_unknown_fields)]
     struct Camera {
         width: u32,
@@ -142,6 +171,19 @@ mod tests {
         p.apply_override("camera.width:=wide").unwrap();
         let e = p.deserialize::<Cfg>().unwrap_err().to_string();
         assert!(e.contains("camera.width") && e.contains("command line"), "{e}");
+    }
+
+    #[test]
+    fn overlay_keeps_unset_defaults() {
+        #[derive(Debug, serde::Serialize, Deserialize, PartialEq)]
+        struct D {
+            a: i32,
+            b: Camera,
+        }
+        let mut p = Params::new("x.yaml");
+        p.insert("b.width".into(), Value::from(7), "x.yaml");
+        let d: D = p.overlay_on(&D { a: 1, b: Camera { width: 2, height: 3 } }).unwrap();
+        assert_eq!(d, D { a: 1, b: Camera { width: 7, height: 3 } });
     }
 
     #[test]

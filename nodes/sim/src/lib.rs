@@ -9,6 +9,7 @@ pub mod camera;
 pub mod car;
 pub mod config;
 pub mod geometry;
+mod physics;
 pub mod render;
 pub mod simulator;
 pub mod track;

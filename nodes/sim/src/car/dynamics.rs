@@ -1,6 +1,7 @@
 //! The car's rigid body in a rapier2d world and the tire model that drives it.
 
 use super::CarParams;
+use crate::physics::world2::World;
 use oil_core::CarCommand;
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -15,35 +16,13 @@ pub struct CarPose {
     pub yaw: f32,
 }
 
-/// A rapier pipeline that is not part of the state: cloning a body gives a
-/// fresh pipeline, which holds only scratch buffers.
-#[derive(Default)]
-pub(crate) struct Pipeline2(PhysicsPipeline);
-
-impl Clone for Pipeline2 {
-    fn clone(&self) -> Self {
-        Pipeline2(PhysicsPipeline::new())
-    }
-}
-
 /// The car: its rapier2d world (one dynamic body, no gravity in the ground
 /// plane), the steering actuator's state and the physical parameters.
 /// Clone and serde give a complete snapshot.
 #[derive(Clone, Serialize, Deserialize)]
 pub struct CarBody {
     params: CarParams,
-    integration: IntegrationParameters,
-    islands: IslandManager,
-    broad_phase: BroadPhaseBvh,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
-    #[serde(skip)]
-    pipeline: Pipeline2,
+    world: World,
     handle: RigidBodyHandle,
     /// Current front-wheel angle, rad.
     steer: f32,
@@ -60,23 +39,7 @@ impl CarBody {
             .can_sleep(false)
             .build();
         let handle = bodies.insert(rb);
-        let integration = IntegrationParameters { dt, ..IntegrationParameters::default() };
-        CarBody {
-            params,
-            integration,
-            islands: IslandManager::new(),
-            broad_phase: BroadPhaseBvh::default(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders: ColliderSet::new(),
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-            pipeline: Pipeline2::default(),
-            handle,
-            steer: 0.0,
-        }
+        CarBody { params, world: World::new(dt, bodies, ColliderSet::new()), handle, steer: 0.0 }
     }
 
     /// The parameters this car was built with.
@@ -85,7 +48,7 @@ impl CarBody {
     }
 
     fn body(&self) -> &RigidBody {
-        &self.bodies[self.handle]
+        &self.world.bodies[self.handle]
     }
 
     /// Position and heading.
@@ -116,7 +79,7 @@ impl CarBody {
 
     /// Puts the car at `pose` moving straight ahead at `speed`, wheels straight.
     pub fn teleport(&mut self, pose: CarPose, speed: f32) {
-        let b = &mut self.bodies[self.handle];
+        let b = &mut self.world.bodies[self.handle];
         b.set_position(Pose::new(Vector::new(pose.x, pose.y), pose.yaw), true);
         let (s, c) = pose.yaw.sin_cos();
         b.set_linvel(Vector::new(c * speed, s * speed), true);
@@ -130,7 +93,7 @@ impl CarBody {
     pub fn step(&mut self, cmd: CarCommand) {
         let cmd = cmd.clamped();
         let p = &self.params;
-        let dt = self.integration.dt;
+        let dt = self.world.integration.dt;
         let max_steer = p.max_steer_deg.to_radians();
         let target = cmd.steering * max_steer;
         let max_delta = p.steer_rate_deg_s.to_radians() * dt;
@@ -141,26 +104,12 @@ impl CarBody {
         let yaw = self.body().rotation().angle();
         let (s, c) = yaw.sin_cos();
         let force = Vector::new(c * fx - s * fy, s * fx + c * fy);
-        let b = &mut self.bodies[self.handle];
+        let b = &mut self.world.bodies[self.handle];
         b.reset_forces(false);
         b.reset_torques(false);
         b.add_force(force, true);
         b.add_torque(mz, true);
-        self.pipeline.0.step(
-            Vector::ZERO,
-            &self.integration,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
+        self.world.step(Vector::ZERO);
     }
 }
 

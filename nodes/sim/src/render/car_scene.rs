@@ -9,7 +9,7 @@ use crate::track::CarTrack;
 use nalgebra::{Rotation3, Vector3};
 use std::sync::Arc;
 
-const CELL_M: f32 = 1.0;
+const CELL_M: f32 = 0.5;
 const NONE: u32 = u32::MAX;
 const FOG_M: f32 = 350.0;
 
@@ -85,8 +85,10 @@ impl CarScene {
         let n = cl.len();
         let p = Vector3::new(x, y, 0.0);
         let mut best = (0usize, 0.0f32, f32::INFINITY);
-        for k in 0..5 {
-            let i = (seg as usize + n + k - 2) % n;
+        // A point is within half a cell diagonal (0.35 m) of its cell's centre, so
+        // its nearest segment is the cell's or one of its two neighbours.
+        for k in 0..3 {
+            let i = (seg as usize + n + k - 1) % n;
             let (t, d2) = cl.project_on_segment(i, &p);
             if d2 < best.2 {
                 best = (i, t, d2);

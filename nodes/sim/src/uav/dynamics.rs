@@ -1,6 +1,7 @@
 //! The UAV's rigid body in a rapier3d world with the course's colliders.
 
 use super::UavParams;
+use crate::physics::world3::World;
 use crate::track::{UavTrack, GATE_BAR_M};
 use oil_core::{Orientation, UavCommand};
 use rapier3d::glamx::{EulerRot, Quat};
@@ -16,32 +17,12 @@ pub struct UavPose {
     pub orientation: Orientation,
 }
 
-#[derive(Default)]
-pub(crate) struct Pipeline3(PhysicsPipeline);
-
-impl Clone for Pipeline3 {
-    fn clone(&self) -> Self {
-        Pipeline3(PhysicsPipeline::new())
-    }
-}
-
 /// The UAV and its world: ground, gates and poles as fixed colliders, the UAV
 /// as a dynamic sphere. Clone and serde give a complete snapshot.
 #[derive(Clone, Serialize, Deserialize)]
 pub struct UavBody {
     params: UavParams,
-    integration: IntegrationParameters,
-    islands: IslandManager,
-    broad_phase: BroadPhaseBvh,
-    narrow_phase: NarrowPhase,
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    impulse_joints: ImpulseJointSet,
-    multibody_joints: MultibodyJointSet,
-    soft_bodies: SoftBodySet,
-    ccd: CCDSolver,
-    #[serde(skip)]
-    pipeline: Pipeline3,
+    world: World,
     handle: RigidBodyHandle,
     collider: ColliderHandle,
     crashed: bool,
@@ -79,24 +60,7 @@ impl UavBody {
             .build();
         let handle = bodies.insert(rb);
         let collider = colliders.insert_with_parent(ColliderBuilder::ball(params.radius_m).density(0.0), handle, &mut bodies);
-        let integration = IntegrationParameters { dt, ..IntegrationParameters::default() };
-        UavBody {
-            params,
-            integration,
-            islands: IslandManager::new(),
-            broad_phase: BroadPhaseBvh::default(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders,
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-            pipeline: Pipeline3::default(),
-            handle,
-            collider,
-            crashed: false,
-        }
+        UavBody { params, world: World::new(dt, bodies, colliders), handle, collider, crashed: false }
     }
 
     /// The parameters this UAV was built with.
@@ -105,7 +69,7 @@ impl UavBody {
     }
 
     fn body(&self) -> &RigidBody {
-        &self.bodies[self.handle]
+        &self.world.bodies[self.handle]
     }
 
     fn rotation(&self) -> Quat {
@@ -144,7 +108,7 @@ impl UavBody {
 
     /// Puts the UAV at `pose`, level and at rest, and clears the crash.
     pub fn teleport(&mut self, pose: UavPose) {
-        let b = &mut self.bodies[self.handle];
+        let b = &mut self.world.bodies[self.handle];
         b.set_position(Pose::from_parts(Vector::from(pose.position), quat_of(&pose.orientation)), true);
         b.set_linvel(Vector::ZERO, true);
         b.set_angvel(Vector::ZERO, true);
@@ -173,27 +137,13 @@ impl UavBody {
         let v = self.body().linvel();
         let drag = -v * (p.drag_linear + p.drag_quadratic * v.length());
         let force = q * Vector::new(0.0, 0.0, thrust) + drag;
-        let b = &mut self.bodies[self.handle];
+        let b = &mut self.world.bodies[self.handle];
         b.reset_forces(false);
         b.reset_torques(false);
         b.add_force(force, true);
         b.add_torque(q * torque_body, true);
-        self.pipeline.0.step(
-            Vector::new(0.0, 0.0, -GRAVITY),
-            &self.integration,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
-        if self.narrow_phase.contact_pairs_with(self.collider).any(|pair| pair.has_any_active_contact()) {
+        self.world.step(Vector::new(0.0, 0.0, -GRAVITY));
+        if self.world.narrow_phase.contact_pairs_with(self.collider).any(|pair| pair.has_any_active_contact()) {
             self.crashed = true;
         }
     }
