@@ -193,7 +193,7 @@ mod tests {
         let whites: Vec<u32> = (0..w).filter(|u| row[*u as usize].iter().all(|c| *c > 215)).collect();
         assert!(whites.iter().any(|u| *u < w / 2) && whites.iter().any(|u| *u >= w / 2), "{whites:?}");
         // Sky on top.
-        assert_eq!(img.pixel(0, 0)[2] > 200, true);
+        assert!(img.pixel(0, 0)[2] > 200);
     }
 
     #[test]
