@@ -44,6 +44,34 @@ evaluator:
     gate_capture_sizes: 3.0
     trajectory_stride: 2
 
+
+# OIL and the baselines (`oil train`, and the supervisor node of the ROS 2 graph).
+supervisor:
+  ros__parameters:
+    max_env_steps: 800000        # paper: train to convergence or at most 800k steps
+    oil:
+      rollout_steps: 300          # N (paper: car 300, UAV 200)
+      act_steps: 60              # J
+      max_rehearsals: 50         # I
+      eps_fraction: 0.1          # eps = -0.1 |V(t*)| with several teachers, 0 with one
+      updates_per_rehearsal: 100 # Adam updates on D after each rehearse rollout
+    train:                       # control MLP {64, 32, 16}, dropout 0.5 on the second layer
+      learning_rate: 0.0001      # paper: Adam, 1e-4
+      batch_size: 64
+      dropout: 0.5
+      seed: 0
+    reward:
+      alpha: 0.5                 # car: zeta / (alpha * sum e + 1)
+      penalty: -15000.0
+      ddpg_e_norm: 15.0
+      ddpg_v_norm: 800.0
+      ddpg_beta_car: 0.0
+      ddpg_beta_uav: 1.0
+      ddpg_penalty: -0.2
+    bc_laps: 1
+    updates_per_1k_samples: 300
+    dagger_steps_per_iter: 3000
+
 # Five imperfect PID teachers. Steering: PID on the bearing of waypoint
 # `lookahead`; speed: PID towards min(cruise_speed, sqrt(corner_accel / curvature)).
 teacher_1:

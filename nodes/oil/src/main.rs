@@ -4,6 +4,7 @@
 mod commands;
 mod defaults;
 mod image_io;
+mod model_dir;
 mod plot;
 mod report;
 mod setup;
@@ -31,6 +32,10 @@ enum Command {
     Render(commands::render::RenderArgs),
     /// Run the paper's scoring protocol for a policy and print its table.
     Eval(commands::eval::EvalArgs),
+    /// Train a controller with OIL, behaviour cloning or DAgger.
+    Train(commands::train::TrainArgs),
+    /// The paper's comparison: teachers, BC, DAgger, OIL and ablations, tables and figures.
+    Reproduce(commands::reproduce::ReproduceArgs),
     /// Measure the simulator's speed (ratios against baselines from the same run).
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
@@ -45,5 +50,7 @@ fn main() -> Result<()> {
         Command::Render(a) => commands::render::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Bench(c) => commands::bench::run(c),
+        Command::Train(a) => commands::train::run(a),
+        Command::Reproduce(a) => commands::reproduce::run(a),
     }
 }

@@ -133,3 +133,54 @@ pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path:
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// The learning curve of a run: OIL's learner and chosen-teacher values (when
+/// present) and the training loss, against environment steps.
+pub fn plot_learning_curve(metrics: &oil_train::Metrics, title: &str, path: &Path) -> Result<()> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let rows = &metrics.rows;
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (upper, lower) = root.split_vertically(380);
+    let x_max = rows.last().map(|r| r.env_steps).unwrap_or(1).max(1) as f64;
+    let values: Vec<(f64, f64, f64)> =
+        rows.iter().filter(|r| r.teacher >= 0).map(|r| (r.env_steps as f64, r.learner_value, r.teacher_value)).collect();
+    if !values.is_empty() {
+        let lo = values.iter().map(|v| v.1.min(v.2)).fold(f64::INFINITY, f64::min).max(-50.0);
+        let hi = values.iter().map(|v| v.1.max(v.2)).fold(f64::NEG_INFINITY, f64::max);
+        let mut chart = ChartBuilder::on(&upper)
+            .caption(format!("{title}: values V from s1"), ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, lo..(hi + 1e-6).max(lo + 1.0))
+            .map_err(|e| err(&e))?;
+        chart.configure_mesh().y_desc("V (clipped at -50)").draw().map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(values.iter().map(|v| (v.0, v.2.max(lo))), RGBColor(200, 120, 20)))
+            .map_err(|e| err(&e))?
+            .label("chosen teacher t*")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(200, 120, 20)));
+        chart
+            .draw_series(LineSeries::new(values.iter().map(|v| (v.0, v.1.max(lo))), RGBColor(30, 90, 200)))
+            .map_err(|e| err(&e))?
+            .label("learner")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(30, 90, 200)));
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| err(&e))?;
+    }
+    let losses: Vec<(f64, f64)> =
+        rows.iter().filter(|r| r.loss.is_finite() && r.loss > 0.0).map(|r| (r.env_steps as f64, r.loss as f64)).collect();
+    let l_max = losses.iter().map(|l| l.1).fold(1e-6, f64::max);
+    let mut chart = ChartBuilder::on(&lower)
+        .caption("training loss (MSE)", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..l_max * 1.05)
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("environment steps").draw().map_err(|e| err(&e))?;
+    chart.draw_series(LineSeries::new(losses, RGBColor(60, 60, 60))).map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

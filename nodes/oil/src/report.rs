@@ -91,6 +91,65 @@ pub fn markdown_table(vehicle: VehicleKind, title: &str, all: &[PolicyScores]) -
     out
 }
 
+/// A table of several policies over several seeds: each cell is mean ± sd over seeds.
+pub fn seeds_table(
+    vehicle: VehicleKind,
+    title: &str,
+    names: &[&str],
+    per_seed: &[Vec<(String, Vec<oil_sim::protocol::EpisodeResult>)>],
+) -> String {
+    let metric = match vehicle {
+        VehicleKind::Car => "error (m)",
+        VehicleKind::Uav => "gates (%)",
+    };
+    let pick = |seed: usize, name: &str| {
+        per_seed[seed].iter().find(|(n, _)| n == name).map(|(_, r)| r.iter().map(|e| e.score.clone()).collect::<Vec<_>>())
+    };
+    let stat = |v: &[f64]| {
+        let n = v.len().max(1) as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
+        if v.len() > 1 {
+            format!("{m:.2} ± {sd:.2}")
+        } else {
+            format!("{m:.2}")
+        }
+    };
+    let quality = |s: &TrackScore| match s {
+        TrackScore::Car { error_m, .. } => *error_m,
+        TrackScore::Uav { gates_passed, gates_total, .. } => 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,
+    };
+    let mut out = String::new();
+    let _ = writeln!(out, "### {title}\n");
+    let mut head = "| track |".to_string();
+    let mut rule = "|---|".to_string();
+    let present: Vec<&str> = names.iter().copied().filter(|n| pick(0, n).is_some()).collect();
+    for n in &present {
+        let _ = write!(head, " {n} {metric} | {n} time (s) |");
+        rule.push_str("---:|---:|");
+    }
+    let _ = writeln!(out, "{head}\n{rule}");
+    let Some(first) = present.first().and_then(|n| pick(0, n)) else { return out };
+    for (i, track) in first.iter().enumerate() {
+        let _ = write!(out, "| {} |", track.name());
+        for n in &present {
+            let q: Vec<f64> = (0..per_seed.len()).filter_map(|s| pick(s, n).map(|r| quality(&r[i]))).collect();
+            let t: Vec<f64> = (0..per_seed.len()).filter_map(|s| pick(s, n).map(|r| r[i].time_s())).collect();
+            let _ = write!(out, " {} | {} |", stat(&q), stat(&t));
+        }
+        out.push('\n');
+    }
+    let _ = write!(out, "| **Avg.** |");
+    for n in &present {
+        let means: Vec<TrackScore> = (0..per_seed.len()).filter_map(|s| pick(s, n).and_then(|r| mean_score(&r))).collect();
+        let q: Vec<f64> = means.iter().map(quality).collect();
+        let t: Vec<f64> = means.iter().map(|m| m.time_s()).collect();
+        let _ = write!(out, " **{}** | **{}** |", stat(&q), stat(&t));
+    }
+    out.push('\n');
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -101,7 +101,7 @@ impl Setup {
         (1..=NUM_TEACHERS).map(|k| self.teacher(k)).collect()
     }
 
-    /// The policies named by `--policy`: `teacher:K`, `teacher:1,3,4` or `teachers`.
+    /// The policies named by `--policy`: `teacher:K`, `teacher:1,3,4`, `teachers` or `model:DIR`.
     pub fn policies(&self, spec: &str) -> Result<Vec<BoxedPolicy>> {
         let spec = spec.trim();
         if spec == "teachers" {
@@ -116,7 +116,10 @@ impl Setup {
                 })
                 .collect();
         }
-        bail!("unknown policy `{spec}`: use teacher:K (K = 1..{NUM_TEACHERS}), teacher:1,3,4 or teachers")
+        if let Some(dir) = spec.strip_prefix("model:") {
+            return Ok(vec![crate::model_dir::load_policy(std::path::Path::new(dir), self.vehicle)?]);
+        }
+        bail!("unknown policy `{spec}`: use teacher:K (K = 1..{NUM_TEACHERS}), teacher:1,3,4, teachers or model:DIR")
     }
 }
 

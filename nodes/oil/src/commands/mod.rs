@@ -3,4 +3,6 @@
 pub mod bench;
 pub mod eval;
 pub mod render;
+pub mod reproduce;
 pub mod track;
+pub mod train;

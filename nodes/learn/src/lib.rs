@@ -1,0 +1,37 @@
+//! The control network of OIL (paper, "OIL for Control"): an MLP with hidden
+//! layers {64, 32, 16} and dropout 0.5 on the second, regressing the vehicle's
+//! commands from waypoints plus vehicle state with an L2 loss and Adam.
+//!
+//! Training runs on burn (`flex` CPU backend, see [`trainer`]); the trained
+//! weights leave burn as plain [`MlpWeights`], which run in-process for fast
+//! rollouts ([`MlpPolicy`]), save as safetensors ([`store`]) and export to ONNX
+//! ([`onnx`]) for deployment with tract-onnx ([`OnnxPolicy`]). All three give
+//! the same outputs (tested).
+
+pub mod dataset;
+pub mod features;
+pub mod mlp;
+pub mod onnx;
+pub mod policy;
+pub mod store;
+pub mod trainer;
+
+pub use dataset::Dataset;
+pub use features::{feature_len, features, FEATURE_VERSION};
+pub use mlp::MlpWeights;
+pub use policy::{MlpPolicy, OnnxPolicy};
+pub use trainer::{ControlTrainer, TrainConfig};
+
+/// Hidden layer sizes of the paper's control network.
+pub const HIDDEN: [usize; 3] = [64, 32, 16];
+
+/// What can go wrong in this crate.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    #[error("ONNX model: {0}")]
+    Onnx(String),
+    #[error("weights: {0}")]
+    Weights(String),
+    #[error("dataset: {0}")]
+    Dataset(String),
+}

@@ -1,0 +1,122 @@
+//! The learned controller as a [`Policy`]: in-process on plain weights
+//! ([`MlpPolicy`], for training rollouts) or from an ONNX file through
+//! tract-onnx ([`OnnxPolicy`], for deployment). Both turn a non-finite
+//! observation or output into the vehicle's safe command.
+
+use crate::features::features;
+use crate::mlp::MlpWeights;
+use crate::LearnError;
+use oil_core::{BoxedPolicy, Command, Observation, Policy, VehicleKind};
+use std::sync::Arc;
+use tract_onnx::prelude::*;
+
+fn to_command(vehicle: VehicleKind, out: &[f32]) -> Command {
+    match Command::from_slice(vehicle, out) {
+        Ok(c) => c.sanitized(vehicle).0,
+        Err(_) => Command::safe(vehicle),
+    }
+}
+
+/// The network on plain weights.
+#[derive(Clone)]
+pub struct MlpPolicy {
+    name: String,
+    vehicle: VehicleKind,
+    weights: Arc<MlpWeights>,
+}
+
+impl MlpPolicy {
+    /// A policy running `weights` for `vehicle`.
+    pub fn new(name: impl Into<String>, vehicle: VehicleKind, weights: MlpWeights) -> MlpPolicy {
+        MlpPolicy { name: name.into(), vehicle, weights: Arc::new(weights) }
+    }
+
+    /// The raw network output for `obs`.
+    pub fn output(&self, obs: &Observation) -> Vec<f32> {
+        self.weights.forward(&features(self.vehicle, obs))
+    }
+}
+
+impl Policy for MlpPolicy {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn vehicle(&self) -> VehicleKind {
+        self.vehicle
+    }
+    fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
+        if !obs.is_finite() {
+            return Command::safe(self.vehicle);
+        }
+        to_command(self.vehicle, &self.output(obs))
+    }
+    fn boxed_clone(&self) -> BoxedPolicy {
+        Box::new(self.clone())
+    }
+}
+
+type Plan = Arc<TypedRunnableModel>;
+
+/// The network from an ONNX file, run by tract-onnx with an optimised plan for one input row.
+#[derive(Clone)]
+pub struct OnnxPolicy {
+    name: String,
+    vehicle: VehicleKind,
+    inputs: usize,
+    plan: Plan,
+}
+
+impl OnnxPolicy {
+    /// Loads ONNX bytes taking `inputs` features.
+    pub fn from_bytes(name: impl Into<String>, vehicle: VehicleKind, bytes: &[u8], inputs: usize) -> Result<OnnxPolicy, LearnError> {
+        let err = |e: TractError| LearnError::Onnx(format!("{e:#}"));
+        let plan = tract_onnx::onnx()
+            .model_for_read(&mut std::io::Cursor::new(bytes))
+            .map_err(err)?
+            .with_input_fact(0, f32::fact([1, inputs]).into())
+            .map_err(err)?
+            .into_optimized()
+            .map_err(err)?
+            .into_runnable()
+            .map_err(err)?;
+        let policy = OnnxPolicy { name: name.into(), vehicle, inputs, plan };
+        let out = policy.run(&vec![0.0; inputs])?;
+        if out.len() != vehicle.command_len() {
+            return Err(LearnError::Onnx(format!("model gives {} outputs, a {vehicle} command has {}", out.len(), vehicle.command_len())));
+        }
+        Ok(policy)
+    }
+
+    /// Runs the model on one feature row.
+    pub fn run(&self, x: &[f32]) -> Result<Vec<f32>, LearnError> {
+        let err = |e: TractError| LearnError::Onnx(format!("{e:#}"));
+        let input = Tensor::from_shape(&[1, self.inputs], x).map_err(err)?;
+        let out = self.plan.run(tvec!(input.into())).map_err(err)?;
+        let view = out[0].to_plain_array_view::<f32>().map_err(err)?;
+        Ok(view.iter().copied().collect())
+    }
+}
+
+impl Policy for OnnxPolicy {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn vehicle(&self) -> VehicleKind {
+        self.vehicle
+    }
+    fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
+        if !obs.is_finite() {
+            return Command::safe(self.vehicle);
+        }
+        match self.run(&features(self.vehicle, obs)) {
+            Ok(out) => to_command(self.vehicle, &out),
+            Err(e) => {
+                tracing::warn!(policy = self.name, error = %e, "inference failed; safe command");
+                Command::safe(self.vehicle)
+            }
+        }
+    }
+    fn boxed_clone(&self) -> BoxedPolicy {
+        Box::new(self.clone())
+    }
+}

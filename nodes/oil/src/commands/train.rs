@@ -1,0 +1,155 @@
+//! `oil train`: OIL, behaviour cloning or DAgger on the training tracks,
+//! writing a model directory (ONNX + safetensors, config, metrics, curve).
+
+use crate::defaults::Split;
+use crate::model_dir::{self, ModelInfo};
+use crate::plot::plot_learning_curve;
+use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use oil_core::BoxedPolicy;
+use oil_train::{behaviour_cloning, best_index, dagger, rank_teachers, Algorithm, Metrics, OilConfig, OilRun, RunConfig};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub vehicle: VehicleArgs,
+    /// oil, bc or dagger.
+    #[arg(long, default_value = "oil")]
+    pub algo: Algorithm,
+    /// Teachers to learn from: a list like 1,3,4, `all`, or `best` (ranked on the training tracks).
+    #[arg(long, default_value = "all")]
+    pub teachers: String,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Environment-step budget (default: supervisor.max_env_steps, paper 800k).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Training track file (repeatable; default: the 6 committed training tracks).
+    #[arg(long = "track")]
+    pub tracks: Vec<PathBuf>,
+    /// Output model directory.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The run configuration from the `supervisor` section over the defaults.
+pub fn run_config(setup: &Setup) -> Result<RunConfig> {
+    let mut defaults = RunConfig::default();
+    if setup.vehicle == oil_core::VehicleKind::Uav {
+        defaults.oil = OilConfig::uav();
+    }
+    Ok(setup.node_params("supervisor")?.overlay_on(&defaults)?)
+}
+
+/// Resolves `--teachers` to 1-based teacher numbers.
+pub fn resolve_teachers(setup: &Setup, spec: &str, cfg: &RunConfig, tracks: &[oil_sim::Track]) -> Result<Vec<usize>> {
+    match spec.trim() {
+        "all" => Ok((1..=NUM_TEACHERS).collect()),
+        "best" => {
+            let all = setup.teachers()?;
+            let scores = rank_teachers(tracks, &setup.sim, &all, cfg);
+            tracing::info!(?scores, "teacher ranking on the training tracks");
+            Ok(vec![best_index(&scores) + 1])
+        }
+        list => list
+            .split(',')
+            .map(|k| {
+                let k: usize = k.trim().parse().with_context(|| format!("`{k}` in --teachers is not a teacher number"))?;
+                if !(1..=NUM_TEACHERS).contains(&k) {
+                    bail!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}");
+                }
+                Ok(k)
+            })
+            .collect(),
+    }
+}
+
+pub fn run(a: TrainArgs) -> Result<()> {
+    let setup = a.vehicle.setup()?;
+    let mut cfg = run_config(&setup)?;
+    cfg.train.seed = a.seed;
+    if let Some(s) = a.steps {
+        cfg.max_env_steps = s;
+    }
+    let tracks = load_tracks(setup.vehicle, &a.tracks, Split::Train)?;
+    let numbers = resolve_teachers(&setup, &a.teachers, &cfg, &tracks)?;
+    let bar = ProgressBar::new(cfg.max_env_steps).with_style(
+        ProgressStyle::with_template("{spinner} {msg} {pos}/{len} env steps [{elapsed_precise}<{eta_precise}] {wide_bar}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} {}", a.algo, setup.vehicle));
+    let trained = train(&setup, &cfg, a.algo, &numbers, &tracks, &mut |steps| bar.set_position(steps.min(cfg.max_env_steps)))?;
+    bar.finish_and_clear();
+    let (weights, info) = (&trained.weights, &trained.info);
+    let config = serde_json::json!({ "run": cfg, "simulator": setup.sim, "protocol": setup.protocol });
+    model_dir::save(&a.out, info, weights, &config, &trained.metrics.to_csv())?;
+    plot_learning_curve(&trained.metrics, &format!("{} {} (seed {})", a.algo, setup.vehicle, a.seed), &a.out.join("learning_curve.png"))?;
+    println!(
+        "{} on {}: {} env steps, {} updates, {} samples -> {}",
+        a.algo,
+        setup.vehicle,
+        info.env_steps,
+        info.updates,
+        info.samples,
+        a.out.display()
+    );
+    if !trained.chosen.is_empty() {
+        let counts: Vec<String> = info.teachers.iter().zip(&trained.chosen).map(|(k, n)| format!("teacher{k} {n}")).collect();
+        println!("observe phases won by: {}", counts.join(", "));
+    }
+    Ok(())
+}
+
+/// A trained controller and what it took.
+pub struct Trained {
+    pub weights: oil_learn::MlpWeights,
+    pub info: ModelInfo,
+    pub metrics: Metrics,
+    /// OIL: times each teacher was chosen as t*.
+    pub chosen: Vec<u64>,
+}
+
+/// Trains `algo` from the teachers numbered `numbers` on `tracks`.
+pub fn train(
+    setup: &Setup,
+    cfg: &RunConfig,
+    algo: Algorithm,
+    numbers: &[usize],
+    tracks: &[oil_sim::Track],
+    tick: &mut dyn FnMut(u64),
+) -> Result<Trained> {
+    let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| setup.teacher(*k)).collect::<Result<_>>()?;
+    let (learner, metrics, env_steps, chosen) = match algo {
+        Algorithm::Oil => {
+            let mut run = OilRun::new(setup.vehicle, cfg.clone(), setup.sim.clone(), tracks.to_vec(), teachers);
+            run.run(tick);
+            tracing::info!(chosen = ?run.chosen, "times each teacher was t*");
+            (run.learner, run.metrics, run.env_steps, run.chosen)
+        }
+        Algorithm::Bc => {
+            let r = behaviour_cloning(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick);
+            (r.learner, r.metrics, r.env_steps, Vec::new())
+        }
+        Algorithm::Dagger => {
+            let r = dagger(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick);
+            (r.learner, r.metrics, r.env_steps, Vec::new())
+        }
+    };
+    let weights = learner.trainer.weights();
+    let info = ModelInfo {
+        vehicle: setup.vehicle,
+        algorithm: algo.to_string(),
+        teachers: numbers.to_vec(),
+        seed: cfg.train.seed,
+        env_steps,
+        updates: learner.trainer.updates(),
+        samples: learner.data.len(),
+        inputs: weights.inputs(),
+        outputs: weights.outputs(),
+        feature_version: oil_learn::FEATURE_VERSION,
+    };
+    Ok(Trained { weights, info, metrics, chosen })
+}

@@ -1,0 +1,99 @@
+//! Hyperparameters of OIL and the baselines (paper defaults; params/*.yaml
+//! sections `oil` and `training` override them).
+
+use oil_learn::TrainConfig;
+use oil_sim::reward::RewardConfig;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// Which learning algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    Oil,
+    Bc,
+    Dagger,
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Algorithm::Oil => "oil",
+            Algorithm::Bc => "bc",
+            Algorithm::Dagger => "dagger",
+        })
+    }
+}
+
+impl FromStr for Algorithm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "oil" => Ok(Algorithm::Oil),
+            "bc" => Ok(Algorithm::Bc),
+            "dagger" => Ok(Algorithm::Dagger),
+            other => Err(format!("unknown algorithm `{other}`: expected oil, bc or dagger")),
+        }
+    }
+}
+
+/// OIL's own constants (paper, "Training Details").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OilConfig {
+    /// Rollout length N of the observe and rehearse phases (car 300, UAV 200).
+    pub rollout_steps: usize,
+    /// Learner steps J of the act phase (60).
+    pub act_steps: usize,
+    /// Most rehearse episodes I per observation (50).
+    pub max_rehearsals: usize,
+    /// eps = -eps_fraction * V(t*) with several teachers (0.1); 0 with one.
+    pub eps_fraction: f64,
+    /// Adam updates on D after each rehearse rollout.
+    pub updates_per_rehearsal: usize,
+}
+
+impl Default for OilConfig {
+    fn default() -> Self {
+        OilConfig { rollout_steps: 300, act_steps: 60, max_rehearsals: 50, eps_fraction: 0.1, updates_per_rehearsal: 100 }
+    }
+}
+
+impl OilConfig {
+    /// The paper's N for the UAV.
+    pub fn uav() -> OilConfig {
+        OilConfig { rollout_steps: 200, ..OilConfig::default() }
+    }
+}
+
+/// Everything one training run needs besides simulator, tracks and teachers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// Environment steps allowed (paper: at most 800k).
+    pub max_env_steps: u64,
+    pub oil: OilConfig,
+    pub train: TrainConfig,
+    pub reward: RewardConfig,
+    /// BC: demonstration laps per teacher and training track.
+    pub bc_laps: usize,
+    /// BC and DAgger: Adam updates per 1000 new samples.
+    pub updates_per_1k_samples: usize,
+    /// DAgger: learner steps per iteration.
+    pub dagger_steps_per_iter: usize,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            max_env_steps: 800_000,
+            oil: OilConfig::default(),
+            train: TrainConfig::default(),
+            reward: RewardConfig::default(),
+            bc_laps: 1,
+            updates_per_1k_samples: 300,
+            dagger_steps_per_iter: 3000,
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! The learner: the control network in training, its aggregated dataset D,
+//! and the policy view of its current weights used in rollouts.
+
+use oil_core::{Command, Observation, VehicleKind};
+use oil_learn::features::features;
+use oil_learn::{ControlTrainer, Dataset, MlpPolicy, TrainConfig};
+
+/// A network, its optimiser and its dataset.
+pub struct Learner {
+    pub vehicle: VehicleKind,
+    pub trainer: ControlTrainer,
+    pub data: Dataset,
+    policy: MlpPolicy,
+}
+
+impl Learner {
+    /// A randomly initialised learner (seeded by `cfg.seed`).
+    pub fn new(vehicle: VehicleKind, cfg: TrainConfig) -> Learner {
+        let inputs = oil_learn::feature_len(vehicle);
+        let trainer = ControlTrainer::new(inputs, vehicle.command_len(), cfg);
+        let policy = MlpPolicy::new("learner", vehicle, trainer.weights());
+        Learner { vehicle, trainer, data: Dataset::new(inputs, vehicle.command_len()), policy }
+    }
+
+    /// Adds the state `obs` labelled with `cmd` to D.
+    pub fn label(&mut self, obs: &Observation, cmd: &Command) {
+        if let Err(e) = self.data.push(&features(self.vehicle, obs), &cmd.to_vec()) {
+            tracing::debug!(error = %e, "sample dropped");
+        }
+    }
+
+    /// Trains on D and refreshes the policy; returns the mean loss.
+    pub fn train(&mut self, updates: usize) -> f32 {
+        let loss = self.trainer.train(&self.data, updates);
+        self.policy = MlpPolicy::new("learner", self.vehicle, self.trainer.weights());
+        loss
+    }
+
+    /// The current network as a policy.
+    pub fn policy(&self) -> MlpPolicy {
+        self.policy.clone()
+    }
+}
