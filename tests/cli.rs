@@ -94,3 +94,11 @@ fn bad_flags_and_params_are_clear_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("rate_hz"), "{err}");
 }
+
+#[test]
+fn benchmarks_run_and_report_rates() {
+    let out = common::oil_ok(&["bench", "train", "--phases", "2", "--updates", "20"]);
+    assert!(out.contains("observe") && out.contains("updates/s") && out.contains("uav"), "{out}");
+    let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
+    assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
+}

@@ -15,6 +15,18 @@ use std::time::Instant;
 pub enum BenchCommand {
     /// Physics steps/s with and without the camera; 6 policies x 300 steps from one snapshot.
     Sim(SimBenchArgs),
+    /// OIL's phases: observe and rehearse environment steps/s, Adam updates/s.
+    Train(TrainBenchArgs),
+}
+
+#[derive(Args)]
+pub struct TrainBenchArgs {
+    /// Observe phases to time per vehicle.
+    #[arg(long, default_value_t = 40)]
+    phases: usize,
+    /// Adam updates to time per vehicle.
+    #[arg(long, default_value_t = 2000)]
+    updates: usize,
 }
 
 #[derive(Args)]
@@ -35,7 +47,10 @@ fn rate(n: usize, secs: f64) -> f64 {
 }
 
 pub fn run(cmd: BenchCommand) -> Result<()> {
-    let BenchCommand::Sim(a) = cmd;
+    let a = match cmd {
+        BenchCommand::Sim(a) => a,
+        BenchCommand::Train(t) => return run_train(t),
+    };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {
         let setup = VehicleArgs { vehicle, params: None, overrides: Vec::new() }.setup()?;
@@ -133,6 +148,54 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         println!("  camera frames alone        {frames:>12.0} frames/s");
         println!("  6 x {steps} rollouts sequential {:>9.2} ms", seq * 1e3);
         println!("  6 x {steps} rollouts parallel   {:>9.2} ms   ({:.2}x speed-up)", par * 1e3, seq / par);
+    }
+    Ok(())
+}
+
+fn run_train(a: TrainBenchArgs) -> Result<()> {
+    use oil_train::{observe, shadow_labels, Learner};
+    println!("oil bench train — {} rayon threads", rayon::current_num_threads());
+    for vehicle in VehicleKind::ALL {
+        let setup = VehicleArgs { vehicle, params: None, overrides: Vec::new() }.setup()?;
+        let cfg = super::train::run_config(&setup)?;
+        let track = load_tracks(vehicle, &[], crate::defaults::Split::Train)?.remove(0);
+        let mut teachers = setup.teachers()?;
+        let mut learner = Learner::new(vehicle, cfg.train.clone());
+        let start = Simulator::new(&track, setup.sim.clone());
+        let lap = start.lap_length() as f64;
+        let n = cfg.oil.rollout_steps;
+        // Observe: every teacher and the learner from states spread over the lap.
+        let (mut steps, t) = (0u64, Instant::now());
+        let mut last = None;
+        for k in 0..a.phases {
+            let mut s1 = start.clone();
+            s1.place_at(lap * k as f64 / a.phases as f64);
+            let o = observe(&s1, &mut teachers, &learner.policy(), n, &cfg.reward);
+            steps += o.steps;
+            last = Some((s1, o));
+        }
+        let observe_rate = rate(steps as usize, t.elapsed().as_secs_f64());
+        // Rehearse: the learner's rollout from s1 plus t*'s shadow labels.
+        let Some((s1, o)) = last else { continue };
+        let (mut steps, t) = (0u64, Instant::now());
+        for _ in 0..a.phases {
+            let mut p = learner.policy();
+            let (r, _) = oil_sim::rollout::rollout(&s1, &mut p, n, true);
+            let mut teacher = teachers[o.best].boxed_clone();
+            shadow_labels(teacher.as_mut(), &r.observations, s1.dt(), &mut learner);
+            steps += r.stats.steps as u64;
+        }
+        let rehearse_rate = rate(steps as usize, t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        learner.train(a.updates);
+        let update_rate = rate(a.updates, t.elapsed().as_secs_f64());
+        println!("\n{vehicle} (N = {n}, {} teachers, batch {}):", teachers.len(), cfg.train.batch_size);
+        println!("  observe  (parallel rollouts)   {observe_rate:>10.0} env steps/s");
+        println!("  rehearse (rollout + labels)    {rehearse_rate:>10.0} env steps/s   ({:.2}x observe)", rehearse_rate / observe_rate);
+        println!(
+            "  Adam updates                   {update_rate:>10.0} updates/s   ({:.0} env steps of observe per update)",
+            observe_rate / update_rate
+        );
     }
     Ok(())
 }
