@@ -102,3 +102,25 @@ fn benchmarks_run_and_report_rates() {
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
 }
+
+#[test]
+fn reproduce_writes_tables_results_models_and_figures() {
+    let dir = std::env::temp_dir().join(format!("oil-reproduce-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let out = common::oil_ok(&["reproduce", "--vehicle", "car", "--seeds", "1", "--no-ablations", "--steps", "3000", "--out", d]);
+    assert!(out.contains("Regular baselines") && out.contains("Learned baselines") && out.contains("seed 0: OIL"), "{out}");
+    let results: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let policies = results[0]["policies"].as_array().unwrap();
+    let names: Vec<&str> = policies.iter().map(|p| p["policy"].as_str().unwrap()).collect();
+    for n in ["teacher1", "teacher5", "bc_best", "bc_all", "dagger_best", "dagger_all", "oil_best", "oil_all"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    assert!(results[0]["claim_holds"].is_boolean());
+    for p in policies {
+        assert_eq!(p["tracks"].as_array().unwrap().len(), 4);
+    }
+    assert!(dir.join("tables.md").exists());
+    assert!(dir.join("seed_0/oil_all/model.onnx").exists() && dir.join("seed_0/oil_all/learning_curve.png").exists());
+    assert!(dir.join("trajectories/oil_all_car_test_1.png").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -15,7 +15,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use oil_core::{BoxedPolicy, VehicleKind};
+use oil_core::BoxedPolicy;
 use oil_sim::protocol::{evaluate, mean_score, EpisodeResult, TrackScore};
 use oil_train::Algorithm;
 use rayon::prelude::*;
@@ -52,7 +52,7 @@ fn job(name: &str, algo: Algorithm, teachers: &str, rollout_steps: Option<usize>
 }
 
 /// Does OIL (all) beat every other policy on both metrics of the track average?
-fn claim_holds(vehicle: VehicleKind, oil: &TrackScore, others: &[(String, TrackScore)]) -> (bool, Vec<String>) {
+fn claim_holds(oil: &TrackScore, others: &[(String, TrackScore)]) -> (bool, Vec<String>) {
     let mut beaten_by = Vec::new();
     for (name, o) in others {
         let ok = match (oil, o) {
@@ -66,7 +66,6 @@ fn claim_holds(vehicle: VehicleKind, oil: &TrackScore, others: &[(String, TrackS
             beaten_by.push(name.clone());
         }
     }
-    let _ = vehicle;
     (beaten_by.is_empty(), beaten_by)
 }
 
@@ -160,7 +159,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             .collect();
         let oil = means.iter().find(|(n, _)| n == "oil_all").map(|(_, m)| m.clone());
         let others: Vec<(String, TrackScore)> = means.iter().filter(|(n, _)| n != "oil_all").cloned().collect();
-        let (holds, beaten_by) = oil.as_ref().map(|o| claim_holds(vehicle, o, &others)).unwrap_or((false, vec!["(no OIL run)".into()]));
+        let (holds, beaten_by) = oil.as_ref().map(|o| claim_holds(o, &others)).unwrap_or((false, vec!["(no OIL run)".into()]));
         println!(
             "seed {seed}: OIL (all teachers) beats every teacher and baseline on both metrics: {}{}",
             if holds { "yes" } else { "no" },
