@@ -10,10 +10,18 @@ use oil_core::{BoxedPolicy, Command, Observation, Policy, VehicleKind};
 use std::sync::Arc;
 use tract_onnx::prelude::*;
 
-fn to_command(vehicle: VehicleKind, out: &[f32]) -> Command {
-    match Command::from_slice(vehicle, out) {
+/// The command a network gives for `obs`: the safe command when the
+/// observation is not finite, inference fails or the output is unusable.
+fn act_with(name: &str, vehicle: VehicleKind, obs: &Observation, run: impl FnOnce(&[f32]) -> Result<Vec<f32>, LearnError>) -> Command {
+    if !obs.is_finite() {
+        return Command::safe(vehicle);
+    }
+    match run(&features(vehicle, obs)).and_then(|out| Command::from_slice(vehicle, &out).map_err(|e| LearnError::Onnx(e.to_string()))) {
         Ok(c) => c.sanitized(vehicle).0,
-        Err(_) => Command::safe(vehicle),
+        Err(e) => {
+            tracing::warn!(policy = name, error = %e, "no usable network output; safe command");
+            Command::safe(vehicle)
+        }
     }
 }
 
@@ -45,10 +53,7 @@ impl Policy for MlpPolicy {
         self.vehicle
     }
     fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
-        if !obs.is_finite() {
-            return Command::safe(self.vehicle);
-        }
-        to_command(self.vehicle, &self.output(obs))
+        act_with(&self.name, self.vehicle, obs, |x| Ok(self.weights.forward(x)))
     }
     fn boxed_clone(&self) -> BoxedPolicy {
         Box::new(self.clone())
@@ -105,16 +110,7 @@ impl Policy for OnnxPolicy {
         self.vehicle
     }
     fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
-        if !obs.is_finite() {
-            return Command::safe(self.vehicle);
-        }
-        match self.run(&features(self.vehicle, obs)) {
-            Ok(out) => to_command(self.vehicle, &out),
-            Err(e) => {
-                tracing::warn!(policy = self.name, error = %e, "inference failed; safe command");
-                Command::safe(self.vehicle)
-            }
-        }
+        act_with(&self.name, self.vehicle, obs, |x| self.run(x))
     }
     fn boxed_clone(&self) -> BoxedPolicy {
         Box::new(self.clone())
