@@ -23,6 +23,7 @@
 //!   centre line where it left, like the protocol's reset.
 //! * Environment steps count every simulated step: all rollouts and acting.
 
+use crate::baselines::best_index;
 use crate::config::RunConfig;
 use crate::learner::Learner;
 use crate::progress::{Metrics, MetricsRow};
@@ -72,13 +73,9 @@ pub fn observe(s1: &Simulator, teachers: &mut [BoxedPolicy], learner: &dyn Polic
     let (learner_rollout, _) = rollout(s1, all[k].as_mut(), n, true);
     let steps = rollouts.iter().map(|r| r.stats.steps as u64).sum::<u64>() + learner_rollout.stats.steps as u64;
     let teacher_values: Vec<f64> = rollouts.drain(..).map(|r| oil_return(vehicle, &r.stats, reward)).collect();
-    let best = argmax(&teacher_values);
+    let best = best_index(&teacher_values);
     let learner_value = oil_return(vehicle, &learner_rollout.stats, reward);
     Observation { teacher_values, learner_value, best, learner_rollout, steps }
-}
-
-fn argmax(v: &[f64]) -> usize {
-    v.iter().enumerate().fold((0, f64::NEG_INFINITY), |(bi, bv), (i, x)| if *x > bv { (i, *x) } else { (bi, bv) }).0
 }
 
 /// Labels the learner's observations with `teacher`'s actions, shadowing them in order.
