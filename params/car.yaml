@@ -71,6 +71,19 @@ supervisor:
     bc_laps: 1
     updates_per_1k_samples: 300
     dagger_steps_per_iter: 3000
+    ddpg:                        # DDPG baseline: actor and critic {64, 32, 16}
+      actor_learning_rate: 0.0001
+      critic_learning_rate: 0.001
+      discount: 0.99
+      target_mix: 0.001          # tau of the target networks
+      batch_size: 64
+      replay_capacity: 200000
+      warmup_steps: 2000         # env steps before the first update
+      steps_per_update: 1        # env steps per update of actor and critic
+      noise_theta: 0.15          # Ornstein-Uhlenbeck exploration
+      noise_sigma: 0.2
+      episode_steps: 1000        # time limit of an episode (bootstrapped)
+      car_fixed_throttle: 0.5    # paper: gas fixed at E = 0.5, only steering learned
 
 # Five imperfect PID teachers. Steering: PID on the bearing of waypoint
 # `lookahead`; speed: PID towards min(cruise_speed, sqrt(corner_accel / curvature)).

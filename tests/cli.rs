@@ -98,7 +98,9 @@ fn bad_flags_and_params_are_clear_errors() {
 #[test]
 fn benchmarks_run_and_report_rates() {
     let out = common::oil_ok(&["bench", "train", "--phases", "2", "--updates", "20"]);
-    assert!(out.contains("observe") && out.contains("updates/s") && out.contains("uav"), "{out}");
+    assert!(out.contains("observe") && out.contains("updates/s") && out.contains("DDPG") && out.contains("uav"), "{out}");
+    let out = common::oil_ok(&["bench", "race", "--vehicle", "car", "--every", "1500", "--steps", "3000"]);
+    assert!(out.contains("teacher5") && out.contains("every teacher:") && out.matches(" m ").count() >= 6, "{out}");
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
 }
@@ -112,7 +114,7 @@ fn reproduce_writes_tables_results_models_and_figures() {
     let results: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let policies = results[0]["policies"].as_array().unwrap();
     let names: Vec<&str> = policies.iter().map(|p| p["policy"].as_str().unwrap()).collect();
-    for n in ["teacher1", "teacher5", "bc_best", "bc_all", "dagger_best", "dagger_all", "oil_best", "oil_all"] {
+    for n in ["teacher1", "teacher5", "bc_best", "bc_all", "dagger_best", "dagger_all", "ddpg", "oil_best", "oil_all"] {
         assert!(names.contains(&n), "{n} missing from {names:?}");
     }
     assert!(results[0]["claim_holds"].is_boolean());

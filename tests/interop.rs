@@ -1,6 +1,8 @@
 //! Interop with real peers: an ONNX file exported by `oil train` passes the
 //! ONNX checker and onnxruntime computes the same commands as our tract-onnx
-//! runtime and the plain forward pass, within 1e-5. The Python peer comes from
+//! runtime and the plain forward pass, within 1e-5; the ROS 2 readers rosbags
+//! and mcap-ros2-support decode every one of our messages from its CDR bytes
+//! with only our definition texts. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by .ci/run); without it the
 //! test fails, it is never skipped.
 
@@ -55,4 +57,93 @@ fn onnxruntime_agrees_with_tract_on_a_trained_model() {
         );
         std::fs::remove_dir_all(&dir).ok();
     }
+}
+
+fn write_case<M: oil_msgs::Message>(dir: &std::path::Path, stem: &str, m: &M, index: &mut Vec<serde_json::Value>) {
+    std::fs::write(dir.join(format!("{stem}.cdr")), oil_msgs::encode(m).unwrap()).unwrap();
+    std::fs::write(dir.join(format!("{stem}.msg")), M::SCHEMA.full_text()).unwrap();
+    std::fs::write(dir.join(format!("{stem}.json")), serde_json::to_string(m).unwrap()).unwrap();
+    index.push(serde_json::json!({ "type": M::SCHEMA.name, "stem": stem }));
+}
+
+#[test]
+fn ros2_readers_decode_every_message_with_our_definitions() {
+    use oil_msgs::builtin_interfaces::Time;
+    use oil_msgs::covariance::Covariance;
+    use oil_msgs::geometry_msgs::*;
+    use oil_msgs::nav_msgs::{Odometry, Path};
+    use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, UavControl};
+    use oil_msgs::rosgraph_msgs::Clock;
+    use oil_msgs::sensor_msgs::{CameraInfo, Image};
+    use oil_msgs::std_msgs::Header;
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    let dir = std::env::temp_dir().join(format!("oil-msgs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let h = Header::new(Time { sec: 17, nanosec: 250_000_000 }, "base_link");
+    let pose = Pose { position: Point { x: 4.5, y: -1.25, z: 0.0 }, orientation: Quaternion::from_euler(0.0, 0.1, -0.7) };
+    let mut index = Vec::new();
+    write_case(&dir, "clock", &Clock { clock: Time { sec: 3, nanosec: 5 } }, &mut index);
+    let pixels: Vec<u8> = (0..320 * 180 * 3).map(|i| (i * 7 % 251) as u8).collect();
+    write_case(&dir, "image", &Image::rgb8(h.clone(), 320, 180, pixels), &mut index);
+    write_case(&dir, "camera_info", &CameraInfo::pinhole(h.clone(), 320, 180, 180.5), &mut index);
+    write_case(
+        &dir,
+        "odometry",
+        &Odometry {
+            header: Header::new(h.stamp, "odom"),
+            child_frame_id: "base_link".into(),
+            pose: PoseWithCovariance { pose, covariance: Covariance::diagonal([0.01, 0.02, 0.03, 0.04, 0.05, 0.06]) },
+            twist: TwistWithCovariance {
+                twist: Twist { linear: Vector3 { x: 12.5, y: -0.3, z: 0.0 }, angular: Vector3 { x: 0.0, y: 0.0, z: 0.25 } },
+                covariance: Covariance::default(),
+            },
+        },
+        &mut index,
+    );
+    let poses =
+        (0..5).map(|i| PoseStamped { header: h.clone(), pose: Pose { position: Point { x: 5.0 * i as f64, y: 0.5, z: 0.0 }, ..pose } });
+    write_case(&dir, "path", &Path { header: h.clone(), poses: poses.collect() }, &mut index);
+    write_case(&dir, "car_control", &CarControl { header: h.clone(), throttle: 0.75, steering: -0.125 }, &mut index);
+    write_case(
+        &dir,
+        "uav_control",
+        &UavControl { header: h.clone(), throttle: 0.5, aileron: 0.25, elevator: -0.5, rudder: 1.0 },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "control_model",
+        &ControlModel {
+            header: h.clone(),
+            format: "onnx".into(),
+            version: 3,
+            vehicle: "car".into(),
+            feature_version: 1,
+            data: vec![8, 0, 18, 3],
+        },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "oil_status",
+        &OilStatus {
+            header: h,
+            round: 12,
+            phase: "rehearse".into(),
+            teacher_names: (1..=5).map(|k| format!("teacher{k}")).collect(),
+            teacher_values: vec![10.5, -15000.0, 11.25, 9.0, 8.5],
+            selected_teacher: 2,
+            learner_value: 7.5,
+            advantage: -3.75,
+            env_steps: 5_000_000_000,
+        },
+        &mut index,
+    );
+    std::fs::write(dir.join("index.json"), serde_json::to_string(&index).unwrap()).unwrap();
+    let out = std::process::Command::new(&py).arg(common::root().join("tests/interop/check_msgs.py")).arg(&dir).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "a ROS 2 reader disagrees with our encoding: {text}");
+    assert_eq!(text.matches("ok ").count(), index.len(), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
 }

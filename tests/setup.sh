@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs the interop peers the tests run against into .venv (Python, from
-# PyPI): onnxruntime and the ONNX checker. Idempotent; safe to run every time.
+# PyPI): onnxruntime and the ONNX checker, the rosbags and mcap-ros2-support
+# ROS 2 message readers. Idempotent; safe to run every time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-if ! .venv/bin/python -c "import onnxruntime, onnx, numpy" 2>/dev/null; then
+if ! .venv/bin/python -c "import onnxruntime, onnx, numpy, rosbags, mcap, mcap_ros2" 2>/dev/null; then
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/interop/requirements.txt
 fi
-.venv/bin/python -c "import onnxruntime, onnx; print('interop peers: onnxruntime', onnxruntime.__version__, '/ onnx', onnx.__version__)"
+.venv/bin/python -c "import onnxruntime, onnx, importlib.metadata as m; print('interop peers: onnxruntime', onnxruntime.__version__, '/ onnx', onnx.__version__, '/ rosbags', m.version('rosbags'), '/ mcap-ros2-support', m.version('mcap-ros2-support'))"

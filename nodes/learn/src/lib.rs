@@ -7,19 +7,26 @@
 //! rollouts ([`MlpPolicy`]), save as safetensors ([`store`]) and export to ONNX
 //! ([`onnx`]) for deployment with tract-onnx ([`OnnxPolicy`]). All three give
 //! the same outputs (tested).
+//!
+//! The DDPG baseline's actor and critic ([`ddpg`]) reuse the same network
+//! shape and training backend, with a [`replay`] buffer.
 
 pub mod dataset;
+pub mod ddpg;
 pub mod features;
 pub mod mlp;
 pub mod onnx;
 pub mod policy;
+pub mod replay;
 pub mod store;
 pub mod trainer;
 
 pub use dataset::Dataset;
+pub use ddpg::{ActionSpace, DdpgConfig, DdpgTrainer};
 pub use features::{feature_len, features, FEATURE_VERSION};
 pub use mlp::MlpWeights;
 pub use policy::{MlpPolicy, OnnxPolicy};
+pub use replay::{Batch, ReplayBuffer};
 pub use trainer::{ControlTrainer, TrainConfig};
 
 /// Hidden layer sizes of the paper's control network.

@@ -53,7 +53,7 @@ fn linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) 
 }
 
 impl ControlNet {
-    fn new(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> ControlNet {
+    pub(crate) fn new(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> ControlNet {
         ControlNet {
             l1: linear(inputs, HIDDEN[0], rng, device),
             l2: linear(HIDDEN[0], HIDDEN[1], rng, device),
@@ -73,6 +73,11 @@ impl ControlNet {
         }
         let x = self.relu.forward(self.l3.forward(x));
         self.out.forward(x)
+    }
+
+    /// The layers as plain weights.
+    pub fn weights(&self) -> MlpWeights {
+        MlpWeights { layers: vec![dense(&self.l1), dense(&self.l2), dense(&self.l3), dense(&self.out)] }
     }
 }
 
@@ -182,7 +187,7 @@ impl ControlTrainer {
     /// The current weights as a plain MLP.
     pub fn weights(&self) -> MlpWeights {
         match &self.model {
-            Some(m) => MlpWeights { layers: vec![dense(&m.l1), dense(&m.l2), dense(&m.l3), dense(&m.out)] },
+            Some(m) => m.weights(),
             None => MlpWeights { layers: Vec::new() },
         }
     }

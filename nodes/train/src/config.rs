@@ -1,7 +1,7 @@
 //! Hyperparameters of OIL and the baselines (paper defaults; params/*.yaml
 //! sections `oil` and `training` override them).
 
-use oil_learn::TrainConfig;
+use oil_learn::{DdpgConfig, TrainConfig};
 use oil_sim::reward::RewardConfig;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -14,6 +14,7 @@ pub enum Algorithm {
     Oil,
     Bc,
     Dagger,
+    Ddpg,
 }
 
 impl fmt::Display for Algorithm {
@@ -22,6 +23,7 @@ impl fmt::Display for Algorithm {
             Algorithm::Oil => "oil",
             Algorithm::Bc => "bc",
             Algorithm::Dagger => "dagger",
+            Algorithm::Ddpg => "ddpg",
         })
     }
 }
@@ -33,7 +35,8 @@ impl FromStr for Algorithm {
             "oil" => Ok(Algorithm::Oil),
             "bc" => Ok(Algorithm::Bc),
             "dagger" => Ok(Algorithm::Dagger),
-            other => Err(format!("unknown algorithm `{other}`: expected oil, bc or dagger")),
+            "ddpg" => Ok(Algorithm::Ddpg),
+            other => Err(format!("unknown algorithm `{other}`: expected oil, bc, dagger or ddpg")),
         }
     }
 }
@@ -82,6 +85,8 @@ pub struct RunConfig {
     pub updates_per_1k_samples: usize,
     /// DAgger: learner steps per iteration.
     pub dagger_steps_per_iter: usize,
+    /// DDPG: its own hyperparameters (the reward's are in `reward`).
+    pub ddpg: DdpgConfig,
 }
 
 impl Default for RunConfig {
@@ -94,6 +99,7 @@ impl Default for RunConfig {
             bc_laps: 1,
             updates_per_1k_samples: 300,
             dagger_steps_per_iter: 3000,
+            ddpg: DdpgConfig::default(),
         }
     }
 }

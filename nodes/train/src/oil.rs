@@ -98,6 +98,10 @@ pub struct OilRun {
     pub metrics: Metrics,
     /// Times each teacher was chosen as t*.
     pub chosen: Vec<u64>,
+    /// The state s1 of the next observation round, on the current lap.
+    s1: Option<Simulator>,
+    /// Laps started so far (the next lap is on track `laps % tracks`).
+    laps: usize,
 }
 
 impl OilRun {
@@ -105,65 +109,76 @@ impl OilRun {
     pub fn new(vehicle: VehicleKind, cfg: RunConfig, sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>) -> OilRun {
         let learner = Learner::new(vehicle, cfg.train.clone());
         let chosen = vec![0; teachers.len()];
-        OilRun { cfg, sim_cfg, tracks, teachers, learner, env_steps: 0, metrics: Metrics::default(), chosen }
+        OilRun { cfg, sim_cfg, tracks, teachers, learner, env_steps: 0, metrics: Metrics::default(), chosen, s1: None, laps: 0 }
     }
 
     /// Runs until the step budget is spent; `progress` is told the steps used after every phase.
     pub fn run(&mut self, progress: &mut dyn FnMut(u64)) {
-        let mut lap = 0usize;
-        while self.env_steps < self.cfg.max_env_steps && !self.tracks.is_empty() {
-            let track = &self.tracks[lap % self.tracks.len()];
-            let sim = Simulator::new(track, self.sim_cfg.clone());
-            self.lap(sim, progress);
-            lap += 1;
+        self.run_until(self.cfg.max_env_steps, progress);
+    }
+
+    /// Runs observation rounds until `limit` environment steps (at most the
+    /// budget) are used; a later call continues where this one stopped, so
+    /// running in pieces gives the same training as running at once.
+    pub fn run_until(&mut self, limit: u64, progress: &mut dyn FnMut(u64)) {
+        let limit = limit.min(self.cfg.max_env_steps);
+        while self.env_steps < limit && !self.tracks.is_empty() {
+            let mut s1 = match self.s1.take() {
+                Some(s) if s.track_position().progress < s.lap_length() as f64 => s,
+                _ => {
+                    let track = &self.tracks[self.laps % self.tracks.len()];
+                    self.laps += 1;
+                    Simulator::new(track, self.sim_cfg.clone())
+                }
+            };
+            self.round(&mut s1, progress);
+            self.s1 = Some(s1);
         }
     }
 
-    /// One lap of observe / rehearse / act from the start line of `sim`.
-    pub fn lap(&mut self, mut s1: Simulator, progress: &mut dyn FnMut(u64)) {
-        let lap_length = s1.lap_length() as f64;
+    /// One observation round from `s1`: observe, rehearse while needed, act J
+    /// steps (which moves `s1` on).
+    fn round(&mut self, s1: &mut Simulator, progress: &mut dyn FnMut(u64)) {
         let dt = s1.dt();
         let c = self.cfg.oil.clone();
-        while self.env_steps < self.cfg.max_env_steps && s1.track_position().progress < lap_length {
-            let learner_policy = self.learner.policy();
-            let mut obs = observe(&s1, &mut self.teachers, &learner_policy, c.rollout_steps, &self.cfg.reward);
-            self.env_steps += obs.steps;
-            let best = obs.best;
-            self.chosen[best] += 1;
-            let v_star = obs.teacher_values[best];
-            let eps = epsilon(v_star, self.teachers.len(), c.eps_fraction);
-            let mut rehearsals = 0;
-            while obs.advantage() < eps && rehearsals < c.max_rehearsals && self.env_steps < self.cfg.max_env_steps {
-                let mut teacher = self.teachers[best].boxed_clone();
-                shadow_labels(teacher.as_mut(), &obs.learner_rollout.observations, dt, &mut self.learner);
-                let loss = self.learner.train(c.updates_per_rehearsal);
-                let mut policy = self.learner.policy();
-                let (r, _) = rollout(&s1, &mut policy, c.rollout_steps, true);
-                self.env_steps += r.stats.steps as u64;
-                obs.learner_value = oil_return(s1.vehicle(), &r.stats, &self.cfg.reward);
-                obs.learner_rollout = r;
-                rehearsals += 1;
-                self.record(&obs, loss);
-                progress(self.env_steps);
-            }
-            if rehearsals == 0 {
-                self.record(&obs, f32::NAN);
-            }
-            // Act: the learner drives J steps to the next s1.
+        let learner_policy = self.learner.policy();
+        let mut obs = observe(s1, &mut self.teachers, &learner_policy, c.rollout_steps, &self.cfg.reward);
+        self.env_steps += obs.steps;
+        let best = obs.best;
+        self.chosen[best] += 1;
+        let v_star = obs.teacher_values[best];
+        let eps = epsilon(v_star, self.teachers.len(), c.eps_fraction);
+        let mut rehearsals = 0;
+        while obs.advantage() < eps && rehearsals < c.max_rehearsals && self.env_steps < self.cfg.max_env_steps {
+            let mut teacher = self.teachers[best].boxed_clone();
+            shadow_labels(teacher.as_mut(), &obs.learner_rollout.observations, dt, &mut self.learner);
+            let loss = self.learner.train(c.updates_per_rehearsal);
             let mut policy = self.learner.policy();
-            policy.reset();
-            for _ in 0..c.act_steps {
-                let o = s1.observe();
-                let a = policy.act(&o, dt);
-                let info = s1.step(a);
-                self.env_steps += 1;
-                if info.terminal {
-                    s1.place_at(s1.track_position().progress);
-                    break;
-                }
-            }
+            let (r, _) = rollout(s1, &mut policy, c.rollout_steps, true);
+            self.env_steps += r.stats.steps as u64;
+            obs.learner_value = oil_return(s1.vehicle(), &r.stats, &self.cfg.reward);
+            obs.learner_rollout = r;
+            rehearsals += 1;
+            self.record(&obs, loss);
             progress(self.env_steps);
         }
+        if rehearsals == 0 {
+            self.record(&obs, f32::NAN);
+        }
+        // Act: the learner drives J steps to the next s1.
+        let mut policy = self.learner.policy();
+        policy.reset();
+        for _ in 0..c.act_steps {
+            let o = s1.observe();
+            let a = policy.act(&o, dt);
+            let info = s1.step(a);
+            self.env_steps += 1;
+            if info.terminal {
+                s1.place_at(s1.track_position().progress);
+                break;
+            }
+        }
+        progress(self.env_steps);
     }
 
     fn record(&mut self, obs: &Observation, loss: f32) {

@@ -123,3 +123,29 @@ fn oil_with_one_good_teacher_converges_to_it() {
     let obs = observe(&sim, &mut ts, &learner, 300, &RewardConfig::default());
     assert!(obs.advantage() > -0.2 * obs.teacher_values[0].abs(), "{obs:?}");
 }
+
+#[test]
+fn running_in_pieces_trains_exactly_like_running_at_once() {
+    let cfg = RunConfig {
+        max_env_steps: 12_000,
+        oil: OilConfig { rollout_steps: 100, act_steps: 60, max_rehearsals: 3, eps_fraction: 0.1, updates_per_rehearsal: 20 },
+        train: TrainConfig { seed: 2, ..TrainConfig::default() },
+        ..RunConfig::default()
+    };
+    let make = || {
+        let crawler = Constant(Command::Car(CarCommand { throttle: 0.05, steering: 0.0 }), "crawler");
+        let teachers: Vec<BoxedPolicy> = vec![Box::new(good_teacher()), Box::new(crawler)];
+        OilRun::new(VehicleKind::Car, cfg.clone(), SimConfig::default(), vec![track()], teachers)
+    };
+    let mut whole = make();
+    whole.run(&mut |_| {});
+    let mut pieces = make();
+    for limit in [2_000, 5_000, 9_000, 1_000_000] {
+        pieces.run_until(limit, &mut |_| {});
+        assert!(pieces.env_steps >= limit.min(12_000) || pieces.env_steps >= 12_000);
+    }
+    assert_eq!(whole.env_steps, pieces.env_steps);
+    // (CSV: rows without a rehearsal carry a NaN loss, which == would call unequal.)
+    assert_eq!(whole.metrics.to_csv(), pieces.metrics.to_csv());
+    assert_eq!(whole.learner.trainer.weights(), pieces.learner.trainer.weights());
+}

@@ -1,5 +1,7 @@
-//! `oil bench sim`: simulator throughput, each figure next to a baseline
-//! measured in the same run (physics alone, or the sequential rollouts).
+//! `oil bench sim|train|race`: simulator throughput, each figure next to a
+//! baseline measured in the same run (physics alone, or the sequential
+//! rollouts); OIL's and DDPG's training rates; steps until OIL beats the
+//! teachers ([`super::bench_race`]).
 
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::Result;
@@ -15,8 +17,10 @@ use std::time::Instant;
 pub enum BenchCommand {
     /// Physics steps/s with and without the camera; 6 policies x 300 steps from one snapshot.
     Sim(SimBenchArgs),
-    /// OIL's phases: observe and rehearse environment steps/s, Adam updates/s.
+    /// OIL's phases: observe and rehearse environment steps/s, Adam updates/s; DDPG updates/s.
     Train(TrainBenchArgs),
+    /// Environment steps and wall time until OIL (all teachers) first beats each teacher on the test tracks.
+    Race(super::bench_race::RaceBenchArgs),
 }
 
 #[derive(Args)]
@@ -50,6 +54,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
     let a = match cmd {
         BenchCommand::Sim(a) => a,
         BenchCommand::Train(t) => return run_train(t),
+        BenchCommand::Race(r) => return super::bench_race::run(r),
     };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {
@@ -178,12 +183,14 @@ fn run_train(a: TrainBenchArgs) -> Result<()> {
         // Rehearse: the learner's rollout from s1 plus t*'s shadow labels.
         let Some((s1, o)) = last else { continue };
         let (mut steps, t) = (0u64, Instant::now());
+        let mut r_last = o.learner_rollout.clone();
         for _ in 0..a.phases {
             let mut p = learner.policy();
             let (r, _) = oil_sim::rollout::rollout(&s1, &mut p, n, true);
             let mut teacher = teachers[o.best].boxed_clone();
             shadow_labels(teacher.as_mut(), &r.observations, s1.dt(), &mut learner);
             steps += r.stats.steps as u64;
+            r_last = r;
         }
         let rehearse_rate = rate(steps as usize, t.elapsed().as_secs_f64());
         let t = Instant::now();
@@ -196,6 +203,22 @@ fn run_train(a: TrainBenchArgs) -> Result<()> {
             "  Adam updates                   {update_rate:>10.0} updates/s   ({:.0} env steps of observe per update)",
             observe_rate / update_rate
         );
+        // DDPG: one critic and one actor step per update, targets outside the graph.
+        let space = oil_learn::ActionSpace::for_vehicle(vehicle, &cfg.ddpg);
+        let inputs = oil_learn::feature_len(vehicle);
+        let mut ddpg = oil_learn::DdpgTrainer::new(inputs, space.clone(), cfg.ddpg.clone(), 0);
+        let mut buffer = oil_learn::ReplayBuffer::new(inputs, space.len(), 10_000);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+        for r in &r_last.observations {
+            let f = oil_learn::features(vehicle, r);
+            buffer.push(&f, &ddpg.act(&f), 0.5, &f, false);
+        }
+        let t = Instant::now();
+        for _ in 0..a.updates {
+            ddpg.update(&buffer.sample(cfg.ddpg.batch_size, &mut rng));
+        }
+        let ddpg_rate = rate(a.updates, t.elapsed().as_secs_f64());
+        println!("  DDPG updates (actor + critic)  {ddpg_rate:>10.0} updates/s   ({:.2}x Adam updates)", ddpg_rate / update_rate);
     }
     Ok(())
 }

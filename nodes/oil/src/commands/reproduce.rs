@@ -1,6 +1,6 @@
 //! `oil reproduce`: the paper's comparison end to end for one vehicle — the
 //! teachers, behaviour cloning and DAgger from the best teacher and from all,
-//! OIL from the best teacher and from all five, and the ablations (N and the
+//! DDPG on the dense reward, OIL from the best teacher and from all five, and the ablations (N and the
 //! teacher set) — trained on the training tracks, scored by the protocol on
 //! the test tracks, over several seeds. Writes the tables (Markdown),
 //! results.json, each model directory with its learning curve, and the
@@ -10,7 +10,7 @@ use super::train::{resolve_teachers, run_config, train};
 use crate::defaults::Split;
 use crate::model_dir;
 use crate::plot::{plot_learning_curve, plot_trajectory};
-use crate::report::{markdown_table, seeds_table, PolicyScores};
+use crate::report::{beats, markdown_table, seeds_table, PolicyScores};
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
@@ -34,6 +34,9 @@ pub struct ReproduceArgs {
     /// Skip the ablations (N and teacher sets).
     #[arg(long)]
     no_ablations: bool,
+    /// Skip the DDPG baseline (the slowest to train: one update per environment step).
+    #[arg(long)]
+    no_ddpg: bool,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
@@ -55,14 +58,7 @@ fn job(name: &str, algo: Algorithm, teachers: &str, rollout_steps: Option<usize>
 fn claim_holds(oil: &TrackScore, others: &[(String, TrackScore)]) -> (bool, Vec<String>) {
     let mut beaten_by = Vec::new();
     for (name, o) in others {
-        let ok = match (oil, o) {
-            (TrackScore::Car { error_m: e1, time_s: t1, .. }, TrackScore::Car { error_m: e2, time_s: t2, .. }) => e1 < e2 && t1 < t2,
-            (TrackScore::Uav { gates_passed: g1, time_s: t1, .. }, TrackScore::Uav { gates_passed: g2, time_s: t2, .. }) => {
-                g1 >= g2 && t1 < t2
-            }
-            _ => false,
-        };
-        if !ok {
+        if !beats(oil, o) {
             beaten_by.push(name.clone());
         }
     }
@@ -89,9 +85,11 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         job("bc_all", Algorithm::Bc, "all", None, false),
         job("dagger_best", Algorithm::Dagger, &best.to_string(), None, false),
         job("dagger_all", Algorithm::Dagger, "all", None, false),
-        job("oil_best", Algorithm::Oil, &best.to_string(), None, false),
-        job("oil_all", Algorithm::Oil, "all", None, false),
     ];
+    if !a.no_ddpg {
+        jobs.push(job("ddpg", Algorithm::Ddpg, "none", None, false));
+    }
+    jobs.extend([job("oil_best", Algorithm::Oil, &best.to_string(), None, false), job("oil_all", Algorithm::Oil, "all", None, false)]);
     if !a.no_ablations {
         for n in [60, 180, 300, 600] {
             jobs.push(job(&format!("oil_N{n}"), Algorithm::Oil, "all", Some(n), true));
@@ -134,7 +132,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 if let Some(n) = jb.rollout_steps {
                     cfg.oil.rollout_steps = n;
                 }
-                let numbers = resolve_teachers(&setup, &jb.teachers, &cfg, &train_tracks)?;
+                let numbers =
+                    if jb.algo == Algorithm::Ddpg { Vec::new() } else { resolve_teachers(&setup, &jb.teachers, &cfg, &train_tracks)? };
                 let bar = multi.add(ProgressBar::new(cfg.max_env_steps).with_style(style.clone()));
                 bar.set_message(format!("seed {seed} {}", jb.name));
                 let t = train(&setup, &cfg, jb.algo, &numbers, &train_tracks, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
@@ -200,7 +199,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         &format!("Regular baselines — {} (PID teachers)", vehicle.as_str().to_uppercase()),
         &scores(&tn, 0),
     ));
-    let learned = ["bc_best", "bc_all", "dagger_best", "dagger_all", "oil_best", "oil_all"];
+    let learned = ["bc_best", "bc_all", "dagger_best", "dagger_all", "ddpg", "oil_best", "oil_all"];
     md.push('\n');
     md.push_str(&seeds_table(
         vehicle,

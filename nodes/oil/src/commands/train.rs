@@ -1,4 +1,4 @@
-//! `oil train`: OIL, behaviour cloning or DAgger on the training tracks,
+//! `oil train`: OIL, behaviour cloning, DAgger or DDPG on the training tracks,
 //! writing a model directory (ONNX + safetensors, config, metrics, curve).
 
 use crate::defaults::Split;
@@ -9,17 +9,17 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
-use oil_train::{behaviour_cloning, best_index, dagger, rank_teachers, Algorithm, Metrics, OilConfig, OilRun, RunConfig};
+use oil_train::{behaviour_cloning, best_index, dagger, ddpg, rank_teachers, Algorithm, Metrics, OilConfig, OilRun, RunConfig};
 use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct TrainArgs {
     #[command(flatten)]
     pub vehicle: VehicleArgs,
-    /// oil, bc or dagger.
+    /// oil, bc, dagger or ddpg.
     #[arg(long, default_value = "oil")]
     pub algo: Algorithm,
-    /// Teachers to learn from: a list like 1,3,4, `all`, or `best` (ranked on the training tracks).
+    /// Teachers to learn from: a list like 1,3,4, `all`, or `best` (ranked on the training tracks); DDPG uses none.
     #[arg(long, default_value = "all")]
     pub teachers: String,
     #[arg(long, default_value_t = 0)]
@@ -75,7 +75,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cfg.max_env_steps = s;
     }
     let tracks = load_tracks(setup.vehicle, &a.tracks, Split::Train)?;
-    let numbers = resolve_teachers(&setup, &a.teachers, &cfg, &tracks)?;
+    let numbers = if a.algo == Algorithm::Ddpg { Vec::new() } else { resolve_teachers(&setup, &a.teachers, &cfg, &tracks)? };
     let bar = ProgressBar::new(cfg.max_env_steps).with_style(
         ProgressStyle::with_template("{spinner} {msg} {pos}/{len} env steps [{elapsed_precise}<{eta_precise}] {wide_bar}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -122,31 +122,37 @@ pub fn train(
     tick: &mut dyn FnMut(u64),
 ) -> Result<Trained> {
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| setup.teacher(*k)).collect::<Result<_>>()?;
-    let (learner, metrics, env_steps, chosen) = match algo {
+    let (weights, metrics, env_steps, updates, samples, chosen) = match algo {
         Algorithm::Oil => {
             let mut run = OilRun::new(setup.vehicle, cfg.clone(), setup.sim.clone(), tracks.to_vec(), teachers);
             run.run(tick);
             tracing::info!(chosen = ?run.chosen, "times each teacher was t*");
-            (run.learner, run.metrics, run.env_steps, run.chosen)
+            let l = &run.learner;
+            (l.trainer.weights(), run.metrics, run.env_steps, l.trainer.updates(), l.data.len(), run.chosen)
         }
-        Algorithm::Bc => {
-            let r = behaviour_cloning(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick);
-            (r.learner, r.metrics, r.env_steps, Vec::new())
+        Algorithm::Bc | Algorithm::Dagger => {
+            let r = if algo == Algorithm::Bc {
+                behaviour_cloning(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick)
+            } else {
+                dagger(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick)
+            };
+            let l = &r.learner;
+            (l.trainer.weights(), r.metrics, r.env_steps, l.trainer.updates(), l.data.len(), Vec::new())
         }
-        Algorithm::Dagger => {
-            let r = dagger(setup.vehicle, cfg, &setup.sim, tracks, &teachers, tick);
-            (r.learner, r.metrics, r.env_steps, Vec::new())
+        Algorithm::Ddpg => {
+            let r = ddpg(setup.vehicle, cfg, &setup.sim, tracks, tick);
+            tracing::info!(episodes = r.episodes, "DDPG episodes");
+            (r.actor, r.metrics, r.env_steps, r.updates, r.samples, Vec::new())
         }
     };
-    let weights = learner.trainer.weights();
     let info = ModelInfo {
         vehicle: setup.vehicle,
         algorithm: algo.to_string(),
         teachers: numbers.to_vec(),
         seed: cfg.train.seed,
         env_steps,
-        updates: learner.trainer.updates(),
-        samples: learner.data.len(),
+        updates,
+        samples,
         inputs: weights.inputs(),
         outputs: weights.outputs(),
         feature_version: oil_learn::FEATURE_VERSION,

@@ -1,0 +1,40 @@
+//! The ROS 2 interfaces of OIL: hand-written serde types for every message
+//! the graph exchanges, under ROS 2's DDS type names, encoded as CDR, each
+//! with its full `.msg` definition text (dependencies included, as rosbag2
+//! writes MCAP schemas).
+//!
+//! * [`schema`]: the [`Message`] trait and [`Schema`] (type name, DDS name,
+//!   definition text with dependencies).
+//! * [`cdr`]: CDR encoding with the 4-byte encapsulation header (MCAP,
+//!   rosbag2) or without it (the payload a DDS writer frames itself).
+//! * one module per ROS package: [`builtin_interfaces`], [`std_msgs`],
+//!   [`rosgraph_msgs`], [`geometry_msgs`], [`sensor_msgs`], [`nav_msgs`] and
+//!   our own [`oil_msgs`], whose `.msg` files live in `msgs/msg/` with a
+//!   package.xml and CMakeLists.txt so a ROS install can `colcon build` them.
+
+pub mod builtin_interfaces;
+pub mod cdr;
+pub mod covariance;
+pub mod geometry_msgs;
+pub mod nav_msgs;
+pub mod oil_msgs;
+pub mod rosgraph_msgs;
+pub mod schema;
+pub mod sensor_msgs;
+pub mod std_msgs;
+
+pub use cdr::{decode, encode};
+pub use schema::{Message, Schema};
+
+/// What can go wrong decoding or checking a message.
+#[derive(Debug, thiserror::Error)]
+pub enum MsgError {
+    #[error("CDR data of {0} bytes is shorter than its 4-byte encapsulation header")]
+    TooShort(usize),
+    #[error("unsupported CDR encapsulation {0:#04x} {1:#04x} (expected CDR_LE 00 01 or CDR_BE 00 00)")]
+    Encapsulation(u8, u8),
+    #[error("{type_name}: {reason}")]
+    Cdr { type_name: &'static str, reason: String },
+    #[error("image: {0}")]
+    Image(String),
+}
