@@ -5,6 +5,7 @@ mod commands;
 mod defaults;
 mod image_io;
 mod model_dir;
+mod nodes;
 mod plot;
 mod report;
 mod setup;
@@ -16,8 +17,8 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(name = "oil", version, about, long_about = None)]
 struct Cli {
-    /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`.
-    #[arg(long, global = true, default_value = "warn")]
+    /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`; DDS internals: `rustdds=warn`.
+    #[arg(long, global = true, default_value = "warn,rustdds=off")]
     log: String,
     #[command(subcommand)]
     command: Command,
@@ -32,13 +33,15 @@ enum Command {
     Render(commands::render::RenderArgs),
     /// Run the paper's scoring protocol for a policy and print its table.
     Eval(commands::eval::EvalArgs),
-    /// Train a controller with OIL, behaviour cloning or DAgger.
+    /// Train a controller with OIL, behaviour cloning, DAgger or DDPG.
     Train(commands::train::TrainArgs),
     /// The paper's comparison: teachers, BC, DAgger, OIL and ablations, tables and figures.
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Measure the simulator's speed (ratios against baselines from the same run).
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
+    /// Run a ROS 2 node: `oil node simulator|teacher_pid --ros-args ...`.
+    Node(nodes::NodeArgs),
 }
 
 fn main() -> Result<()> {
@@ -52,5 +55,6 @@ fn main() -> Result<()> {
         Command::Bench(c) => commands::bench::run(c),
         Command::Train(a) => commands::train::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::Node(a) => nodes::run(a),
     }
 }

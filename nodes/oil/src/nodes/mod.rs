@@ -1,0 +1,97 @@
+//! `oil node NAME --ros-args ...`: the ROS 2 nodes, each a thin shell over
+//! the libraries (simulator, PID teacher), on the runtime of `oil-ros`.
+//!
+//! Parameters: `--params-file FILE` (a ROS 2 parameter file; default: the
+//! embedded params/<vehicle>.yaml) and `-p name:=value`. The node's own
+//! parameters (below, per node) are read from `-p`; any other `-p` is a
+//! parameter of the simulator configuration (`-p rate_hz:=30`).
+
+pub mod simulator;
+pub mod teacher;
+
+use crate::setup::{Setup, VehicleArgs};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use oil_core::VehicleKind;
+use oil_ros::RosArgs;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+#[derive(Args)]
+pub struct NodeArgs {
+    /// simulator or teacher_pid.
+    pub name: String,
+    /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    pub args: Vec<String>,
+}
+
+/// A node's own parameters and the configuration they select.
+pub struct NodeSetup {
+    pub ros: RosArgs,
+    pub setup: Setup,
+    /// The node's own `-p` parameters, by name.
+    pub own: BTreeMap<String, String>,
+}
+
+impl NodeSetup {
+    /// Splits `-p` into the node's `own` keys and simulator parameters, and
+    /// reads the parameter file for the vehicle given by `-p vehicle:=`.
+    pub fn new(args: &[String], own_keys: &[&str]) -> Result<NodeSetup> {
+        let (ros, rest) = RosArgs::parse(args)?;
+        if !rest.is_empty() {
+            bail!("unexpected arguments {rest:?}: node arguments go after --ros-args");
+        }
+        let mut own = BTreeMap::new();
+        let mut overrides = Vec::new();
+        for p in &ros.params {
+            let Some((k, v)) = p.split_once(":=") else { bail!("`-p {p}`: expected name:=value") };
+            if k == "vehicle" || own_keys.contains(&k) {
+                own.insert(k.to_string(), v.to_string());
+            } else {
+                overrides.push(format!("simulator.{p}"));
+            }
+        }
+        let vehicle: VehicleKind =
+            own.get("vehicle").map(|v| v.parse()).transpose().map_err(|e| anyhow::anyhow!("-p vehicle: {e}"))?.unwrap_or(VehicleKind::Car);
+        if ros.params_files.len() > 1 {
+            bail!("one --params-file at most (got {})", ros.params_files.len());
+        }
+        let setup = VehicleArgs { vehicle, params: ros.params_files.first().cloned(), overrides }.setup()?;
+        Ok(NodeSetup { ros, setup, own })
+    }
+
+    /// Own parameter `key` parsed, or `default`.
+    pub fn get<T: std::str::FromStr>(&self, key: &str, default: T) -> Result<T>
+    where
+        T::Err: std::fmt::Display,
+    {
+        match self.own.get(key) {
+            None => Ok(default),
+            Some(v) => v.parse().map_err(|e| anyhow::anyhow!("parameter {key}:=`{v}`: {e}")),
+        }
+    }
+}
+
+/// Set when SIGINT or SIGTERM arrives; nodes finish their loop and exit cleanly.
+pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag)).context("installing the signal handler")?;
+    }
+    Ok(flag)
+}
+
+/// True once a shutdown was requested.
+pub fn stopping(flag: &AtomicBool) -> bool {
+    flag.load(Ordering::Relaxed)
+}
+
+pub fn run(a: NodeArgs) -> Result<()> {
+    match a.name.as_str() {
+        "simulator" => simulator::run(&a.args),
+        "teacher_pid" => teacher::run(&a.args),
+        other => bail!("unknown node `{other}`: simulator or teacher_pid"),
+    }
+}

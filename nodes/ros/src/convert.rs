@@ -1,0 +1,191 @@
+//! Between the library's types and the messages on the wire:
+//! [`Observation`] <-> Odometry + Path, [`Command`] <-> CarControl /
+//! UavControl, simulation time <-> builtin_interfaces/Time.
+//!
+//! Odometry carries the pose in `odom` (position, REP-103 roll/pitch/yaw as
+//! a quaternion) and the twist in the body frame `base_link`; the library's
+//! velocity is in the yaw-only heading frame, so it is rotated by roll and
+//! pitch on the way out and back on the way in. The Path holds the waypoints
+//! in the heading frame (`base_link` for the car, where the two coincide;
+//! `base_stabilized` for the UAV).
+
+use nalgebra::{Rotation3, Vector3};
+use oil_core::{CarCommand, Command, Observation, Orientation, UavCommand, VehicleKind, VehicleState, Waypoint, Waypoints, NUM_WAYPOINTS};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::geometry_msgs::{
+    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3 as MsgVector3,
+};
+use oil_msgs::nav_msgs::{Odometry, Path};
+use oil_msgs::oil_msgs::{CarControl, UavControl};
+use oil_msgs::std_msgs::Header;
+
+/// Frame of the waypoints.
+pub fn waypoint_frame(vehicle: VehicleKind) -> &'static str {
+    match vehicle {
+        VehicleKind::Car => "base_link",
+        VehicleKind::Uav => "base_stabilized",
+    }
+}
+
+/// Roll then pitch, the part of the attitude the heading frame leaves out.
+fn tilt(o: &Orientation) -> Rotation3<f64> {
+    Rotation3::from_euler_angles(o.roll as f64, o.pitch as f64, 0.0)
+}
+
+/// The vehicle state and position as Odometry stamped `stamp`.
+pub fn odometry(state: &VehicleState, position: [f32; 3], stamp: Time) -> Odometry {
+    let o = &state.orientation;
+    let v = Vector3::new(state.velocity[0] as f64, state.velocity[1] as f64, state.velocity[2] as f64);
+    let body = tilt(o).inverse() * v;
+    let w = state.angular_rate;
+    Odometry {
+        header: Header::new(stamp, "odom"),
+        child_frame_id: "base_link".into(),
+        pose: PoseWithCovariance {
+            pose: Pose {
+                position: Point { x: position[0] as f64, y: position[1] as f64, z: position[2] as f64 },
+                orientation: Quaternion::from_euler(o.roll as f64, o.pitch as f64, o.yaw as f64),
+            },
+            ..Default::default()
+        },
+        twist: TwistWithCovariance {
+            twist: Twist {
+                linear: MsgVector3 { x: body.x, y: body.y, z: body.z },
+                angular: MsgVector3 { x: w[0] as f64, y: w[1] as f64, z: w[2] as f64 },
+            },
+            ..Default::default()
+        },
+    }
+}
+
+/// The vehicle state from Odometry (position dropped; altitude = z).
+pub fn vehicle_state(odom: &Odometry) -> VehicleState {
+    let (roll, pitch, yaw) = odom.pose.pose.orientation.to_euler();
+    let orientation = Orientation { roll: roll as f32, pitch: pitch as f32, yaw: yaw as f32 };
+    let l = &odom.twist.twist.linear;
+    let v = tilt(&orientation) * Vector3::new(l.x, l.y, l.z);
+    let a = &odom.twist.twist.angular;
+    VehicleState {
+        speed: v.x as f32,
+        velocity: [v.x as f32, v.y as f32, v.z as f32],
+        orientation,
+        angular_rate: [a.x as f32, a.y as f32, a.z as f32],
+        altitude: odom.pose.pose.position.z as f32,
+    }
+}
+
+/// The waypoints as a Path in the heading frame.
+pub fn path(waypoints: &Waypoints, vehicle: VehicleKind, stamp: Time) -> Path {
+    let header = Header::new(stamp, waypoint_frame(vehicle));
+    Path {
+        header: header.clone(),
+        poses: waypoints
+            .0
+            .iter()
+            .map(|w| PoseStamped {
+                header: header.clone(),
+                pose: Pose { position: Point { x: w.x as f64, y: w.y as f64, z: w.z as f64 }, ..Default::default() },
+            })
+            .collect(),
+    }
+}
+
+/// Why a Path cannot be used as waypoints.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PathError {
+    #[error("path has {0} poses, the policy needs {NUM_WAYPOINTS}")]
+    Length(usize),
+    #[error("path pose {0} is not finite")]
+    NotFinite(usize),
+}
+
+/// The waypoints from a Path of exactly [`NUM_WAYPOINTS`] finite poses.
+pub fn waypoints(path: &Path) -> Result<Waypoints, PathError> {
+    if path.poses.len() != NUM_WAYPOINTS {
+        return Err(PathError::Length(path.poses.len()));
+    }
+    let mut w = Waypoints::default();
+    for (i, p) in path.poses.iter().enumerate() {
+        let q = &p.pose.position;
+        if !(q.x.is_finite() && q.y.is_finite() && q.z.is_finite()) {
+            return Err(PathError::NotFinite(i));
+        }
+        w.0[i] = Waypoint { x: q.x as f32, y: q.y as f32, z: q.z as f32 };
+    }
+    Ok(w)
+}
+
+/// An observation from its two messages.
+pub fn observation(path: &Path, odom: &Odometry) -> Result<Observation, PathError> {
+    Ok(Observation { waypoints: waypoints(path)?, state: vehicle_state(odom) })
+}
+
+/// A vehicle command as a message.
+pub enum ControlMsg {
+    Car(CarControl),
+    Uav(UavControl),
+}
+
+/// `cmd` stamped `stamp`.
+pub fn control(cmd: &Command, stamp: Time) -> ControlMsg {
+    let header = Header::new(stamp, "base_link");
+    match cmd {
+        Command::Car(c) => ControlMsg::Car(CarControl { header, throttle: c.throttle, steering: c.steering }),
+        Command::Uav(c) => {
+            ControlMsg::Uav(UavControl { header, throttle: c.throttle, aileron: c.aileron, elevator: c.elevator, rudder: c.rudder })
+        }
+    }
+}
+
+/// The command in a CarControl.
+pub fn car_command(m: &CarControl) -> Command {
+    Command::Car(CarCommand { throttle: m.throttle, steering: m.steering })
+}
+
+/// The command in a UavControl.
+pub fn uav_command(m: &UavControl) -> Command {
+    Command::Uav(UavCommand { throttle: m.throttle, aileron: m.aileron, elevator: m.elevator, rudder: m.rudder })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_survives_odometry_with_a_tilted_uav() {
+        let s = VehicleState {
+            speed: 8.0,
+            velocity: [8.0, -1.5, 0.75],
+            orientation: Orientation { roll: 0.3, pitch: -0.2, yaw: 2.0 },
+            angular_rate: [0.1, -0.2, 0.3],
+            altitude: 4.0,
+        };
+        let o = odometry(&s, [1.0, 2.0, 4.0], Time { sec: 1, nanosec: 5 });
+        // The body-frame twist differs from the heading-frame velocity when tilted.
+        assert!((o.twist.twist.linear.z - 0.75).abs() > 0.1);
+        let back = vehicle_state(&o);
+        for (a, b) in back.velocity.iter().zip(&s.velocity) {
+            assert!((a - b).abs() < 1e-5, "{back:?}");
+        }
+        assert!((back.orientation.roll - 0.3).abs() < 1e-6 && (back.orientation.yaw - 2.0).abs() < 1e-6);
+        assert_eq!(back.angular_rate, s.angular_rate);
+        assert_eq!(back.altitude, 4.0);
+    }
+
+    #[test]
+    fn waypoints_round_trip_and_bad_paths_are_refused() {
+        let mut w = Waypoints::default();
+        for (i, p) in w.0.iter_mut().enumerate() {
+            *p = Waypoint { x: 5.0 * i as f32, y: 0.25 * i as f32, z: 0.0 };
+        }
+        let p = path(&w, VehicleKind::Car, Time::default());
+        assert_eq!(p.header.frame_id, "base_link");
+        assert_eq!(waypoints(&p).unwrap(), w);
+        let mut short = p.clone();
+        short.poses.pop();
+        assert_eq!(waypoints(&short), Err(PathError::Length(4)));
+        let mut nan = p;
+        nan.poses[2].pose.position.y = f64::NAN;
+        assert_eq!(waypoints(&nan), Err(PathError::NotFinite(2)));
+    }
+}

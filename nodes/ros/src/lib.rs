@@ -1,0 +1,27 @@
+//! The ROS 2 node runtime of OIL, on ros2-client / rustdds: everything a
+//! node needs that ros2-client leaves to its user — `--ros-args` ([`args`]),
+//! ROS 2's environment switches ([`env`]), explicit QoS presets ([`qos`]),
+//! conversions between the library's types and the messages ([`convert`]),
+//! and a node with typed, remapped topics ([`node`]). The nodes themselves
+//! are thin shells in the `oil` binary.
+
+pub mod args;
+pub mod convert;
+pub mod env;
+pub mod node;
+pub mod qos;
+
+pub use args::RosArgs;
+pub use env::DdsEnv;
+pub use node::RosNode;
+
+/// What can go wrong setting up or running a node.
+#[derive(Debug, thiserror::Error)]
+pub enum RosError {
+    #[error("ROS arguments: {0}")]
+    Args(String),
+    #[error("environment: {0}")]
+    Env(String),
+    #[error("DDS: {0}")]
+    Dds(String),
+}

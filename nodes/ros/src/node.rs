@@ -1,0 +1,95 @@
+//! A ROS 2 node on ros2-client: the domain from `ROS_DOMAIN_ID`, loopback
+//! only when ROS 2's switches say so, the node's name and namespace from
+//! `--ros-args`, and typed publishers and subscriptions whose topic names
+//! are resolved (namespace, remaps) and whose DDS type names come from the
+//! message's schema.
+
+use crate::args::RosArgs;
+use crate::env::DdsEnv;
+use crate::RosError;
+use oil_msgs::Message;
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use rustdds::DomainParticipantBuilder;
+use serde::Serialize;
+use std::net::Ipv4Addr;
+
+/// A running node.
+pub struct RosNode {
+    node: ros2_client::Node,
+    args: RosArgs,
+    name: String,
+    env: DdsEnv,
+}
+
+fn dds(what: &str, e: impl std::fmt::Display) -> RosError {
+    RosError::Dds(format!("{what}: {e}"))
+}
+
+impl RosNode {
+    /// Joins the DDS domain as node `default_name` (or `__node`), in `__ns`.
+    pub fn new(default_name: &str, args: RosArgs) -> Result<RosNode, RosError> {
+        let env = DdsEnv::from_env()?;
+        let mut builder = DomainParticipantBuilder::new(env.domain_id);
+        if env.localhost_only {
+            builder = builder.with_only_networks([Ipv4Addr::LOCALHOST]);
+        }
+        let participant = builder.build().map_err(|e| dds("creating the DDS participant", e))?;
+        let context = Context::from_domain_participant(participant).map_err(|e| dds("creating the ROS context", e))?;
+        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+        let node_name = NodeName::new(args.namespace_or_root(), &name).map_err(|e| RosError::Args(format!("node name `{name}`: {e}")))?;
+        let node = context.new_node(node_name, NodeOptions::new().enable_rosout(true)).map_err(|e| dds("creating the node", e))?;
+        tracing::info!(node = %name, namespace = args.namespace_or_root(), domain = env.domain_id, localhost_only = env.localhost_only, "ROS 2 node up");
+        Ok(RosNode { node, args, name, env })
+    }
+
+    /// The node's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The DDS environment it runs in.
+    pub fn env(&self) -> DdsEnv {
+        self.env
+    }
+
+    /// The parsed `--ros-args`.
+    pub fn args(&self) -> &RosArgs {
+        &self.args
+    }
+
+    /// `name` resolved against the namespace and the remaps.
+    pub fn resolve(&self, name: &str) -> String {
+        self.args.resolve_topic(&self.name, name)
+    }
+
+    fn topic(&self, name: &str) -> Result<(Name, String), RosError> {
+        let full = self.resolve(name);
+        let parsed = Name::parse(&full).map_err(|e| RosError::Args(format!("topic `{full}`: {e}")))?;
+        Ok((parsed, full))
+    }
+
+    fn type_name<M: Message>() -> MessageTypeName {
+        let s = M::SCHEMA.name;
+        let package = s.split('/').next().unwrap_or_default();
+        let name = s.rsplit('/').next().unwrap_or_default();
+        MessageTypeName::new(package, name)
+    }
+
+    /// A publisher of `M` on topic `name` (resolved).
+    pub fn publisher<M: Message + Serialize>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>, RosError> {
+        let (topic_name, full) = self.topic(name)?;
+        let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
+        let p = self.node.create_publisher::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("publisher on {full}"), e))?;
+        tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "publishing");
+        Ok(p)
+    }
+
+    /// A subscription to `M` on topic `name` (resolved).
+    pub fn subscription<M: Message + 'static>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>, RosError> {
+        let (topic_name, full) = self.topic(name)?;
+        let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
+        let s = self.node.create_subscription::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("subscription to {full}"), e))?;
+        tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "subscribed");
+        Ok(s)
+    }
+}

@@ -1,0 +1,190 @@
+//! The ROS 2 nodes over DDS, on loopback only (ROS_LOCALHOST_ONLY=1, each test
+//! in its own domain): a lockstep simulator driven by a PID teacher node
+//! drives exactly as the same teacher does in process; a Cyclone DDS peer
+//! (PyPI `cyclonedds`) receives our Odometry, Path and Image with the right
+//! fields; bad arguments are clear errors. The Python peer comes from
+//! `OIL_PYTHON` (default `.venv/bin/python`, made by tests/setup.sh); without
+//! it the test fails, it is never skipped.
+
+mod common;
+
+use oil_core::VehicleKind;
+use oil_sim::Simulator;
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn oil_node(domain: u16, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_oil"));
+    c.arg("node")
+        .args(args)
+        .current_dir(common::root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// Waits for `child` up to `timeout`, killing it after; returns its stdout's last JSON line.
+fn finish(mut child: Child, timeout: Duration, what: &str) -> Value {
+    let start = Instant::now();
+    loop {
+        match child.try_wait().unwrap() {
+            Some(_) => break,
+            None if start.elapsed() > timeout => {
+                child.kill().ok();
+                let out = child.wait_with_output().unwrap();
+                panic!("{what} did not finish in {timeout:?}: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            None => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{what} failed: {}{stdout}", String::from_utf8_lossy(&out.stderr));
+    let line = stdout.lines().last().unwrap_or_else(|| panic!("{what} printed nothing"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{what}: `{line}`: {e}"))
+}
+
+#[test]
+fn lockstep_simulator_and_teacher_over_dds_drive_like_in_process() {
+    let steps = 1500;
+    let teacher = oil_node(61, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=3", "-r", "/teacher_1/cmd:=/cmd"])
+        .spawn()
+        .unwrap();
+    let max = format!("max_steps:={steps}");
+    let sim = oil_node(61, &["simulator", "--ros-args", "-p", &max, "-p", "track:=car_test_2"]).spawn().unwrap();
+    let summary = finish(sim, Duration::from_secs(120), "simulator");
+    let t = finish(teacher, Duration::from_secs(30), "teacher");
+    assert_eq!(summary["steps"], steps);
+    assert_eq!(summary["safe_commands"], 0);
+    assert_eq!(t["commands"], steps, "{t}");
+    // The same teacher in process, on the same track and configuration.
+    let track = common::tracks(VehicleKind::Car, "test").remove(1);
+    let mut sim = Simulator::new(&track, common::sim_config(VehicleKind::Car));
+    let mut teacher = common::teachers(VehicleKind::Car).remove(0);
+    let (mut progress, mut error) = (0.0f64, 0.0f64);
+    for _ in 0..steps {
+        let o = sim.observe();
+        let info = sim.step(teacher.act(&o, sim.dt()));
+        progress += info.progress_m as f64;
+        error += info.error_m as f64;
+        assert!(!info.terminal);
+    }
+    let (p, e) = (summary["progress_m"].as_f64().unwrap(), summary["mean_error_m"].as_f64().unwrap());
+    assert!((p - progress).abs() < 1e-6 * progress, "over DDS {p} m, in process {progress} m");
+    assert!((e - error / steps as f64).abs() < 1e-6, "over DDS {e} m, in process {} m", error / steps as f64);
+    assert!(progress > 100.0);
+}
+
+fn python() -> PathBuf {
+    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"))
+}
+
+/// Cyclone on loopback only: interface `lo`, unicast discovery to 127.0.0.1.
+const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\
+    <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
+    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
+
+#[test]
+fn a_cyclone_vehicle_drives_our_teacher_through_remapped_topics() {
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    let domain = 64u16;
+    let teacher = oil_node(
+        domain,
+        &[
+            "teacher_pid",
+            "--ros-args",
+            "-p",
+            "teacher_id:=1",
+            "-p",
+            "max_idle_s:=4",
+            "-r",
+            "/odom:=/real/odom",
+            "-r",
+            "/waypoints:=/real/path",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let frames = 20;
+    let peer = Command::new(&py)
+        .arg(common::root().join("tests/interop/cyclone_drive.py"))
+        .arg(domain.to_string())
+        .arg(frames.to_string())
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let seen = finish(peer, Duration::from_secs(90), "cyclone vehicle");
+    let t = finish(teacher, Duration::from_secs(30), "teacher");
+    let stamps: Vec<u64> = seen["stamps"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert!(stamps.len() >= frames - 2, "commands came back for frames {stamps:?} of 1..={frames} ({t})");
+    assert!(stamps.iter().all(|s| (1..=frames as u64).contains(s)));
+    // The lane bends left, so the teacher steers left (positive), every time.
+    let steering: Vec<f64> = seen["steering"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(steering.iter().all(|s| *s > 0.0 && *s <= 1.0), "{steering:?}");
+}
+
+#[test]
+fn a_cyclone_peer_receives_odometry_waypoints_and_images() {
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    let domain = 62u16;
+    let listener = Command::new(&py)
+        .arg(common::root().join("tests/interop/cyclone_listen.py"))
+        .arg(domain.to_string())
+        .arg("8")
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Realtime with nobody driving: the watchdog holds the car braked at the start.
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "camera:=true", "-p", "max_steps:=300"])
+        .spawn()
+        .unwrap();
+    let summary = finish(sim, Duration::from_secs(60), "simulator");
+    assert_eq!(summary["steps"], 300);
+    assert!(summary["safe_commands"].as_u64().unwrap() > 250, "{summary}");
+    let seen = finish(listener, Duration::from_secs(60), "cyclone listener");
+    for topic in ["odom", "waypoints", "image"] {
+        assert!(seen[topic].as_u64().unwrap() > 10, "the Cyclone peer got too few {topic} samples: {seen}");
+    }
+    let o = &seen["odom_last"];
+    assert_eq!(o["frame_id"], "odom");
+    assert_eq!(o["child_frame_id"], "base_link");
+    assert_eq!(o["covariance_len"], 36);
+    assert!(o["qw"].as_f64().unwrap().abs() > 0.0 && o["stamp"].as_f64().unwrap() > 0.0, "{o}");
+    let w = &seen["waypoints_last"];
+    assert_eq!(w["frame_id"], "base_link");
+    assert_eq!(w["poses"], 5);
+    let xs: Vec<f64> = w["x"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(xs.windows(2).all(|p| p[1] > p[0]), "waypoints ahead, nearest first: {xs:?}");
+    let i = &seen["image_last"];
+    assert_eq!((i["width"].as_u64(), i["height"].as_u64()), (Some(320), Some(180)));
+    assert_eq!(i["encoding"], "rgb8");
+    assert_eq!(i["step"], 960);
+    assert_eq!(i["bytes"], 320 * 180 * 3);
+    assert!(i["mean"].as_f64().unwrap() > 5.0, "a rendered frame is not black: {i}");
+}
+
+#[test]
+fn bad_node_arguments_are_clear_errors() {
+    for (args, needle) in [
+        (vec!["simulator", "--ros-args", "-p", "mode:=fast"], "lockstep or realtime"),
+        (vec!["simulator", "--ros-args", "-p", "track:=nowhere"], "no track `nowhere`"),
+        (vec!["simulator", "--ros-args", "-r", "oops"], "NAME:=VALUE"),
+        (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),
+        (vec!["warp_drive"], "unknown node"),
+    ] {
+        let out = oil_node(63, &args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{args:?}: {err}");
+    }
+}
