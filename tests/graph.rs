@@ -188,3 +188,32 @@ fn bad_node_arguments_are_clear_errors() {
         assert!(!out.status.success() && err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_control_node_refuses_a_wrong_model_and_hot_swaps_a_good_one() {
+    let base = std::env::temp_dir().join(format!("oil-graph-models-{}", std::process::id()));
+    let (car, uav) = (base.join("car"), base.join("uav"));
+    for (vehicle, dir) in [("car", &car), ("uav", &uav)] {
+        common::oil_ok(&["train", "--vehicle", vehicle, "--algo", "bc", "--steps", "2000", "--out", dir.to_str().unwrap()]);
+    }
+    let domain = 65u16;
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=420"]).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let wrong = format!("model:={}", uav.display());
+    let bad = oil_node(domain, &["publish_model", "--ros-args", "-p", &wrong, "-p", "version:=1", "-p", "hold_s:=1"]).spawn().unwrap();
+    finish(bad, Duration::from_secs(30), "publish_model (uav)");
+    let good_model = format!("model:={}", car.display());
+    let good =
+        oil_node(domain, &["publish_model", "--ros-args", "-p", &good_model, "-p", "version:=2", "-p", "hold_s:=2"]).spawn().unwrap();
+    finish(good, Duration::from_secs(30), "publish_model (car)");
+    let summary = finish(sim, Duration::from_secs(60), "simulator");
+    let c = finish(control, Duration::from_secs(30), "control");
+    assert_eq!(c["models_refused"], 1, "{c}");
+    assert_eq!(c["models_loaded"], 1, "{c}");
+    assert_eq!(c["model_version"], 2, "{c}");
+    let (sent, safe) = (c["commands"].as_u64().unwrap(), c["safe_commands"].as_u64().unwrap());
+    assert!(safe > 0 && sent > safe + 60, "the model drove after the swap: {c}");
+    assert!(summary["progress_m"].as_f64().unwrap() > 1.0, "{summary}");
+    std::fs::remove_dir_all(&base).ok();
+}

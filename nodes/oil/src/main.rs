@@ -40,7 +40,7 @@ enum Command {
     /// Measure the simulator's speed (ratios against baselines from the same run).
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
-    /// Run a ROS 2 node: `oil node simulator|teacher_pid --ros-args ...`.
+    /// Run a ROS 2 node: `oil node simulator|teacher_pid|control --ros-args ...`.
     Node(nodes::NodeArgs),
 }
 

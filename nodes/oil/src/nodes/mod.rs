@@ -1,11 +1,14 @@
 //! `oil node NAME --ros-args ...`: the ROS 2 nodes, each a thin shell over
-//! the libraries (simulator, PID teacher), on the runtime of `oil-ros`.
+//! the libraries (simulator, PID teacher, learned controller), on the
+//! runtime of `oil-ros`.
 //!
 //! Parameters: `--params-file FILE` (a ROS 2 parameter file; default: the
 //! embedded params/<vehicle>.yaml) and `-p name:=value`. The node's own
 //! parameters (below, per node) are read from `-p`; any other `-p` is a
 //! parameter of the simulator configuration (`-p rate_hz:=30`).
 
+pub mod control;
+pub mod publish_model;
 pub mod simulator;
 pub mod teacher;
 
@@ -20,7 +23,7 @@ use std::sync::Arc;
 
 #[derive(Args)]
 pub struct NodeArgs {
-    /// simulator or teacher_pid.
+    /// simulator, teacher_pid, control or publish_model.
     pub name: String,
     /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
@@ -92,6 +95,8 @@ pub fn run(a: NodeArgs) -> Result<()> {
     match a.name.as_str() {
         "simulator" => simulator::run(&a.args),
         "teacher_pid" => teacher::run(&a.args),
-        other => bail!("unknown node `{other}`: simulator or teacher_pid"),
+        "control" => control::run(&a.args),
+        "publish_model" => publish_model::run(&a.args),
+        other => bail!("unknown node `{other}`: simulator, teacher_pid, control or publish_model"),
     }
 }

@@ -1,0 +1,151 @@
+//! `oil node control`: the learned controller as a ROS 2 node. Subscribes to
+//! `/waypoints` and `/odom` and publishes its command, stamped like its
+//! input, on `/control/cmd`; subscribes to `/control_model`
+//! (oil_msgs/ControlModel, reliable + transient local) and swaps networks
+//! when a new one arrives — the ONNX is loaded on a worker thread and swapped
+//! in between two cycles, so no cycle is missed; a model of the wrong format,
+//! vehicle or feature version, or one that does not load, is refused with a
+//! warning and the running one stays.
+//!
+//! Own parameters: `vehicle`, `model` (a model directory from `oil train`;
+//! without one the node sends the safe command until a ControlModel comes),
+//! `max_idle_s` (exit after this long without input; 0 = never). A Path that
+//! is not five finite poses, or non-finite odometry, gets the safe command
+//! (brake, or level hover) for its stamp, with a warning at most once a second.
+
+use super::simulator::CommandPub;
+use super::{shutdown_flag, stopping, NodeSetup};
+use crate::model_dir;
+use anyhow::Result;
+use oil_core::{BoxedPolicy, Command, Observation, VehicleKind};
+use oil_learn::{OnnxPolicy, FEATURE_VERSION};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::nav_msgs::{Odometry, Path};
+use oil_msgs::oil_msgs::ControlModel;
+use oil_ros::{convert, qos, RosNode};
+use std::collections::BTreeMap;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const OWN: &[&str] = &["model", "max_idle_s"];
+
+/// Checks a ControlModel's header fields and loads its network.
+pub fn load_model(m: &ControlModel, vehicle: VehicleKind) -> Result<OnnxPolicy, String> {
+    if m.format != "onnx" {
+        return Err(format!("format `{}`, this node runs `onnx`", m.format));
+    }
+    if m.vehicle != vehicle.as_str() {
+        return Err(format!("a {} model, this node drives a {vehicle}", m.vehicle));
+    }
+    if m.feature_version != FEATURE_VERSION {
+        return Err(format!("feature version {}, this build uses {FEATURE_VERSION}", m.feature_version));
+    }
+    OnnxPolicy::from_bytes(format!("model v{}", m.version), vehicle, &m.data, oil_learn::feature_len(vehicle)).map_err(|e| e.to_string())
+}
+
+pub fn run(args: &[String]) -> Result<()> {
+    let ns = NodeSetup::new(args, OWN)?;
+    let vehicle = ns.setup.vehicle;
+    let max_idle: f64 = ns.get("max_idle_s", 0.0)?;
+    let mut policy: Option<BoxedPolicy> = match ns.own.get("model") {
+        Some(dir) => Some(model_dir::load_policy(std::path::Path::new(dir), vehicle)?),
+        None => None,
+    };
+    let stop = shutdown_flag()?;
+    let mut node = RosNode::new("control", ns.ros.clone())?;
+    let paths = node.subscription::<Path>("/waypoints", qos::lockstep())?;
+    let odoms = node.subscription::<Odometry>("/odom", qos::lockstep())?;
+    let models = node.subscription::<ControlModel>("/control_model", qos::latched())?;
+    let out = CommandPub::new(&mut node, vehicle, "/control/cmd")?;
+    // Models load on a worker thread; the loop picks the result up between cycles.
+    let (to_loader, loader_in) = mpsc::channel::<ControlModel>();
+    let (loaded_tx, loaded) = mpsc::channel::<(u32, Result<OnnxPolicy, String>)>();
+    std::thread::spawn(move || {
+        for m in loader_in {
+            if loaded_tx.send((m.version, load_model(&m, vehicle))).is_err() {
+                break;
+            }
+        }
+    });
+    let dt = ns.setup.sim.dt();
+    let (mut pending_paths, mut pending_odoms) = (BTreeMap::<Time, Path>::new(), BTreeMap::<Time, Odometry>::new());
+    let mut last: Option<Time> = None;
+    let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);
+    let (mut sent, mut safe, mut loaded_count, mut refused) = (0u64, 0u64, 0u64, 0u64);
+    let mut version: Option<u32> = None;
+    let warn = |msg: String, last_warning: &mut Option<Instant>| {
+        if last_warning.is_none_or(|w| w.elapsed() > Duration::from_secs(1)) {
+            tracing::warn!("{msg}");
+            *last_warning = Some(Instant::now());
+        }
+    };
+    while !stopping(&stop) {
+        while let Ok(Some((m, _))) = models.take() {
+            tracing::info!(version = m.version, bytes = m.data.len(), "control model received");
+            let _ = to_loader.send(m);
+        }
+        while let Ok((v, r)) = loaded.try_recv() {
+            match r {
+                Ok(p) => {
+                    policy = Some(Box::new(p));
+                    version = Some(v);
+                    loaded_count += 1;
+                    tracing::info!(version = v, "control model swapped in");
+                }
+                Err(e) => {
+                    refused += 1;
+                    tracing::warn!(version = v, error = %e, "control model refused; the running one stays");
+                }
+            }
+        }
+        let mut got = false;
+        while let Ok(Some((p, _))) = paths.take() {
+            pending_paths.insert(p.header.stamp, p);
+            got = true;
+        }
+        while let Ok(Some((o, _))) = odoms.take() {
+            pending_odoms.insert(o.header.stamp, o);
+            got = true;
+        }
+        if got {
+            last_input = Instant::now();
+        } else if max_idle > 0.0 && last_input.elapsed().as_secs_f64() > max_idle {
+            break;
+        }
+        let ready = pending_paths.keys().rev().find(|t| pending_odoms.contains_key(t) && last.is_none_or(|l| **t > l)).copied();
+        let Some(stamp) = ready else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        let obs: Result<Observation, String> =
+            convert::observation(&pending_paths[&stamp], &pending_odoms[&stamp]).map_err(|e| e.to_string());
+        let cmd = match (&mut policy, obs) {
+            (Some(p), Ok(o)) if o.is_finite() => p.act(&o, dt),
+            (None, _) => {
+                warn("no control model yet: safe command".into(), &mut last_warning);
+                safe += 1;
+                Command::safe(vehicle)
+            }
+            (_, Ok(_)) => {
+                warn("non-finite odometry: safe command".into(), &mut last_warning);
+                safe += 1;
+                Command::safe(vehicle)
+            }
+            (_, Err(e)) => {
+                warn(format!("waypoints unusable ({e}): safe command"), &mut last_warning);
+                safe += 1;
+                Command::safe(vehicle)
+            }
+        };
+        out.send(&cmd, stamp);
+        sent += 1;
+        last = Some(stamp);
+        pending_paths.retain(|t, _| *t > stamp);
+        pending_odoms.retain(|t, _| *t > stamp);
+    }
+    println!(
+        "{}",
+        serde_json::json!({ "node": node.name(), "commands": sent, "safe_commands": safe, "models_loaded": loaded_count, "models_refused": refused, "model_version": version })
+    );
+    Ok(())
+}

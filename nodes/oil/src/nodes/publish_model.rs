@@ -1,0 +1,48 @@
+//! `oil node publish_model`: publishes a trained model directory as an
+//! oil_msgs/ControlModel on `/control_model` (reliable, transient local, so
+//! control nodes started later receive it too) and stays up `hold_s`
+//! seconds. What the OIL supervisor does after each training round, by hand.
+//!
+//! Own parameters: `vehicle`, `model` (a model directory from `oil train`),
+//! `version` (default 1), `hold_s` (default 5).
+
+use super::{shutdown_flag, stopping, NodeSetup};
+use crate::model_dir;
+use anyhow::{Context, Result};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::oil_msgs::ControlModel;
+use oil_msgs::std_msgs::Header;
+use oil_ros::{qos, RosNode};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+const OWN: &[&str] = &["model", "version", "hold_s"];
+
+pub fn run(args: &[String]) -> Result<()> {
+    let ns = NodeSetup::new(args, OWN)?;
+    let dir = std::path::PathBuf::from(ns.own.get("model").context("parameter model:=DIR is required")?);
+    let info = model_dir::info(&dir)?;
+    let bytes = std::fs::read(dir.join("model.onnx")).with_context(|| format!("reading {}", dir.join("model.onnx").display()))?;
+    let version: u32 = ns.get("version", 1)?;
+    let hold = Duration::from_secs_f64(ns.get("hold_s", 5.0f64)?);
+    let stop = shutdown_flag()?;
+    let mut node = RosNode::new("model_publisher", ns.ros.clone())?;
+    let publisher = node.publisher::<ControlModel>("/control_model", qos::latched())?;
+    let now = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
+    let msg = ControlModel {
+        header: Header::new(Time::from_nanos(now), ""),
+        format: "onnx".into(),
+        version,
+        vehicle: info.vehicle.as_str().into(),
+        feature_version: info.feature_version,
+        data: bytes,
+    };
+    let size = msg.data.len();
+    publisher.publish(msg).map_err(|e| anyhow::anyhow!("publishing the model: {e}"))?;
+    tracing::info!(version, bytes = size, "control model published");
+    let start = Instant::now();
+    while !stopping(&stop) && start.elapsed() < hold {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    println!("{}", serde_json::json!({ "node": node.name(), "version": version, "bytes": size }));
+    Ok(())
+}
