@@ -2,7 +2,8 @@
 //! node needs that ros2-client leaves to its user — `--ros-args` ([`args`]),
 //! ROS 2's environment switches ([`env`]), explicit QoS presets ([`qos`]),
 //! conversions between the library's types and the messages ([`convert`]),
-//! and a node with typed, remapped topics ([`node`]). The nodes themselves
+//! stamp-matched pairing of waypoints and odometry ([`sync`]), and a node
+//! with typed, remapped topics ([`node`]). The nodes themselves
 //! are thin shells in the `oil` binary.
 
 pub mod args;
@@ -10,10 +11,12 @@ pub mod convert;
 pub mod env;
 pub mod node;
 pub mod qos;
+pub mod sync;
 
 pub use args::RosArgs;
 pub use env::DdsEnv;
 pub use node::RosNode;
+pub use sync::ObservationSync;
 
 /// What can go wrong setting up or running a node.
 #[derive(Debug, thiserror::Error)]

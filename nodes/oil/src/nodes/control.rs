@@ -19,11 +19,9 @@ use crate::model_dir;
 use anyhow::Result;
 use oil_core::{BoxedPolicy, Command, Observation, VehicleKind};
 use oil_learn::{OnnxPolicy, FEATURE_VERSION};
-use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::ControlModel;
-use oil_ros::{convert, qos, RosNode};
-use std::collections::BTreeMap;
+use oil_ros::{convert, qos, ObservationSync, RosNode};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -68,8 +66,7 @@ pub fn run(args: &[String]) -> Result<()> {
         }
     });
     let dt = ns.setup.sim.dt();
-    let (mut pending_paths, mut pending_odoms) = (BTreeMap::<Time, Path>::new(), BTreeMap::<Time, Odometry>::new());
-    let mut last: Option<Time> = None;
+    let mut sync = ObservationSync::new();
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);
     let (mut sent, mut safe, mut loaded_count, mut refused) = (0u64, 0u64, 0u64, 0u64);
     let mut version: Option<u32> = None;
@@ -98,27 +95,21 @@ pub fn run(args: &[String]) -> Result<()> {
                 }
             }
         }
-        let mut got = false;
-        while let Ok(Some((p, _))) = paths.take() {
-            pending_paths.insert(p.header.stamp, p);
-            got = true;
-        }
-        while let Ok(Some((o, _))) = odoms.take() {
-            pending_odoms.insert(o.header.stamp, o);
-            got = true;
-        }
-        if got {
+        if super::drain_inputs(&paths, &odoms, &mut sync) {
             last_input = Instant::now();
         } else if max_idle > 0.0 && last_input.elapsed().as_secs_f64() > max_idle {
             break;
         }
-        let ready = pending_paths.keys().rev().find(|t| pending_odoms.contains_key(t) && last.is_none_or(|l| **t > l)).copied();
-        let Some(stamp) = ready else {
+        let Some((stamp, path, odom)) = sync.take_ready() else {
             std::thread::sleep(Duration::from_micros(50));
             continue;
         };
-        let obs: Result<Observation, String> =
-            convert::observation(&pending_paths[&stamp], &pending_odoms[&stamp]).map_err(|e| e.to_string());
+        if sync.take_jumped_back() {
+            if let Some(p) = policy.as_mut() {
+                p.reset();
+            }
+        }
+        let obs: Result<Observation, String> = convert::observation(&path, &odom).map_err(|e| e.to_string());
         let cmd = match (&mut policy, obs) {
             (Some(p), Ok(o)) if o.is_finite() => p.act(&o, dt),
             (None, _) => {
@@ -139,9 +130,6 @@ pub fn run(args: &[String]) -> Result<()> {
         };
         out.send(&cmd, stamp);
         sent += 1;
-        last = Some(stamp);
-        pending_paths.retain(|t, _| *t > stamp);
-        pending_odoms.retain(|t, _| *t > stamp);
     }
     println!(
         "{}",

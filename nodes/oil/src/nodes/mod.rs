@@ -86,6 +86,24 @@ pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
+/// Moves every waiting Path and Odometry into `sync`; true when any arrived.
+pub fn drain_inputs(
+    paths: &ros2_client::Subscription<oil_msgs::nav_msgs::Path>,
+    odoms: &ros2_client::Subscription<oil_msgs::nav_msgs::Odometry>,
+    sync: &mut oil_ros::ObservationSync,
+) -> bool {
+    let mut got = false;
+    while let Ok(Some((p, _))) = paths.take() {
+        sync.push_path(p);
+        got = true;
+    }
+    while let Ok(Some((o, _))) = odoms.take() {
+        sync.push_odometry(o);
+        got = true;
+    }
+    got
+}
+
 /// True once a shutdown was requested.
 pub fn stopping(flag: &AtomicBool) -> bool {
     flag.load(Ordering::Relaxed)

@@ -11,10 +11,8 @@
 use super::simulator::CommandPub;
 use super::{shutdown_flag, stopping, NodeSetup};
 use anyhow::Result;
-use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_ros::{convert, qos, RosNode};
-use std::collections::BTreeMap;
+use oil_ros::{convert, qos, ObservationSync, RosNode};
 use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["teacher_id", "max_idle_s"];
@@ -31,57 +29,43 @@ pub fn run(args: &[String]) -> Result<()> {
     let odoms = node.subscription::<Odometry>("/odom", qos::lockstep())?;
     let out = CommandPub::new(&mut node, vehicle, &format!("/teacher_{id}/cmd"))?;
     let dt_default = ns.setup.sim.dt() as f64;
-    let (mut pending_paths, mut pending_odoms) = (BTreeMap::<Time, Path>::new(), BTreeMap::<Time, Odometry>::new());
-    let mut last: Option<Time> = None;
+    let mut sync = ObservationSync::new();
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);
     let (mut sent, mut dropped) = (0u64, 0u64);
     while !stopping(&stop) {
-        let mut got = false;
-        while let Ok(Some((p, _))) = paths.take() {
-            pending_paths.insert(p.header.stamp, p);
-            got = true;
-        }
-        while let Ok(Some((o, _))) = odoms.take() {
-            pending_odoms.insert(o.header.stamp, o);
-            got = true;
-        }
-        if got {
+        if super::drain_inputs(&paths, &odoms, &mut sync) {
             last_input = Instant::now();
         } else if max_idle > 0.0 && last_input.elapsed().as_secs_f64() > max_idle {
             tracing::info!("no input for {max_idle} s; exiting");
             break;
         }
-        // Act on the newest stamp that has both messages and is newer than the last one acted on.
-        let ready = pending_paths.keys().rev().find(|t| pending_odoms.contains_key(t) && last.is_none_or(|l| **t > l)).copied();
-        if let Some(stamp) = ready {
-            let (path, odom) = (&pending_paths[&stamp], &pending_odoms[&stamp]);
-            match convert::observation(path, odom) {
-                Ok(obs) => {
-                    // The stamps' spacing, or the simulator's own step where they agree
-                    // (stamps are rounded to the nanosecond), so that a lockstep run
-                    // over DDS computes exactly what the same teacher does in process.
-                    let measured = last.map(|l| stamp.as_secs_f64() - l.as_secs_f64()).unwrap_or(dt_default);
-                    let dt = if (measured - dt_default).abs() < 1e-6 { dt_default } else { measured.max(1e-4) };
-                    if last.is_some_and(|l| stamp < l) {
-                        teacher.reset();
-                    }
-                    let cmd = teacher.act(&obs, dt as f32);
-                    out.send(&cmd, stamp);
-                    sent += 1;
-                }
-                Err(e) => {
-                    dropped += 1;
-                    if last_warning.is_none_or(|w| w.elapsed() > Duration::from_secs(1)) {
-                        tracing::warn!(error = %e, dropped, "waypoints dropped");
-                        last_warning = Some(Instant::now());
-                    }
+        let mut previous = sync.last();
+        let Some((stamp, path, odom)) = sync.take_ready() else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        if sync.take_jumped_back() {
+            teacher.reset();
+            previous = None;
+        }
+        match convert::observation(&path, &odom) {
+            Ok(obs) => {
+                // The stamps' spacing, or the simulator's own step where they agree
+                // (stamps are rounded to the nanosecond), so that a lockstep run
+                // over DDS computes exactly what the same teacher does in process.
+                let measured = previous.map(|l| stamp.as_secs_f64() - l.as_secs_f64()).unwrap_or(dt_default);
+                let dt = if (measured - dt_default).abs() < 1e-6 { dt_default } else { measured.max(1e-4) };
+                let cmd = teacher.act(&obs, dt as f32);
+                out.send(&cmd, stamp);
+                sent += 1;
+            }
+            Err(e) => {
+                dropped += 1;
+                if last_warning.is_none_or(|w| w.elapsed() > Duration::from_secs(1)) {
+                    tracing::warn!(error = %e, dropped, "waypoints dropped");
+                    last_warning = Some(Instant::now());
                 }
             }
-            last = Some(stamp);
-            pending_paths.retain(|t, _| *t > stamp);
-            pending_odoms.retain(|t, _| *t > stamp);
-        } else {
-            std::thread::sleep(Duration::from_micros(50));
         }
     }
     println!("{}", serde_json::json!({ "node": node.name(), "commands": sent, "dropped": dropped }));

@@ -1,0 +1,113 @@
+//! Pairs the waypoints and the odometry of one instant: messages arrive on
+//! two topics in any order; a pair is ready when both of one stamp are in,
+//! and only a stamp newer than the last one handed out is (older ones are
+//! dropped), so a controller answers each frame once, newest first. Time
+//! that goes back by more than [`JUMP_BACK_S`] (a restarted simulator, a
+//! replayed bag) starts over, and says so, so that a controller can reset.
+
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::nav_msgs::{Odometry, Path};
+use std::collections::BTreeMap;
+
+/// A stamp this much older than the last one means the clock was reset.
+pub const JUMP_BACK_S: f64 = 1.0;
+
+/// Waypoints and odometry waiting for their partner.
+#[derive(Debug, Default)]
+pub struct ObservationSync {
+    paths: BTreeMap<Time, Path>,
+    odoms: BTreeMap<Time, Odometry>,
+    last: Option<Time>,
+    jumped_back: bool,
+}
+
+impl ObservationSync {
+    /// An empty synchroniser.
+    pub fn new() -> ObservationSync {
+        ObservationSync::default()
+    }
+
+    /// Adds waypoints.
+    pub fn push_path(&mut self, p: Path) {
+        self.paths.insert(p.header.stamp, p);
+    }
+
+    /// Adds odometry.
+    pub fn push_odometry(&mut self, o: Odometry) {
+        self.odoms.insert(o.header.stamp, o);
+    }
+
+    /// True once after time went back (see [`JUMP_BACK_S`]); clears the flag.
+    pub fn take_jumped_back(&mut self) -> bool {
+        std::mem::take(&mut self.jumped_back)
+    }
+
+    /// The stamp handed out last.
+    pub fn last(&self) -> Option<Time> {
+        self.last
+    }
+
+    /// The newest complete pair newer than the last one handed out; everything
+    /// up to its stamp is dropped.
+    pub fn take_ready(&mut self) -> Option<(Time, Path, Odometry)> {
+        let complete = |s: &Self, t: &Time| s.odoms.contains_key(t);
+        if let Some(l) = self.last {
+            let jumped = self.paths.keys().any(|t| complete(self, t) && l.as_secs_f64() - t.as_secs_f64() > JUMP_BACK_S);
+            if jumped && !self.paths.keys().any(|t| complete(self, t) && *t > l) {
+                tracing::info!(last = l.as_secs_f64(), "time went back: starting over");
+                self.last = None;
+                self.jumped_back = true;
+            }
+        }
+        let last = self.last;
+        let stamp = self.paths.keys().rev().find(|t| complete(self, t) && last.is_none_or(|l| **t > l)).copied()?;
+        let path = self.paths.remove(&stamp)?;
+        let odom = self.odoms.remove(&stamp)?;
+        self.paths.retain(|t, _| *t > stamp);
+        self.odoms.retain(|t, _| *t > stamp);
+        self.last = Some(stamp);
+        Some((stamp, path, odom))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_msgs::std_msgs::Header;
+
+    fn path(sec: i32) -> Path {
+        Path { header: Header::new(Time { sec, nanosec: 0 }, "base_link"), poses: Vec::new() }
+    }
+
+    fn odom(sec: i32) -> Odometry {
+        Odometry { header: Header::new(Time { sec, nanosec: 0 }, "odom"), ..Odometry::default() }
+    }
+
+    #[test]
+    fn pairs_by_stamp_newest_first_and_never_goes_back() {
+        let mut s = ObservationSync::new();
+        s.push_path(path(1));
+        assert!(s.take_ready().is_none());
+        s.push_path(path(2));
+        s.push_odometry(odom(2));
+        s.push_odometry(odom(1));
+        assert_eq!(s.take_ready().map(|(t, ..)| t.sec), Some(2));
+        // Frame 1 is older than 2: dropped, never handed out.
+        assert!(s.take_ready().is_none());
+        s.push_odometry(odom(1));
+        s.push_path(path(1));
+        assert!(s.take_ready().is_none());
+        s.push_odometry(odom(3));
+        s.push_path(path(3));
+        let (t, p, o) = s.take_ready().unwrap();
+        assert_eq!((t.sec, p.header.stamp.sec, o.header.stamp.sec), (3, 3, 3));
+        assert_eq!(s.last().map(|t| t.sec), Some(3));
+        assert!(!s.take_jumped_back());
+        // A restarted clock: frame 0 after frame 3 starts over.
+        s.push_path(path(0));
+        s.push_odometry(odom(0));
+        assert_eq!(s.take_ready().map(|(t, ..)| t.sec), Some(0));
+        assert!(s.take_jumped_back());
+        assert!(!s.take_jumped_back());
+    }
+}
