@@ -217,3 +217,19 @@ fn the_control_node_refuses_a_wrong_model_and_hot_swaps_a_good_one() {
     assert!(summary["progress_m"].as_f64().unwrap() > 1.0, "{summary}");
     std::fs::remove_dir_all(&base).ok();
 }
+
+#[test]
+fn the_latency_benchmark_answers_every_frame() {
+    let out = Command::new(env!("CARGO_BIN_EXE_oil"))
+        .args(["bench", "graph", "--seconds", "1", "--rates", "30"])
+        .env("ROS_DOMAIN_ID", "66")
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("p99") && text.contains("30/30 answered"),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -18,7 +18,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "oil", version, about, long_about = None)]
 struct Cli {
     /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`; DDS internals: `rustdds=warn`.
-    #[arg(long, global = true, default_value = "warn,rustdds=off")]
+    #[arg(long, global = true, default_value = "warn,rustdds=off,ros2_client::distributions=error")]
     log: String,
     #[command(subcommand)]
     command: Command,

@@ -21,6 +21,8 @@ pub enum BenchCommand {
     Train(TrainBenchArgs),
     /// Environment steps and wall time until OIL (all teachers) first beats each teacher on the test tracks.
     Race(super::bench_race::RaceBenchArgs),
+    /// DDS latency: 320x180 image publish -> command received, p50/p99 per hop, at 30 and 60 Hz.
+    Graph(super::bench_graph::GraphBenchArgs),
 }
 
 #[derive(Args)]
@@ -55,6 +57,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Sim(a) => a,
         BenchCommand::Train(t) => return run_train(t),
         BenchCommand::Race(r) => return super::bench_race::run(r),
+        BenchCommand::Graph(g) => return super::bench_graph::run(g),
     };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_graph;
 pub mod bench_race;
 pub mod eval;
 pub mod render;
