@@ -233,3 +233,26 @@ fn the_latency_benchmark_answers_every_frame() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn launch_runs_the_graph_as_processes_and_in_process_with_the_same_result() {
+    let run = |domain: &str, extra: &[&str]| -> Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_oil"))
+            .args(["launch", "--steps", "300", "--driver", "teacher:3", "--domain", domain])
+            .args(extra)
+            .env("ROS_LOCALHOST_ONLY", "1")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+        let line = text.lines().find(|l| l.contains("\"node\":\"simulator\"")).unwrap_or_else(|| panic!("no simulator summary: {text}"));
+        assert_eq!(text.lines().filter(|l| l.contains("\"commands\"")).count(), 5, "five teacher summaries: {text}");
+        serde_json::from_str(line.trim_start_matches("[simulator] ")).unwrap()
+    };
+    let processes = run("67", &[]);
+    let threads = run("68", &["--in-process"]);
+    assert_eq!(processes["steps"], 300);
+    assert_eq!(processes["safe_commands"], 0);
+    assert_eq!(processes["progress_m"], threads["progress_m"]);
+    assert_eq!(processes["mean_error_m"], threads["mean_error_m"]);
+}

@@ -40,8 +40,10 @@ enum Command {
     /// Measure the simulator's speed (ratios against baselines from the same run).
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
-    /// Run a ROS 2 node: `oil node simulator|teacher_pid|control --ros-args ...`.
+    /// Run a ROS 2 node: `oil node simulator|teacher_pid|control|publish_model --ros-args ...`.
     Node(nodes::NodeArgs),
+    /// Start the graph (simulator, teachers, controller) on a private DDS domain.
+    Launch(commands::launch::LaunchArgs),
 }
 
 fn main() -> Result<()> {
@@ -56,5 +58,6 @@ fn main() -> Result<()> {
         Command::Train(a) => commands::train::run(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Node(a) => nodes::run(a),
+        Command::Launch(a) => commands::launch::run(a),
     }
 }

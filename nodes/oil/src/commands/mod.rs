@@ -4,6 +4,7 @@ pub mod bench;
 pub mod bench_graph;
 pub mod bench_race;
 pub mod eval;
+pub mod launch;
 pub mod render;
 pub mod reproduce;
 pub mod track;

@@ -1,0 +1,219 @@
+//! `oil launch`: starts a whole graph — the simulator, the five PID teachers
+//! and, with `--driver model:DIR`, the learned controller — on a private DDS
+//! domain (loopback only unless ROS_LOCALHOST_ONLY says otherwise), either as
+//! separate processes with their output prefixed by node name, or with
+//! `--in-process` as threads of this one. The driver's command topic is
+//! remapped onto the simulator's `/cmd`. It ends when the simulator has run
+//! `--steps` steps, or on Ctrl-C / SIGTERM, which is passed to every node so
+//! each finishes cleanly.
+
+use crate::nodes::{self, NodeArgs};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct LaunchArgs {
+    /// ROS 2 parameter file given to every node (default: the embedded params/<vehicle>.yaml).
+    pub params: Option<PathBuf>,
+    #[arg(long, default_value = "car")]
+    pub vehicle: String,
+    /// Who drives the simulator: teacher:K or model:DIR.
+    #[arg(long, default_value = "teacher:1")]
+    pub driver: String,
+    /// Simulator steps (0 = until Ctrl-C).
+    #[arg(long, default_value_t = 0)]
+    pub steps: u64,
+    /// lockstep or realtime.
+    #[arg(long, default_value = "lockstep")]
+    pub mode: String,
+    /// Render and publish the camera.
+    #[arg(long)]
+    pub camera: bool,
+    /// DDS domain (default: ROS_DOMAIN_ID, else a private one from the process id).
+    #[arg(long)]
+    pub domain: Option<u16>,
+    /// Run every node as a thread of this process.
+    #[arg(long)]
+    pub in_process: bool,
+}
+
+/// One node of the graph: its name and `oil node` arguments.
+struct Spec {
+    name: String,
+    args: Vec<String>,
+}
+
+fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
+    let mut common = vec!["-p".to_string(), format!("vehicle:={}", a.vehicle)];
+    if let Some(p) = &a.params {
+        common.extend(["--params-file".to_string(), p.display().to_string()]);
+    }
+    let ros = |node: &str, extra: &[String]| -> Spec {
+        let mut args = vec![node.to_string(), "--ros-args".to_string()];
+        args.extend(common.iter().cloned());
+        args.extend(extra.iter().cloned());
+        Spec { name: node.to_string(), args }
+    };
+    let p = |s: String| ["-p".to_string(), s];
+    let mut specs = vec![ros(
+        "simulator",
+        &[p(format!("mode:={}", a.mode)), p(format!("max_steps:={}", a.steps)), p(format!("camera:={}", a.camera))].concat(),
+    )];
+    let driver_teacher = match a.driver.split_once(':') {
+        Some(("teacher", k)) => Some(k.parse::<usize>().with_context(|| format!("--driver {}: teacher number", a.driver))?),
+        Some(("model", _)) => None,
+        _ => bail!("--driver {}: teacher:K or model:DIR", a.driver),
+    };
+    for k in 1..=5 {
+        let mut extra = [p(format!("teacher_id:={k}")), p("max_idle_s:=2".into())].concat();
+        if driver_teacher == Some(k) {
+            extra.extend(["-r".to_string(), format!("/teacher_{k}/cmd:=/cmd")]);
+        }
+        let mut s = ros("teacher_pid", &extra);
+        s.name = format!("teacher_{k}");
+        specs.push(s);
+    }
+    if let Some(("model", dir)) = a.driver.split_once(':') {
+        let extra = [p(format!("model:={dir}")), p("max_idle_s:=2".into()), ["-r".into(), "/control/cmd:=/cmd".into()]].concat();
+        specs.push(ros("control", &extra));
+    }
+    Ok(specs)
+}
+
+fn forward(name: String, stream: impl std::io::Read + Send + 'static, err: bool) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        for line in BufReader::new(stream).lines().map_while(Result::ok) {
+            if err {
+                eprintln!("[{name}] {line}");
+            } else {
+                println!("[{name}] {line}");
+            }
+        }
+    })
+}
+
+fn interrupt(child: &Child) {
+    // SAFETY: kill(2) on our own child's pid with SIGINT has no memory effects.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
+}
+
+pub fn run(a: LaunchArgs) -> Result<()> {
+    let domain = match a.domain {
+        Some(d) => d,
+        None => match std::env::var("ROS_DOMAIN_ID").ok().and_then(|v| v.parse().ok()) {
+            Some(d) => d,
+            None => 100 + (std::process::id() % 100) as u16,
+        },
+    };
+    let localhost = std::env::var("ROS_LOCALHOST_ONLY").unwrap_or_else(|_| "1".into());
+    let specs = graph(&a)?;
+    println!(
+        "launching {} nodes on DDS domain {domain} (ROS_LOCALHOST_ONLY={localhost}){}",
+        specs.len(),
+        if a.in_process { ", in process" } else { "" }
+    );
+    let stop = nodes::shutdown_flag()?;
+    if a.in_process {
+        // Set before any node thread starts; every node reads the domain when it joins.
+        std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
+        std::env::set_var("ROS_LOCALHOST_ONLY", &localhost);
+        let mut handles = Vec::new();
+        for s in specs {
+            let mut it = s.args.into_iter();
+            let name = it.next().unwrap_or_default();
+            let args = NodeArgs { name, args: it.collect() };
+            let label = s.name.clone();
+            handles.push((label, std::thread::spawn(move || nodes::run(args))));
+        }
+        let mut failed = Vec::new();
+        for (label, h) in handles {
+            match h.join() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => failed.push(format!("{label}: {e:#}")),
+                Err(_) => failed.push(format!("{label}: panicked")),
+            }
+        }
+        if !failed.is_empty() {
+            bail!("nodes failed: {}", failed.join("; "));
+        }
+        return Ok(());
+    }
+    let exe = std::env::current_exe().context("finding the oil binary")?;
+    let mut children = Vec::new();
+    let mut pumps = Vec::new();
+    for s in specs {
+        let mut child = Command::new(&exe)
+            .arg("node")
+            .args(&s.args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_LOCALHOST_ONLY", &localhost)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .with_context(|| format!("starting {}", s.name))?;
+        if let Some(o) = child.stdout.take() {
+            pumps.push(forward(s.name.clone(), o, false));
+        }
+        if let Some(e) = child.stderr.take() {
+            pumps.push(forward(s.name.clone(), e, true));
+        }
+        children.push((s.name, child));
+    }
+    // Until the simulator ends or we are told to stop. A reaped child's pid is
+    // never signalled again (it could belong to another process by then).
+    let mut statuses: Vec<Option<std::process::ExitStatus>> = vec![None; children.len()];
+    loop {
+        if nodes::stopping(&stop) {
+            break;
+        }
+        if let Some(i) = children.iter().position(|(n, _)| n == "simulator") {
+            if let Some(st) = children[i].1.try_wait()? {
+                statuses[i] = Some(st);
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Everyone else stops cleanly, or is killed after a grace period.
+    for ((_, c), st) in children.iter().zip(&statuses) {
+        if st.is_none() {
+            interrupt(c);
+        }
+    }
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let mut failed = Vec::new();
+    for ((name, mut c), st) in children.into_iter().zip(statuses) {
+        let status = match st {
+            Some(s) => Some(s),
+            None => loop {
+                match c.try_wait()? {
+                    Some(s) => break Some(s),
+                    None if Instant::now() > deadline => {
+                        c.kill().ok();
+                        c.wait().ok();
+                        break None;
+                    }
+                    None => std::thread::sleep(Duration::from_millis(20)),
+                }
+            },
+        };
+        match status {
+            Some(s) if s.success() => {}
+            Some(s) => failed.push(format!("{name} ({s})")),
+            None => failed.push(format!("{name} (killed after the grace period)")),
+        }
+    }
+    for p in pumps {
+        p.join().ok();
+    }
+    if !failed.is_empty() {
+        bail!("nodes did not end cleanly: {}", failed.join(", "));
+    }
+    Ok(())
+}
