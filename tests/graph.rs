@@ -256,3 +256,34 @@ fn launch_runs_the_graph_as_processes_and_in_process_with_the_same_result() {
     assert_eq!(processes["progress_m"], threads["progress_m"]);
     assert_eq!(processes["mean_error_m"], threads["mean_error_m"]);
 }
+
+#[test]
+fn our_nodes_follow_a_cyclone_published_clock() {
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    let dir = std::env::temp_dir().join(format!("oil-graph-clock-{}", std::process::id()));
+    common::oil_ok(&["train", "--vehicle", "car", "--algo", "bc", "--steps", "1000", "--out", dir.to_str().unwrap()]);
+    let domain = 69u16;
+    let peer = Command::new(&py)
+        .arg(common::root().join("tests/interop/cyclone_clock.py"))
+        .arg(domain.to_string())
+        .arg("20")
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let model = format!("model:={}", dir.display());
+    let publisher =
+        oil_node(domain, &["publish_model", "--ros-args", "-p", &model, "-p", "version:=7", "-p", "use_sim_time:=true", "-p", "hold_s:=3"])
+            .spawn()
+            .unwrap();
+    let ours = finish(publisher, Duration::from_secs(40), "publish_model");
+    let seen = finish(peer, Duration::from_secs(40), "cyclone clock");
+    assert_eq!(ours["stamp_s"], 4242.5, "{ours}");
+    assert_eq!(seen["models"], 1, "{seen}");
+    assert_eq!(seen["stamp"], 4242.5, "the model is stamped with the peer's /clock: {seen}");
+    assert_eq!((seen["version"].as_u64(), seen["vehicle"].as_str(), seen["format"].as_str()), (Some(7), Some("car"), Some("onnx")));
+    assert_eq!(seen["bytes"].as_u64(), Some(std::fs::metadata(dir.join("model.onnx")).unwrap().len()));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -100,3 +100,18 @@ class CarControl(IdlStruct, typename="oil_msgs::msg::dds_::CarControl_"):
     header: Header
     throttle: float32
     steering: float32
+
+
+@dataclass
+class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
+    clock: Time
+
+
+@dataclass
+class ControlModel(IdlStruct, typename="oil_msgs::msg::dds_::ControlModel_"):
+    header: Header
+    format: str
+    version: uint32
+    vehicle: str
+    feature_version: uint32
+    data: sequence[uint8]

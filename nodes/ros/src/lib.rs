@@ -1,12 +1,14 @@
 //! The ROS 2 node runtime of OIL, on ros2-client / rustdds: everything a
 //! node needs that ros2-client leaves to its user — `--ros-args` ([`args`]),
 //! ROS 2's environment switches ([`env`]), explicit QoS presets ([`qos`]),
+//! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), and a node
 //! with typed, remapped topics ([`node`]). The nodes themselves
 //! are thin shells in the `oil` binary.
 
 pub mod args;
+pub mod clock;
 pub mod convert;
 pub mod env;
 pub mod node;
@@ -14,6 +16,7 @@ pub mod qos;
 pub mod sync;
 
 pub use args::RosArgs;
+pub use clock::NodeClock;
 pub use env::DdsEnv;
 pub use node::RosNode;
 pub use sync::ObservationSync;

@@ -4,8 +4,9 @@
 //!
 //! Parameters: `--params-file FILE` (a ROS 2 parameter file; default: the
 //! embedded params/<vehicle>.yaml) and `-p name:=value`. The node's own
-//! parameters (below, per node) are read from `-p`; any other `-p` is a
-//! parameter of the simulator configuration (`-p rate_hz:=30`).
+//! parameters (below, per node; `vehicle` and `use_sim_time` for all) are
+//! read from `-p`; any other `-p` is a parameter of the simulator
+//! configuration (`-p rate_hz:=30`).
 
 pub mod control;
 pub mod publish_model;
@@ -50,7 +51,7 @@ impl NodeSetup {
         let mut overrides = Vec::new();
         for p in &ros.params {
             let Some((k, v)) = p.split_once(":=") else { bail!("`-p {p}`: expected name:=value") };
-            if k == "vehicle" || own_keys.contains(&k) {
+            if k == "vehicle" || k == "use_sim_time" || own_keys.contains(&k) {
                 own.insert(k.to_string(), v.to_string());
             } else {
                 overrides.push(format!("simulator.{p}"));

@@ -4,16 +4,16 @@
 //! seconds. What the OIL supervisor does after each training round, by hand.
 //!
 //! Own parameters: `vehicle`, `model` (a model directory from `oil train`),
-//! `version` (default 1), `hold_s` (default 5).
+//! `version` (default 1), `hold_s` (default 5), `use_sim_time` (stamp the
+//! model with the time on `/clock`, waiting up to 10 s for it).
 
 use super::{shutdown_flag, stopping, NodeSetup};
 use crate::model_dir;
 use anyhow::{Context, Result};
-use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::ControlModel;
 use oil_msgs::std_msgs::Header;
-use oil_ros::{qos, RosNode};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use oil_ros::{qos, NodeClock, RosNode};
+use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["model", "version", "hold_s"];
 
@@ -27,9 +27,10 @@ pub fn run(args: &[String]) -> Result<()> {
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("model_publisher", ns.ros.clone())?;
     let publisher = node.publisher::<ControlModel>("/control_model", qos::latched())?;
-    let now = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
+    let mut clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
+    let now = clock.wait_now(Duration::from_secs(10))?;
     let msg = ControlModel {
-        header: Header::new(Time::from_nanos(now), ""),
+        header: Header::new(now, ""),
         format: "onnx".into(),
         version,
         vehicle: info.vehicle.as_str().into(),
@@ -38,11 +39,11 @@ pub fn run(args: &[String]) -> Result<()> {
     };
     let size = msg.data.len();
     publisher.publish(msg).map_err(|e| anyhow::anyhow!("publishing the model: {e}"))?;
-    tracing::info!(version, bytes = size, "control model published");
+    tracing::info!(version, bytes = size, stamp = now.as_secs_f64(), sim_time = clock.is_sim_time(), "control model published");
     let start = Instant::now();
     while !stopping(&stop) && start.elapsed() < hold {
         std::thread::sleep(Duration::from_millis(20));
     }
-    println!("{}", serde_json::json!({ "node": node.name(), "version": version, "bytes": size }));
+    println!("{}", serde_json::json!({ "node": node.name(), "version": version, "bytes": size, "stamp_s": now.as_secs_f64() }));
     Ok(())
 }
