@@ -287,3 +287,22 @@ fn our_nodes_follow_a_cyclone_published_clock() {
     assert_eq!(seen["bytes"].as_u64(), Some(std::fs::metadata(dir.join("model.onnx")).unwrap().len()));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
+    let domain = 70u16;
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=600"]).spawn().unwrap();
+    let supervisor =
+        oil_node(domain, &["supervisor", "--ros-args", "-p", "max_env_steps:=40000", "-p", "publish_every:=12000"]).spawn().unwrap();
+    let s = finish(supervisor, Duration::from_secs(120), "supervisor");
+    let summary = finish(sim, Duration::from_secs(60), "simulator");
+    let c = finish(control, Duration::from_secs(30), "control");
+    let published = s["models_published"].as_u64().unwrap();
+    assert!(published >= 2 && s["env_steps"].as_u64().unwrap() >= 40_000, "{s}");
+    assert_eq!(s["advantages"].as_array().unwrap().len() as u64, published, "one OilStatus per model: {s}");
+    assert_eq!(c["models_loaded"].as_u64(), Some(published), "the control node swapped in every model: {c}");
+    assert_eq!(c["model_version"].as_u64(), Some(published), "{c}");
+    assert_eq!(summary["steps"], 600);
+    assert!(summary["progress_m"].as_f64().unwrap() > 1.0, "the learned controller drove: {summary}");
+}

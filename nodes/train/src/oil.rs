@@ -98,6 +98,10 @@ pub struct OilRun {
     pub metrics: Metrics,
     /// Times each teacher was chosen as t*.
     pub chosen: Vec<u64>,
+    /// Observation rounds run so far.
+    pub rounds: u64,
+    /// V of each teacher in the latest observe phase.
+    pub last_teacher_values: Vec<f64>,
     /// The state s1 of the next observation round, on the current lap.
     s1: Option<Simulator>,
     /// Laps started so far (the next lap is on track `laps % tracks`).
@@ -109,7 +113,20 @@ impl OilRun {
     pub fn new(vehicle: VehicleKind, cfg: RunConfig, sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>) -> OilRun {
         let learner = Learner::new(vehicle, cfg.train.clone());
         let chosen = vec![0; teachers.len()];
-        OilRun { cfg, sim_cfg, tracks, teachers, learner, env_steps: 0, metrics: Metrics::default(), chosen, s1: None, laps: 0 }
+        OilRun {
+            cfg,
+            sim_cfg,
+            tracks,
+            teachers,
+            learner,
+            env_steps: 0,
+            metrics: Metrics::default(),
+            chosen,
+            rounds: 0,
+            last_teacher_values: Vec::new(),
+            s1: None,
+            laps: 0,
+        }
     }
 
     /// Runs until the step budget is spent; `progress` is told the steps used after every phase.
@@ -144,6 +161,8 @@ impl OilRun {
         let learner_policy = self.learner.policy();
         let mut obs = observe(s1, &mut self.teachers, &learner_policy, c.rollout_steps, &self.cfg.reward);
         self.env_steps += obs.steps;
+        self.rounds += 1;
+        self.last_teacher_values = obs.teacher_values.clone();
         let best = obs.best;
         self.chosen[best] += 1;
         let v_star = obs.teacher_values[best];

@@ -11,6 +11,7 @@
 pub mod control;
 pub mod publish_model;
 pub mod simulator;
+pub mod supervisor;
 pub mod teacher;
 
 use crate::setup::{Setup, VehicleArgs};
@@ -24,7 +25,7 @@ use std::sync::Arc;
 
 #[derive(Args)]
 pub struct NodeArgs {
-    /// simulator, teacher_pid, control or publish_model.
+    /// simulator, teacher_pid, control, publish_model or supervisor.
     pub name: String,
     /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
@@ -116,6 +117,7 @@ pub fn run(a: NodeArgs) -> Result<()> {
         "teacher_pid" => teacher::run(&a.args),
         "control" => control::run(&a.args),
         "publish_model" => publish_model::run(&a.args),
-        other => bail!("unknown node `{other}`: simulator, teacher_pid, control or publish_model"),
+        "supervisor" => supervisor::run(&a.args),
+        other => bail!("unknown node `{other}`: simulator, teacher_pid, control, publish_model or supervisor"),
     }
 }
