@@ -19,7 +19,7 @@ pub struct Schema {
 
 impl Schema {
     /// `package`, `Name` of `package/msg/Name`.
-    fn parts(&self) -> (&'static str, &'static str) {
+    pub fn package_and_name(&self) -> (&'static str, &'static str) {
         let package = self.name.split('/').next().unwrap_or_default();
         let name = self.name.rsplit('/').next().unwrap_or_default();
         (package, name)
@@ -27,13 +27,13 @@ impl Schema {
 
     /// The DDS type name ROS 2 uses on the wire: `package::msg::dds_::Name_`.
     pub fn dds_name(&self) -> String {
-        let (package, name) = self.parts();
+        let (package, name) = self.package_and_name();
         format!("{package}::msg::dds_::{name}_")
     }
 
     /// The name in rosbag2's dependency headers: `package/Name`.
     pub fn short_name(&self) -> String {
-        let (package, name) = self.parts();
+        let (package, name) = self.package_and_name();
         format!("{package}/{name}")
     }
 

@@ -214,18 +214,6 @@ impl DdpgTrainer {
         self.space.apply(&self.actor_now.forward(state))
     }
 
-    /// Q(s, a) of the online critic (plain forward).
-    pub fn q_value(&self, state: &[f32], action: &[f32]) -> f32 {
-        match &self.critic {
-            Some(c) => {
-                let mut x = state.to_vec();
-                x.extend_from_slice(action);
-                c.weights().forward(&x)[0]
-            }
-            None => f32::NAN,
-        }
-    }
-
     fn tensor(&self, data: Vec<f32>, rows: usize, cols: usize) -> Tensor<2> {
         Tensor::from_data(TensorData::new(data, [rows, cols]), &self.device)
     }

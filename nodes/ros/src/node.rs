@@ -69,9 +69,7 @@ impl RosNode {
     }
 
     fn type_name<M: Message>() -> MessageTypeName {
-        let s = M::SCHEMA.name;
-        let package = s.split('/').next().unwrap_or_default();
-        let name = s.rsplit('/').next().unwrap_or_default();
+        let (package, name) = M::SCHEMA.package_and_name();
         MessageTypeName::new(package, name)
     }
 
