@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/UavControl.msg"
   "msg/ControlModel.msg"
   "msg/OilStatus.msg"
+  "msg/TrackInfo.msg"
   DEPENDENCIES std_msgs
 )
 

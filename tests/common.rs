@@ -6,8 +6,10 @@
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_params::ParamFile;
 use oil_sim::{SimConfig, Track};
+use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -61,4 +63,52 @@ pub fn oil_ok(args: &[&str]) -> String {
     let out = oil(args);
     assert!(out.status.success(), "oil {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap()
+}
+
+/// The `oil` binary on DDS domain `domain`, loopback only, output captured.
+pub fn oil_on(domain: u16) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_oil"));
+    c.current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    c
+}
+
+/// `oil node ARGS` on DDS domain `domain`, loopback only, output captured.
+pub fn oil_node(domain: u16, args: &[&str]) -> Command {
+    let mut c = oil_on(domain);
+    c.arg("node").args(args);
+    c
+}
+
+/// Waits for `child` up to `timeout`, killing it after; returns its stdout's last JSON line.
+pub fn finish(mut child: Child, timeout: Duration, what: &str) -> Value {
+    let start = Instant::now();
+    loop {
+        match child.try_wait().unwrap() {
+            Some(_) => break,
+            None if start.elapsed() > timeout => {
+                child.kill().ok();
+                let out = child.wait_with_output().unwrap();
+                panic!("{what} did not finish in {timeout:?}: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            None => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{what} failed: {}{stdout}", String::from_utf8_lossy(&out.stderr));
+    let line = stdout.lines().last().unwrap_or_else(|| panic!("{what} printed nothing"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{what}: `{line}`: {e}"))
+}
+
+/// Sends SIGINT to `child`, as Ctrl-C would.
+pub fn interrupt(child: &Child) {
+    // SAFETY: kill(2) on our own child's pid has no memory effects.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+    }
 }

@@ -8,46 +8,14 @@
 
 mod common;
 
+use common::{finish, oil_node};
+
 use oil_core::VehicleKind;
 use oil_sim::Simulator;
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-fn oil_node(domain: u16, args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_oil"));
-    c.arg("node")
-        .args(args)
-        .current_dir(common::root())
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    c
-}
-
-/// Waits for `child` up to `timeout`, killing it after; returns its stdout's last JSON line.
-fn finish(mut child: Child, timeout: Duration, what: &str) -> Value {
-    let start = Instant::now();
-    loop {
-        match child.try_wait().unwrap() {
-            Some(_) => break,
-            None if start.elapsed() > timeout => {
-                child.kill().ok();
-                let out = child.wait_with_output().unwrap();
-                panic!("{what} did not finish in {timeout:?}: {}", String::from_utf8_lossy(&out.stderr));
-            }
-            None => std::thread::sleep(Duration::from_millis(20)),
-        }
-    }
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{what} failed: {}{stdout}", String::from_utf8_lossy(&out.stderr));
-    let line = stdout.lines().last().unwrap_or_else(|| panic!("{what} printed nothing"));
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("{what}: `{line}`: {e}"))
-}
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 #[test]
 fn lockstep_simulator_and_teacher_over_dds_drive_like_in_process() {
@@ -178,7 +146,7 @@ fn a_cyclone_peer_receives_odometry_waypoints_and_images() {
 fn bad_node_arguments_are_clear_errors() {
     for (args, needle) in [
         (vec!["simulator", "--ros-args", "-p", "mode:=fast"], "lockstep or realtime"),
-        (vec!["simulator", "--ros-args", "-p", "track:=nowhere"], "no track `nowhere`"),
+        (vec!["simulator", "--ros-args", "-p", "track:=nowhere"], "no car track `nowhere`"),
         (vec!["simulator", "--ros-args", "-r", "oops"], "NAME:=VALUE"),
         (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),
         (vec!["warp_drive"], "unknown node"),
@@ -293,8 +261,12 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     let domain = 70u16;
     let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=600"]).spawn().unwrap();
+    let history = std::env::temp_dir().join(format!("oil-supervisor-{}.mcap", std::process::id()));
+    let bag = format!("bag:={}", history.display());
     let supervisor =
-        oil_node(domain, &["supervisor", "--ros-args", "-p", "max_env_steps:=40000", "-p", "publish_every:=12000"]).spawn().unwrap();
+        oil_node(domain, &["supervisor", "--ros-args", "-p", "max_env_steps:=40000", "-p", "publish_every:=12000", "-p", &bag])
+            .spawn()
+            .unwrap();
     let s = finish(supervisor, Duration::from_secs(120), "supervisor");
     let summary = finish(sim, Duration::from_secs(60), "simulator");
     let c = finish(control, Duration::from_secs(30), "control");
@@ -305,4 +277,14 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     assert_eq!(c["model_version"].as_u64(), Some(published), "{c}");
     assert_eq!(summary["steps"], 600);
     assert!(summary["progress_m"].as_f64().unwrap() > 1.0, "the learned controller drove: {summary}");
+    // The supervisor's bag holds every model and status it published, in order.
+    let msgs = oil_bag::BagReader::open(&history).unwrap().read_all().unwrap();
+    let versions: Vec<u32> = msgs
+        .iter()
+        .filter(|m| m.topic == "/control_model")
+        .map(|m| m.decode::<oil_msgs::oil_msgs::ControlModel>().unwrap().version)
+        .collect();
+    assert_eq!(versions, (1..=published as u32).collect::<Vec<_>>());
+    assert_eq!(msgs.iter().filter(|m| m.topic == "/oil/status").count() as u64, published);
+    std::fs::remove_file(&history).ok();
 }

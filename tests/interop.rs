@@ -72,7 +72,7 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
     use oil_msgs::covariance::Covariance;
     use oil_msgs::geometry_msgs::*;
     use oil_msgs::nav_msgs::{Odometry, Path};
-    use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, UavControl};
+    use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavControl};
     use oil_msgs::rosgraph_msgs::Clock;
     use oil_msgs::sensor_msgs::{CameraInfo, Image};
     use oil_msgs::std_msgs::Header;
@@ -109,6 +109,12 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
         &dir,
         "uav_control",
         &UavControl { header: h.clone(), throttle: 0.5, aileron: 0.25, elevator: -0.5, rudder: 1.0 },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "track_info",
+        &TrackInfo { header: h.clone(), name: "test_1".into(), vehicle: "car".into(), lap_length_m: 812.5, width_m: 9.0, gates: 0 },
         &mut index,
     );
     write_case(

@@ -50,7 +50,19 @@ pub struct OilStatus {
     pub env_steps: u64,
 }
 
+/// The track a simulator runs (`oil_msgs/msg/TrackInfo`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TrackInfo {
+    pub header: Header,
+    pub name: String,
+    pub vehicle: String,
+    pub lap_length_m: f64,
+    pub width_m: f64,
+    pub gates: u32,
+}
+
 message!(CarControl, CAR_CONTROL, "oil_msgs/msg/CarControl", include_str!("../msg/CarControl.msg"), [HEADER]);
 message!(UavControl, UAV_CONTROL, "oil_msgs/msg/UavControl", include_str!("../msg/UavControl.msg"), [HEADER]);
 message!(ControlModel, CONTROL_MODEL, "oil_msgs/msg/ControlModel", include_str!("../msg/ControlModel.msg"), [HEADER]);
 message!(OilStatus, OIL_STATUS, "oil_msgs/msg/OilStatus", include_str!("../msg/OilStatus.msg"), [HEADER]);
+message!(TrackInfo, TRACK_INFO, "oil_msgs/msg/TrackInfo", include_str!("../msg/TrackInfo.msg"), [HEADER]);

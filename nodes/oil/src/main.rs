@@ -42,6 +42,9 @@ enum Command {
     Bench(commands::bench::BenchCommand),
     /// Run a ROS 2 node: `oil node simulator|teacher_pid|control|publish_model --ros-args ...`.
     Node(nodes::NodeArgs),
+    /// Record the graph's topics into a ROS 2 MCAP bag; summarise a bag.
+    #[command(subcommand)]
+    Bag(commands::bag::BagCommand),
     /// Start the graph (simulator, teachers, controller) on a private DDS domain.
     Launch(commands::launch::LaunchArgs),
 }
@@ -59,5 +62,6 @@ fn main() -> Result<()> {
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Node(a) => nodes::run(a),
         Command::Launch(a) => commands::launch::run(a),
+        Command::Bag(c) => commands::bag::run(c),
     }
 }

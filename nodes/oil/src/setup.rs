@@ -140,3 +140,19 @@ pub fn load_tracks(vehicle: VehicleKind, files: &[PathBuf], split: Split) -> Res
         })
         .collect()
 }
+
+/// The track in `file`, or the committed track called `name` (test tracks,
+/// then training tracks; no name: the first test track).
+pub fn find_track(vehicle: VehicleKind, name: Option<&str>, file: Option<&std::path::Path>) -> Result<Track> {
+    if let Some(f) = file {
+        return Ok(load_tracks(vehicle, &[f.to_path_buf()], Split::Test)?.remove(0));
+    }
+    let all: Vec<Track> = load_tracks(vehicle, &[], Split::Test)?.into_iter().chain(load_tracks(vehicle, &[], Split::Train)?).collect();
+    match name {
+        None => all.into_iter().next().context("no committed track"),
+        Some(name) => {
+            let names: Vec<String> = all.iter().map(|t| t.name().to_string()).collect();
+            all.into_iter().find(|t| t.name() == name).with_context(|| format!("no {vehicle} track `{name}`: one of {}", names.join(", ")))
+        }
+    }
+}

@@ -20,5 +20,6 @@ pub use config::SimConfig;
 pub use simulator::{RestoreError, SimState, Simulator, StepInfo, TerminalReason, TrackPosition};
 pub use track::Track;
 pub mod protocol;
+pub mod recorded;
 pub mod reward;
 pub mod rollout;

@@ -23,6 +23,8 @@ pub enum BenchCommand {
     Race(super::bench_race::RaceBenchArgs),
     /// DDS latency: 320x180 image publish -> command received, p50/p99 per hop, at 30 and 60 Hz.
     Graph(super::bench_graph::GraphBenchArgs),
+    /// Bag writing MB/s with zstd, lz4 and none; the recorder's CPU share on the live car graph.
+    Bag(super::bench_bag::BagBenchArgs),
 }
 
 #[derive(Args)]
@@ -58,6 +60,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Train(t) => return run_train(t),
         BenchCommand::Race(r) => return super::bench_race::run(r),
         BenchCommand::Graph(g) => return super::bench_graph::run(g),
+        BenchCommand::Bag(b) => return super::bench_bag::run(b),
     };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {

@@ -5,7 +5,7 @@
 //! `--in-process` as threads of this one. The driver's command topic is
 //! remapped onto the simulator's `/cmd`. It ends when the simulator has run
 //! `--steps` steps, or on Ctrl-C / SIGTERM, which is passed to every node so
-//! each finishes cleanly.
+//! each finishes cleanly. `--record FILE` adds the bag recorder.
 
 use crate::nodes::{self, NodeArgs};
 use anyhow::{bail, Context, Result};
@@ -39,7 +39,14 @@ pub struct LaunchArgs {
     /// Run every node as a thread of this process.
     #[arg(long)]
     pub in_process: bool,
+    /// Also record every topic of the graph into this ROS 2 MCAP bag
+    /// (`oil bag record`, started first so that it misses nothing).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
 }
+
+/// Time the recorder gets to join the graph before the other nodes start.
+const RECORDER_HEAD_START: Duration = Duration::from_millis(1500);
 
 /// One node of the graph: its name and `oil node` arguments.
 struct Spec {
@@ -96,7 +103,8 @@ fn forward(name: String, stream: impl std::io::Read + Send + 'static, err: bool)
     })
 }
 
-fn interrupt(child: &Child) {
+/// Sends SIGINT to `child` (a node finishes cleanly on it).
+pub fn interrupt(child: &Child) {
     // SAFETY: kill(2) on our own child's pid with SIGINT has no memory effects.
     unsafe {
         libc::kill(child.id() as libc::pid_t, libc::SIGINT);
@@ -119,6 +127,9 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         if a.in_process { ", in process" } else { "" }
     );
     let stop = nodes::shutdown_flag()?;
+    if a.in_process && a.record.is_some() {
+        bail!("--record runs the recorder as its own process: leave out --in-process");
+    }
     if a.in_process {
         // Set before any node thread starts; every node reads the domain when it joins.
         std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
@@ -147,9 +158,14 @@ pub fn run(a: LaunchArgs) -> Result<()> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
     let mut children = Vec::new();
     let mut pumps = Vec::new();
-    for s in specs {
+    let mut specs: Vec<(Spec, &str)> = specs.into_iter().map(|s| (s, "node")).collect();
+    if let Some(bag) = &a.record {
+        let args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.clone()];
+        specs.insert(0, (Spec { name: "recorder".into(), args }, "bag"));
+    }
+    for (s, command) in specs {
         let mut child = Command::new(&exe)
-            .arg("node")
+            .arg(command)
             .args(&s.args)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .env("ROS_LOCALHOST_ONLY", &localhost)
@@ -162,6 +178,9 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         }
         if let Some(e) = child.stderr.take() {
             pumps.push(forward(s.name.clone(), e, true));
+        }
+        if s.name == "recorder" {
+            std::thread::sleep(RECORDER_HEAD_START);
         }
         children.push((s.name, child));
     }

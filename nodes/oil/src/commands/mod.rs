@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub mod bag;
 pub mod bench;
+pub mod bench_bag;
 pub mod bench_graph;
 pub mod bench_race;
 pub mod eval;

@@ -1,5 +1,5 @@
 //! `oil node simulator`: the vehicle simulator as a ROS 2 node. Publishes
-//! `/odom` (nav_msgs/Odometry), `/waypoints` (nav_msgs/Path, ground truth in
+//! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry), `/waypoints` (nav_msgs/Path, ground truth in
 //! the heading frame), `/clock` (rosgraph_msgs/Clock) and, with
 //! `-p camera:=true`, `/camera/image_raw` (rgb8) and `/camera/camera_info`;
 //! subscribes to `/cmd` (oil_msgs/CarControl or UavControl).
@@ -17,13 +17,12 @@
 //! the track, mean centre error, resets, safe commands, rejected commands.
 
 use super::{shutdown_flag, stopping, NodeSetup};
-use crate::defaults::Split;
-use crate::setup::load_tracks;
-use anyhow::{bail, Context, Result};
+use crate::setup::find_track;
+use anyhow::{bail, Result};
 use oil_core::{Command, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::{CarControl, UavControl};
+use oil_msgs::oil_msgs::{CarControl, TrackInfo, UavControl};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
@@ -101,18 +100,7 @@ impl CommandPub {
 }
 
 fn pick_track(ns: &NodeSetup) -> Result<Track> {
-    let vehicle = ns.setup.vehicle;
-    if let Some(f) = ns.own.get("track_file") {
-        return Ok(load_tracks(vehicle, &[f.into()], Split::Test)?.remove(0));
-    }
-    let all: Vec<Track> = load_tracks(vehicle, &[], Split::Test)?.into_iter().chain(load_tracks(vehicle, &[], Split::Train)?).collect();
-    match ns.own.get("track") {
-        None => Ok(all.into_iter().next().context("no committed track")?),
-        Some(name) => {
-            let names: Vec<String> = all.iter().map(|t| t.name().to_string()).collect();
-            all.into_iter().find(|t| t.name() == name).with_context(|| format!("no track `{name}`: one of {}", names.join(", ")))
-        }
-    }
+    find_track(ns.setup.vehicle, ns.own.get("track").map(String::as_str), ns.own.get("track_file").map(std::path::Path::new))
 }
 
 struct Outputs {
@@ -156,6 +144,29 @@ impl Outputs {
     }
 }
 
+/// What `/track` says about `track`.
+pub fn track_info(track: &Track, stamp: Time) -> TrackInfo {
+    let header = Header { stamp, frame_id: "map".into() };
+    match track {
+        Track::Car(t) => TrackInfo {
+            header,
+            name: t.name.clone(),
+            vehicle: "car".into(),
+            lap_length_m: t.length() as f64,
+            width_m: t.width_m as f64,
+            gates: 0,
+        },
+        Track::Uav(t) => TrackInfo {
+            header,
+            name: t.name.clone(),
+            vehicle: "uav".into(),
+            lap_length_m: t.length() as f64,
+            width_m: 0.0,
+            gates: t.gates.len() as u32,
+        },
+    }
+}
+
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
     let vehicle = ns.setup.vehicle;
@@ -186,6 +197,11 @@ pub fn run(args: &[String]) -> Result<()> {
         camera,
     };
     let commands = CommandSub::new(&mut node, vehicle, "/cmd")?;
+    // Latched, so that a recorder started later still learns what the run was driven on.
+    let track_pub: Publisher<TrackInfo> = node.publisher("/track", qos::latched())?;
+    if let Err(e) = track_pub.publish(track_info(&track, Time::from_secs_f64(sim.time()))) {
+        tracing::warn!(error = %e, "could not publish /track");
+    }
     tracing::info!(track = track.name(), %mode, "simulator running");
     let dt = Duration::from_secs_f64(sim.dt() as f64);
     let (mut steps, mut progress, mut error_sum, mut resets, mut safe, mut rejected) = (0u64, 0.0f64, 0.0f64, 0u64, 0u64, 0u64);

@@ -11,21 +11,47 @@
 //!
 //! Own parameters: `vehicle`, `teachers` (all, best or a list like 1,3,4),
 //! `max_env_steps` (default: the `supervisor` section), `publish_every`
-//! (default 50000), `seed`.
+//! (default 50000), `seed`, `bag` (a ROS 2 MCAP file that gets every model
+//! and status it publishes, a chunk per publication, finished on exit: the
+//! training's history, which `oil bag play` can push to a controller again).
 
 use super::{shutdown_flag, stopping, NodeSetup};
 use crate::commands::train::{resolve_teachers, run_config};
 use crate::defaults::Split;
 use crate::setup::load_tracks;
 use anyhow::{Context, Result};
+use oil_bag::{BagOptions, BagWriter, QosDescription};
 use oil_core::BoxedPolicy;
 use oil_msgs::oil_msgs::{ControlModel, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_ros::{qos, NodeClock, RosNode};
 use oil_train::OilRun;
+use std::fs::File;
+use std::io::BufWriter;
 use std::time::Duration;
 
-const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed"];
+const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag"];
+
+/// The supervisor's own bag: its two topics.
+struct History {
+    writer: BagWriter<BufWriter<File>>,
+    models: u16,
+    status: u16,
+}
+
+impl History {
+    fn create(path: &std::path::Path) -> Result<History> {
+        let mut writer = BagWriter::create(path, &BagOptions::default())?;
+        let models =
+            writer.add_topic::<ControlModel>("/control_model", &QosDescription { reliable: true, transient_local: true, depth: 1 })?;
+        let status = writer.add_topic::<OilStatus>("/oil/status", &QosDescription { reliable: true, transient_local: false, depth: 10 })?;
+        Ok(History { writer, models, status })
+    }
+
+    fn now_ns() -> u64 {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+    }
+}
 
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
@@ -43,6 +69,10 @@ pub fn run(args: &[String]) -> Result<()> {
     let models = node.publisher::<ControlModel>("/control_model", qos::latched())?;
     let status = node.publisher::<OilStatus>("/oil/status", qos::commands())?;
     let mut clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
+    let mut history = match ns.own.get("bag") {
+        Some(p) => Some(History::create(std::path::Path::new(p)).with_context(|| format!("bag:={p}"))?),
+        None => None,
+    };
     let mut run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
     let (mut version, mut advantages) = (0u32, Vec::new());
     while !stopping(&stop) && run.env_steps < cfg.max_env_steps {
@@ -51,14 +81,19 @@ pub fn run(args: &[String]) -> Result<()> {
         let weights = run.learner.trainer.weights();
         version += 1;
         let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {vehicle} v{version}")).context("exporting the model")?;
-        if let Err(e) = models.publish(ControlModel {
+        let model = ControlModel {
             header: Header::new(stamp, ""),
             format: "onnx".into(),
             version,
             vehicle: vehicle.as_str().into(),
             feature_version: oil_learn::FEATURE_VERSION,
             data,
-        }) {
+        };
+        if let Some(h) = &mut history {
+            let t = History::now_ns();
+            h.writer.write(h.models, &model, t, t)?;
+        }
+        if let Err(e) = models.publish(model) {
             tracing::warn!(error = %e, "model not published");
         }
         if let Some(row) = run.metrics.rows.last() {
@@ -74,11 +109,21 @@ pub fn run(args: &[String]) -> Result<()> {
                 advantage: row.advantage,
                 env_steps: run.env_steps,
             };
+            if let Some(h) = &mut history {
+                let t = History::now_ns();
+                h.writer.write(h.status, &msg, t, t)?;
+            }
             if let Err(e) = status.publish(msg) {
                 tracing::warn!(error = %e, "status not published");
             }
         }
+        if let Some(h) = &mut history {
+            h.writer.flush()?;
+        }
         tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
+    }
+    if let Some(h) = history {
+        h.writer.finish()?;
     }
     // Give late subscribers of the latched model a moment before leaving.
     std::thread::sleep(Duration::from_millis(500));

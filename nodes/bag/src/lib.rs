@@ -1,0 +1,44 @@
+//! ROS 2 bags in MCAP, as rosbag2 writes them: profile `ros2`, one
+//! `ros2msg` schema per type holding the full definition text, `cdr`
+//! messages, `offered_qos_profiles` channel metadata with rosbag2's integer
+//! enums, chunked and indexed, zstd / lz4 / no compression, a `rosbag2`
+//! metadata record ([`writer`], [`metadata`]); recordings split over files
+//! ([`split`]); reading back in file order ([`reader`]); rescuing a killed
+//! recorder's file ([`recover`]); a finished bag's summary ([`info`]); the
+//! timing of a replay ([`playback`]). No DDS here: the `oil bag` commands
+//! put these types on the graph.
+
+pub mod info;
+pub mod metadata;
+pub mod playback;
+pub mod qos;
+pub mod reader;
+pub mod recover;
+pub mod split;
+pub mod writer;
+
+pub use info::{BagInfo, TopicInfo};
+pub use playback::Playback;
+pub use qos::QosDescription;
+pub use reader::{BagMessage, BagReader};
+pub use recover::{recover, RecoverReport};
+pub use split::{SplitPolicy, SplitRecorder};
+pub use writer::{BagOptions, BagWriter, ChannelSpec, Compression};
+
+/// The distribution named in the bags we write.
+pub const ROS_DISTRO: &str = "jazzy";
+
+/// What can go wrong with a bag.
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    #[error("{path}: {reason}")]
+    File { path: String, reason: String },
+    #[error("MCAP: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("message: {0}")]
+    Message(#[from] oil_msgs::MsgError),
+    #[error("unknown channel {0}")]
+    UnknownChannel(u16),
+    #[error("{topic} carries {got}, not {expected}")]
+    WrongType { topic: String, expected: String, got: String },
+}

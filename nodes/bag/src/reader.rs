@@ -1,0 +1,125 @@
+//! Reading a ROS 2 bag message by message, in file order, with each
+//! message's topic, type and CDR payload. Streams through the chunks without
+//! the summary, so it also reads the finished chunks of a bag whose recorder
+//! was killed — it then ends with an error saying where the file stops.
+
+use crate::writer::ChannelSpec;
+use crate::BagError;
+use oil_msgs::Message;
+use std::path::Path;
+
+/// The first bytes of every MCAP file.
+pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// One message of a bag.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagMessage {
+    pub topic: String,
+    pub type_name: String,
+    /// Receive time, ns.
+    pub log_time: u64,
+    /// Send time, ns.
+    pub publish_time: u64,
+    /// CDR with its encapsulation header.
+    pub data: Vec<u8>,
+}
+
+impl BagMessage {
+    /// Decodes the payload as `M`, refusing a message of another type.
+    pub fn decode<M: Message>(&self) -> Result<M, BagError> {
+        if self.type_name != M::SCHEMA.name {
+            return Err(BagError::WrongType { topic: self.topic.clone(), expected: M::SCHEMA.name.into(), got: self.type_name.clone() });
+        }
+        Ok(oil_msgs::decode(&self.data)?)
+    }
+}
+
+/// A bag file read into memory.
+pub struct BagReader {
+    path: String,
+    bytes: Vec<u8>,
+}
+
+impl BagReader {
+    /// Opens `path`; a missing file or one that is not MCAP is a clear error.
+    pub fn open(path: &Path) -> Result<BagReader, BagError> {
+        let p = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| BagError::File { path: p.clone(), reason: e.to_string() })?;
+        BagReader::from_bytes(p, bytes)
+    }
+
+    /// A bag held in memory (`name` is used in errors).
+    pub fn from_bytes(name: String, bytes: Vec<u8>) -> Result<BagReader, BagError> {
+        if bytes.len() < MCAP_MAGIC.len() || &bytes[..MCAP_MAGIC.len()] != MCAP_MAGIC {
+            return Err(BagError::File { path: name, reason: "not an MCAP file (no MCAP magic at the start)".into() });
+        }
+        Ok(BagReader { path: name, bytes })
+    }
+
+    /// The file's name, as given.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The raw file.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
+    /// Every message in file order, each with its channel's spec. A damaged
+    /// or truncated file yields the messages before the damage, then one error.
+    pub fn messages(&self) -> Box<dyn Iterator<Item = Result<(BagMessage, ChannelSpec), BagError>> + '_> {
+        let path = self.path.clone();
+        let mut stream = match mcap::MessageStream::new(&self.bytes) {
+            Ok(s) => Some(s),
+            Err(e) => return Box::new(std::iter::once(Err(damaged(&path, e)))),
+        };
+        Box::new(std::iter::from_fn(move || match stream.as_mut()?.next()? {
+            Ok(m) => {
+                let spec = spec_of(&m.channel);
+                let msg = BagMessage {
+                    topic: m.channel.topic.clone(),
+                    type_name: spec.type_name.clone(),
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    data: m.data.into_owned(),
+                };
+                Some(Ok((msg, spec)))
+            }
+            Err(e) => {
+                stream = None;
+                Some(Err(damaged(&path, e)))
+            }
+        }))
+    }
+
+    /// Every message, failing on the first damage.
+    pub fn read_all(&self) -> Result<Vec<BagMessage>, BagError> {
+        self.messages().map(|r| r.map(|(m, _)| m)).collect()
+    }
+}
+
+fn damaged(path: &str, e: mcap::McapError) -> BagError {
+    let reason = match e {
+        mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc => {
+            "the file ends inside a record: the recorder did not finish it (killed?); `oil bag recover` rewrites its finished chunks"
+                .to_string()
+        }
+        other => other.to_string(),
+    };
+    BagError::File { path: path.to_string(), reason }
+}
+
+/// A channel as our writer wants it back.
+pub(crate) fn spec_of(c: &mcap::Channel<'_>) -> ChannelSpec {
+    let (type_name, definition) = match &c.schema {
+        Some(s) => (s.name.clone(), String::from_utf8_lossy(&s.data).into_owned()),
+        None => (String::new(), String::new()),
+    };
+    ChannelSpec {
+        topic: c.topic.clone(),
+        type_name,
+        definition,
+        offered_qos: c.metadata.get("offered_qos_profiles").cloned().unwrap_or_default(),
+    }
+}

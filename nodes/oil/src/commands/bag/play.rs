@@ -1,0 +1,144 @@
+//! `oil bag play`: publishes a bag's messages over DDS with their recorded
+//! timing (scaled by `--rate`), each topic with the QoS it was recorded
+//! with; `--loop` starts again at the end, `--clock` publishes the bag's
+//! time on /clock for `use_sim_time` nodes, `-t` picks topics, and
+//! `--ros-args -r FROM:=TO` remaps them (e.g. a recorded camera onto a live
+//! perception node's input).
+
+use super::types::{advertise, offered_qos, profile, RawPublisher};
+use crate::nodes::{shutdown_flag, stopping};
+use anyhow::{bail, Result};
+use clap::Args;
+use oil_bag::{BagMessage, BagReader, Playback, QosDescription};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::rosgraph_msgs::Clock;
+use oil_ros::{qos, RosArgs, RosNode};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct PlayArgs {
+    file: PathBuf,
+    /// Speed factor (2 = twice as fast as recorded).
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// Play again from the start at the end, until SIGINT/SIGTERM.
+    #[arg(long = "loop")]
+    repeat: bool,
+    /// Publish the bag's time on /clock (the bag's own /clock topic is then not played).
+    #[arg(long)]
+    clock: bool,
+    /// /clock messages per second with `--clock`.
+    #[arg(long, default_value_t = 40.0)]
+    clock_hz: f64,
+    /// Only these topics (repeatable; default all).
+    #[arg(short = 't', long = "topic")]
+    topics: Vec<String>,
+    /// Seconds to wait after creating the publishers, for subscribers to discover them.
+    #[arg(long, default_value_t = 1.0)]
+    delay: f64,
+    /// `--ros-args ...` (remaps `-r FROM:=TO`, namespace).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    ros: Vec<String>,
+}
+
+pub fn run(a: PlayArgs) -> Result<()> {
+    let (ros, rest) = RosArgs::parse(&a.ros)?;
+    if !rest.is_empty() {
+        bail!("unexpected arguments {rest:?}");
+    }
+    let mut playback = Playback::new(a.rate).map_err(anyhow::Error::msg)?;
+    if !(a.clock_hz.is_finite() && a.clock_hz > 0.0) {
+        bail!("--clock-hz must be a positive number");
+    }
+    let reader = BagReader::open(&a.file)?;
+    let mut messages: Vec<BagMessage> = Vec::new();
+    let mut specs = HashMap::new();
+    for item in reader.messages() {
+        match item {
+            Ok((m, spec)) => {
+                let wanted = a.topics.is_empty() || a.topics.contains(&m.topic);
+                if wanted && !(a.clock && m.topic == "/clock") {
+                    specs.entry((m.topic.clone(), m.type_name.clone())).or_insert(spec);
+                    messages.push(m);
+                }
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "playing the messages before the damage");
+                break;
+            }
+        }
+    }
+    // Chunks may overlap in time in bags of other writers: play in log-time order.
+    messages.sort_by_key(|m| m.log_time);
+    if messages.is_empty() {
+        bail!("{}: no messages to play{}", a.file.display(), if a.topics.is_empty() { "" } else { " on the chosen topics" });
+    }
+    let stop = shutdown_flag()?;
+    let mut node = RosNode::new("player", ros)?;
+    let mut pubs: HashMap<(String, String), Box<dyn RawPublisher>> = HashMap::new();
+    for ((topic, ty), spec) in &specs {
+        let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(ty));
+        match advertise(&mut node, ty, topic, profile(&q, q.depth.max(10))) {
+            Ok(p) => {
+                pubs.insert((topic.clone(), ty.clone()), p);
+            }
+            Err(e) => tracing::warn!(%topic, error = %e, "topic not played"),
+        }
+    }
+    if pubs.is_empty() {
+        bail!("{}: none of its topics has a type oil can publish", a.file.display());
+    }
+    let clock = if a.clock { Some(node.publisher::<Clock>("/clock", qos::clock())?) } else { None };
+    std::thread::sleep(Duration::from_secs_f64(a.delay.max(0.0)));
+    let start = Instant::now();
+    let clock_period = Duration::from_secs_f64(1.0 / a.clock_hz);
+    let mut last_clock: Option<Instant> = None;
+    let (mut published, mut failed) = (0u64, 0u64);
+    'passes: loop {
+        for m in &messages {
+            let due = start + playback.due(m.log_time);
+            // Sleep in short steps so that SIGINT stops a long gap at once.
+            loop {
+                if stopping(&stop) {
+                    break 'passes;
+                }
+                let now = Instant::now();
+                if now >= due {
+                    break;
+                }
+                std::thread::sleep((due - now).min(Duration::from_millis(20)));
+            }
+            if let Some(c) = &clock {
+                if last_clock.is_none_or(|t| t.elapsed() >= clock_period) {
+                    let t = Time::from_nanos(m.log_time.min(i64::MAX as u64) as i64);
+                    if let Err(e) = c.publish(Clock { clock: t }) {
+                        tracing::warn!(error = %e, "could not publish /clock");
+                    }
+                    last_clock = Some(Instant::now());
+                }
+            }
+            if let Some(p) = pubs.get(&(m.topic.clone(), m.type_name.clone())) {
+                match p.publish_cdr(&m.data) {
+                    Ok(()) => published += 1,
+                    Err(e) => {
+                        failed += 1;
+                        tracing::warn!(topic = %m.topic, error = %e, "message not played");
+                    }
+                }
+            }
+        }
+        if !a.repeat {
+            break;
+        }
+        playback.next_pass();
+    }
+    // Reliable samples still in flight go out while the node lives.
+    std::thread::sleep(Duration::from_millis(300));
+    println!(
+        "{}",
+        serde_json::json!({ "node": node.name(), "file": a.file.display().to_string(), "published": published, "failed": failed })
+    );
+    Ok(())
+}

@@ -1,0 +1,155 @@
+//! `oil bag record`: a node that subscribes to the graph's topics and writes
+//! them into a ROS 2 MCAP bag. Chunks are closed every `--flush-every`
+//! seconds, so a killed recorder loses at most that much; SIGINT and
+//! SIGTERM finish the file (summary, indexes, `rosbag2` metadata).
+
+use super::types::{offered_qos, profile, subscribe, RawSubscription};
+use crate::nodes::{shutdown_flag, stopping};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
+use oil_core::VehicleKind;
+use oil_ros::{RosArgs, RosNode};
+use std::path::PathBuf;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+#[derive(Args)]
+pub struct RecordArgs {
+    /// Topic to record, `NAME` for one of the graph's topics or `NAME:TYPE`
+    /// (e.g. `/front/odom:nav_msgs/msg/Odometry`); repeatable. Default: every graph topic.
+    #[arg(short = 't', long = "topic")]
+    topics: Vec<String>,
+    /// Output file (with a split: `<stem>_0.mcap`, `<stem>_1.mcap`, ... beside it).
+    #[arg(short = 'o', long, default_value = "oil.mcap")]
+    output: PathBuf,
+    /// Vehicle whose command type the command topics carry.
+    #[arg(long, default_value = "car")]
+    vehicle: VehicleKind,
+    /// zstd, lz4 or none.
+    #[arg(long, default_value = "zstd")]
+    compression: Compression,
+    /// Seconds a chunk may stay open before it is written out.
+    #[arg(long, default_value_t = 1.0)]
+    flush_every: f64,
+    /// Start a new file when the current one reaches this many bytes.
+    #[arg(long)]
+    max_bag_size: Option<u64>,
+    /// Start a new file when the current one covers this many seconds.
+    #[arg(long)]
+    max_bag_duration: Option<f64>,
+    /// Stop after this many seconds (default: at SIGINT/SIGTERM).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Stop once this many messages are written.
+    #[arg(long)]
+    max_messages: Option<u64>,
+    /// `--ros-args ...` (remaps, namespace).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    ros: Vec<String>,
+}
+
+/// The graph's topics and their types (commands depend on the vehicle).
+pub fn graph_topics(vehicle: VehicleKind) -> Vec<(String, String)> {
+    let cmd = match vehicle {
+        VehicleKind::Car => "oil_msgs/msg/CarControl",
+        VehicleKind::Uav => "oil_msgs/msg/UavControl",
+    };
+    let mut t: Vec<(String, String)> = [
+        ("/track", "oil_msgs/msg/TrackInfo"),
+        ("/odom", "nav_msgs/msg/Odometry"),
+        ("/waypoints", "nav_msgs/msg/Path"),
+        ("/clock", "rosgraph_msgs/msg/Clock"),
+        ("/camera/image_raw", "sensor_msgs/msg/Image"),
+        ("/camera/camera_info", "sensor_msgs/msg/CameraInfo"),
+        ("/cmd", cmd),
+        ("/control/cmd", cmd),
+        ("/control_model", "oil_msgs/msg/ControlModel"),
+        ("/oil/status", "oil_msgs/msg/OilStatus"),
+    ]
+    .iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
+    t.extend((1..=5).map(|k| (format!("/teacher_{k}/cmd"), cmd.to_string())));
+    t
+}
+
+/// `NAME` (a graph topic) or `NAME:TYPE`.
+fn parse_topic(spec: &str, graph: &[(String, String)]) -> Result<(String, String)> {
+    if let Some((name, ty)) = spec.split_once(':') {
+        if !ty.contains("/msg/") {
+            bail!("topic `{spec}`: the type must be a ROS 2 name like nav_msgs/msg/Odometry");
+        }
+        return Ok((name.to_string(), ty.to_string()));
+    }
+    match graph.iter().find(|(n, _)| n == spec) {
+        Some(t) => Ok(t.clone()),
+        None => bail!(
+            "topic `{spec}` is not one of the graph's ({}); give its type as `{spec}:TYPE`",
+            graph.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}
+
+fn now_ns() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+/// Subscription depth of the recorder: room for bursts while a chunk is compressed.
+const RECORD_DEPTH: u32 = 200;
+
+pub fn run(a: RecordArgs) -> Result<()> {
+    let (ros, rest) = RosArgs::parse(&a.ros)?;
+    if !rest.is_empty() {
+        bail!("unexpected arguments {rest:?}");
+    }
+    if !(a.flush_every.is_finite() && a.flush_every > 0.0) {
+        bail!("--flush-every must be a positive number of seconds");
+    }
+    let graph = graph_topics(a.vehicle);
+    let topics: Vec<(String, String)> =
+        if a.topics.is_empty() { graph.clone() } else { a.topics.iter().map(|t| parse_topic(t, &graph)).collect::<Result<_>>()? };
+    let stop = shutdown_flag()?;
+    let mut node = RosNode::new("recorder", ros)?;
+    let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
+    let policy = SplitPolicy { max_bytes: a.max_bag_size, max_duration_ns: a.max_bag_duration.map(|s| (s.max(0.0) * 1e9) as u64) };
+    let mut bag = SplitRecorder::create(&a.output, opts, policy)?;
+    // A topic gets its channel with its first message, as rosbag2 records
+    // only the topics it sees: no empty channels in the bag.
+    let mut taps: Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)> = Vec::new();
+    for (topic, ty) in &topics {
+        let offered = offered_qos(ty);
+        let sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH)).with_context(|| format!("topic {topic}"))?;
+        let spec = super::types::channel_spec(ty, &node.resolve(topic), &offered)?;
+        taps.push((sub, spec, None));
+    }
+    tracing::info!(file = %a.output.display(), topics = topics.len(), "recording");
+    let start = Instant::now();
+    let mut batch = Vec::new();
+    let mut done = false;
+    while !done && !stopping(&stop) && a.duration.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
+        let mut n = 0;
+        for (sub, spec, channel) in &mut taps {
+            batch.clear();
+            sub.take_all(&mut batch);
+            for (data, sent) in batch.drain(..) {
+                let ch = match *channel {
+                    Some(c) => c,
+                    None => *channel.insert(bag.add_channel(spec.clone())?),
+                };
+                let log = now_ns();
+                bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
+                n += 1;
+            }
+        }
+        bag.flush_if_due()?;
+        done = a.max_messages.is_some_and(|m| bag.messages() >= m);
+        if n == 0 {
+            std::thread::sleep(Duration::from_micros(500));
+        }
+    }
+    let messages = bag.messages();
+    let files = bag.finish().with_context(|| format!("finishing {}", a.output.display()))?;
+    let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    println!("{}", serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
+    Ok(())
+}

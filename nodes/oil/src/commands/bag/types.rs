@@ -1,0 +1,138 @@
+//! The message types `oil bag` can record and play, by ROS 2 type name:
+//! type-erased subscriptions (typed message -> CDR) and publishers (CDR ->
+//! typed message), and the QoS each type is offered with on our graph.
+
+use anyhow::{bail, Result};
+use oil_bag::{ChannelSpec, QosDescription};
+use oil_msgs::Message;
+use oil_ros::RosNode;
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{Publisher, QosProfile, Subscription};
+
+/// A subscription handing out CDR payloads.
+pub trait RawSubscription {
+    /// Takes every waiting sample: (CDR, the sender's timestamp in ns if it gave one).
+    fn take_all(&mut self, out: &mut Vec<(Vec<u8>, Option<u64>)>);
+}
+
+/// A publisher taking CDR payloads.
+pub trait RawPublisher {
+    fn publish_cdr(&self, data: &[u8]) -> Result<()>;
+}
+
+struct TypedSubscription<M: Message + 'static> {
+    topic: String,
+    sub: Subscription<M>,
+}
+
+impl<M: Message + 'static> RawSubscription for TypedSubscription<M> {
+    fn take_all(&mut self, out: &mut Vec<(Vec<u8>, Option<u64>)>) {
+        loop {
+            match self.sub.take() {
+                Ok(Some((m, info))) => match oil_msgs::encode(&m) {
+                    Ok(data) => out.push((data, info.source_timestamp().map(|t| t.to_nanos()).filter(|t| *t > 0).map(|t| t as u64))),
+                    Err(e) => tracing::warn!(topic = %self.topic, error = %e, "message dropped: could not be encoded"),
+                },
+                Ok(None) => return,
+                Err(e) => {
+                    tracing::warn!(topic = %self.topic, error = %e, "sample dropped: could not be read");
+                    return;
+                }
+            }
+        }
+    }
+}
+
+struct TypedPublisher<M: Message + serde::Serialize + 'static> {
+    publisher: Publisher<M>,
+}
+
+impl<M: Message + serde::Serialize + 'static> RawPublisher for TypedPublisher<M> {
+    fn publish_cdr(&self, data: &[u8]) -> Result<()> {
+        let m: M = oil_msgs::decode(data)?;
+        self.publisher.publish(m).map_err(|e| anyhow::anyhow!("publish: {e}"))
+    }
+}
+
+macro_rules! with_known_types {
+    ($name:expr, $f:ident, $($arg:expr),*) => {{
+        use oil_msgs::nav_msgs::{Odometry, Path};
+        use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavControl};
+        use oil_msgs::rosgraph_msgs::Clock;
+        use oil_msgs::sensor_msgs::{CameraInfo, Image};
+        match $name {
+            n if n == Odometry::SCHEMA.name => $f::<Odometry>($($arg),*),
+            n if n == Path::SCHEMA.name => $f::<Path>($($arg),*),
+            n if n == Clock::SCHEMA.name => $f::<Clock>($($arg),*),
+            n if n == Image::SCHEMA.name => $f::<Image>($($arg),*),
+            n if n == CameraInfo::SCHEMA.name => $f::<CameraInfo>($($arg),*),
+            n if n == CarControl::SCHEMA.name => $f::<CarControl>($($arg),*),
+            n if n == UavControl::SCHEMA.name => $f::<UavControl>($($arg),*),
+            n if n == ControlModel::SCHEMA.name => $f::<ControlModel>($($arg),*),
+            n if n == OilStatus::SCHEMA.name => $f::<OilStatus>($($arg),*),
+            n if n == TrackInfo::SCHEMA.name => $f::<TrackInfo>($($arg),*),
+            other => bail!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")),
+        }
+    }};
+}
+
+/// Every type name `oil bag` handles.
+pub const KNOWN_TYPES: &[&str] = &[
+    "nav_msgs/msg/Odometry",
+    "nav_msgs/msg/Path",
+    "rosgraph_msgs/msg/Clock",
+    "sensor_msgs/msg/Image",
+    "sensor_msgs/msg/CameraInfo",
+    "oil_msgs/msg/CarControl",
+    "oil_msgs/msg/UavControl",
+    "oil_msgs/msg/ControlModel",
+    "oil_msgs/msg/OilStatus",
+    "oil_msgs/msg/TrackInfo",
+];
+
+/// The QoS our nodes offer for a type: camera and clock best effort,
+/// models and the track latched, everything else reliable.
+pub fn offered_qos(type_name: &str) -> QosDescription {
+    match type_name {
+        "sensor_msgs/msg/Image" | "sensor_msgs/msg/CameraInfo" => QosDescription { reliable: false, transient_local: false, depth: 5 },
+        "rosgraph_msgs/msg/Clock" => QosDescription { reliable: false, transient_local: false, depth: 1 },
+        "oil_msgs/msg/ControlModel" | "oil_msgs/msg/TrackInfo" => QosDescription { reliable: true, transient_local: true, depth: 1 },
+        _ => QosDescription { reliable: true, transient_local: false, depth: 10 },
+    }
+}
+
+/// The DDS profile for a description; `depth` overrides its history depth.
+pub fn profile(q: &QosDescription, depth: u32) -> QosProfile {
+    let p = QosProfile::publisher_default();
+    let p = if q.reliable { p.reliability_reliable(WhenFull::DEFAULT) } else { p.reliability_best_effort() };
+    let p = p.durability(if q.transient_local { Durability::TransientLocal } else { Durability::Volatile });
+    p.history(History::KeepLast { depth: depth.max(1) as usize })
+}
+
+fn make_sub<M: Message + 'static>(node: &mut RosNode, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>> {
+    let sub = node.subscription::<M>(topic, qos)?;
+    Ok(Box::new(TypedSubscription { topic: node.resolve(topic), sub }))
+}
+
+fn make_pub<M: Message + serde::Serialize + 'static>(node: &mut RosNode, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>> {
+    Ok(Box::new(TypedPublisher { publisher: node.publisher::<M>(topic, qos)? }))
+}
+
+fn make_spec<M: Message>(topic: &str, qos: &QosDescription) -> Result<ChannelSpec> {
+    Ok(ChannelSpec::of::<M>(topic, qos))
+}
+
+/// The bag channel for `topic` of type `type_name`.
+pub fn channel_spec(type_name: &str, topic: &str, qos: &QosDescription) -> Result<ChannelSpec> {
+    with_known_types!(type_name, make_spec, topic, qos)
+}
+
+/// A subscription to `topic` of type `type_name`.
+pub fn subscribe(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>> {
+    with_known_types!(type_name, make_sub, node, topic, qos)
+}
+
+/// A publisher on `topic` of type `type_name`.
+pub fn advertise(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>> {
+    with_known_types!(type_name, make_pub, node, topic, qos)
+}

@@ -1,0 +1,375 @@
+//! ROS 2 MCAP bags end to end: bags we write are read by the Python `mcap` +
+//! `mcap-ros2-support` and `rosbags` readers with the same field values; a
+//! recorder on the live graph finishes its file on SIGINT, and one killed
+//! with SIGKILL leaves a file that `oil bag recover` rescues; play -> record
+//! keeps every message in order with its timing; `oil bag eval` scores the
+//! recorded drive; bad files are clear errors. DDS on loopback, each test in
+//! its own domain (71-79). The Python peer comes from `OIL_PYTHON` (default
+//! `.venv/bin/python`, made by tests/setup.sh); without it the tests fail.
+
+mod common;
+
+use common::{finish, interrupt, oil_node, oil_on};
+use oil_bag::{BagInfo, BagOptions, BagReader, BagWriter, Compression, QosDescription};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
+use oil_msgs::nav_msgs::{Odometry, Path};
+use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavControl};
+use oil_msgs::rosgraph_msgs::Clock;
+use oil_msgs::sensor_msgs::{CameraInfo, Image};
+use oil_msgs::std_msgs::Header;
+use oil_msgs::Message;
+use serde_json::Value;
+use std::path::{Path as FsPath, PathBuf};
+use std::time::Duration;
+
+fn python() -> PathBuf {
+    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("oil-bags-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs check_bag.py on `bag` (with the expected values if given); returns the message count it read.
+fn python_reads(bag: &FsPath, expected: Option<&FsPath>) -> usize {
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh, or set OIL_PYTHON)", py.display());
+    let mut c = std::process::Command::new(&py);
+    c.arg(common::root().join("tests/interop/check_bag.py")).arg(bag);
+    if let Some(e) = expected {
+        c.arg(e);
+    }
+    let out = c.output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "a Python bag reader disagrees with {}: {text}", bag.display());
+    text.trim().strip_prefix("ok ").and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("{text}"))
+}
+
+struct Expected(Vec<Value>);
+
+impl Expected {
+    fn write<M: Message>(&mut self, w: &mut BagWriter<std::io::BufWriter<std::fs::File>>, ch: u16, topic: &str, m: &M, log: u64) {
+        w.write(ch, m, log, log - 1).unwrap();
+        self.0.push(
+            serde_json::json!({ "topic": topic, "type": M::SCHEMA.name, "log_time": log, "value": serde_json::to_value(m).unwrap() }),
+        );
+    }
+}
+
+#[test]
+fn python_readers_decode_every_message_of_our_bags_with_the_values_we_wrote() {
+    let d = temp("python");
+    let reliable = QosDescription { reliable: true, transient_local: false, depth: 10 };
+    let latched = QosDescription { reliable: true, transient_local: true, depth: 1 };
+    let sensor = QosDescription { reliable: false, transient_local: false, depth: 5 };
+    for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
+        let bag = d.join(format!("all_{}.mcap", compression.mcap_name()));
+        let mut w = BagWriter::create(&bag, &BagOptions { compression, ..BagOptions::default() }).unwrap();
+        let mut e = Expected(Vec::new());
+        let h = |i: u64, frame: &str| Header { stamp: Time::from_nanos(i as i64 * 50_000_000 + 7), frame_id: frame.into() };
+        let ch_track = w.add_topic::<TrackInfo>("/track", &latched).unwrap();
+        let ch_odom = w.add_topic::<Odometry>("/odom", &reliable).unwrap();
+        let ch_path = w.add_topic::<Path>("/waypoints", &reliable).unwrap();
+        let ch_clock = w.add_topic::<Clock>("/clock", &QosDescription { depth: 1, ..sensor }).unwrap();
+        let ch_image = w.add_topic::<Image>("/camera/image_raw", &sensor).unwrap();
+        let ch_info = w.add_topic::<CameraInfo>("/camera/camera_info", &sensor).unwrap();
+        let ch_car = w.add_topic::<CarControl>("/cmd", &reliable).unwrap();
+        let ch_uav = w.add_topic::<UavControl>("/uav/cmd", &reliable).unwrap();
+        let ch_model = w.add_topic::<ControlModel>("/control_model", &latched).unwrap();
+        let ch_status = w.add_topic::<OilStatus>("/oil/status", &reliable).unwrap();
+        let mut log = 1_700_000_000_000_000_000u64;
+        let mut next = || {
+            log += 1_000_003;
+            log
+        };
+        let track = TrackInfo {
+            header: h(0, "map"),
+            name: "car_test_1".into(),
+            vehicle: "car".into(),
+            lap_length_m: 812.25,
+            width_m: 9.0,
+            gates: 0,
+        };
+        e.write(&mut w, ch_track, "/track", &track, next());
+        for i in 0..6u64 {
+            let mut odom = Odometry { header: h(i, "odom"), child_frame_id: "base_link".into(), ..Odometry::default() };
+            odom.pose.pose.position = Point { x: i as f64 * 0.5, y: -1.25, z: 0.0 };
+            odom.pose.pose.orientation = Quaternion { x: 0.0, y: 0.0, z: 0.38268343236, w: 0.92387953251 };
+            odom.twist.twist.linear.x = 10.0 + i as f64;
+            e.write(&mut w, ch_odom, "/odom", &odom, next());
+            let poses = (0..5)
+                .map(|k| PoseStamped {
+                    header: h(i, "base_link"),
+                    pose: Pose { position: Point { x: 5.0 * k as f64, y: 0.1 * k as f64, z: 0.0 }, ..Pose::default() },
+                })
+                .collect();
+            e.write(&mut w, ch_path, "/waypoints", &Path { header: h(i, "base_link"), poses }, next());
+            e.write(&mut w, ch_clock, "/clock", &Clock { clock: h(i, "").stamp }, next());
+            let pixels = (0..8 * 4 * 3).map(|k| (k as u64 * 7 + i) as u8).collect();
+            e.write(&mut w, ch_image, "/camera/image_raw", &Image::rgb8(h(i, "camera"), 8, 4, pixels), next());
+            e.write(&mut w, ch_info, "/camera/camera_info", &CameraInfo::pinhole(h(i, "camera"), 8, 4, 1.5), next());
+            e.write(&mut w, ch_car, "/cmd", &CarControl { header: h(i, "base_link"), throttle: 0.5, steering: -0.25 * i as f32 }, next());
+            let uav = UavControl { header: h(i, "base_link"), throttle: 0.5, aileron: 0.125, elevator: -0.5, rudder: i as f32 * 0.1 };
+            e.write(&mut w, ch_uav, "/uav/cmd", &uav, next());
+        }
+        let model = ControlModel {
+            header: h(6, ""),
+            format: "onnx".into(),
+            version: 2,
+            vehicle: "car".into(),
+            feature_version: 1,
+            data: vec![8, 7, 18, 3, 0, 255],
+        };
+        e.write(&mut w, ch_model, "/control_model", &model, next());
+        let status = OilStatus {
+            header: h(6, ""),
+            round: 3,
+            phase: "act".into(),
+            teacher_names: (1..=5).map(|k| format!("teacher{k}")).collect(),
+            teacher_values: vec![1.5, -2.0, 3.25, 0.0, 4.0],
+            selected_teacher: 4,
+            learner_value: 2.5,
+            advantage: -1.5,
+            env_steps: 123_456,
+        };
+        e.write(&mut w, ch_status, "/oil/status", &status, next());
+        let n = w.finish().unwrap();
+        let expected = d.join(format!("expected_{}.json", compression.mcap_name()));
+        std::fs::write(&expected, serde_json::to_string(&e.0).unwrap()).unwrap();
+        assert_eq!(python_reads(&bag, Some(&expected)), n as usize);
+    }
+}
+
+/// The graph (lockstep simulator + teacher 1) on `domain` for `steps` steps, recorded into `bag`.
+fn record_a_drive(domain: u16, steps: u64, bag: &FsPath, extra: &[&str]) -> (Value, Value) {
+    let b = bag.to_str().unwrap();
+    let mut args = vec!["bag", "record", "-o", b, "--flush-every", "0.2"];
+    args.extend(extra);
+    let recorder = oil_on(domain).args(&args).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let teacher =
+        oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=3", "-r", "/teacher_1/cmd:=/cmd"])
+            .spawn()
+            .unwrap();
+    let max = format!("max_steps:={steps}");
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", &max, "-p", "track:=car_test_1"]).spawn().unwrap();
+    let summary = finish(sim, Duration::from_secs(120), "simulator");
+    finish(teacher, Duration::from_secs(30), "teacher");
+    std::thread::sleep(Duration::from_millis(500));
+    interrupt(&recorder);
+    let rec = finish(recorder, Duration::from_secs(20), "recorder");
+    (summary, rec)
+}
+
+#[test]
+fn a_recorded_drive_is_a_complete_bag_that_python_reads_and_eval_scores() {
+    let d = temp("drive");
+    let bag = d.join("drive.mcap");
+    let steps = 400;
+    let (summary, rec) = record_a_drive(71, steps, &bag, &[]);
+    assert_eq!(summary["steps"], steps);
+    let info = BagInfo::read(&bag).expect("SIGINT must leave a finished, indexed bag");
+    assert_eq!(info.messages, rec["messages"].as_u64().unwrap());
+    let count = |t: &str| info.topics.iter().find(|x| x.topic == t).map(|x| x.count).unwrap_or(0);
+    assert_eq!(count("/track"), 1);
+    // The first frame may go out before discovery completes and is then sent again.
+    assert!(count("/odom") >= steps - 1 && count("/odom") <= steps + 5, "{} odometry messages", count("/odom"));
+    assert!(count("/cmd") >= steps - 1, "{} commands", count("/cmd"));
+    // In order: odometry stamps never go back.
+    let msgs = BagReader::open(&bag).unwrap().read_all().unwrap();
+    let stamps: Vec<f64> =
+        msgs.iter().filter(|m| m.topic == "/odom").map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64()).collect();
+    assert!(stamps.windows(2).all(|w| w[1] >= w[0]));
+    assert!(msgs.windows(2).all(|w| w[1].log_time >= w[0].log_time), "log times never go back");
+    assert_eq!(python_reads(&bag, None), info.messages as usize);
+
+    let out = common::oil_ok(&["bag", "eval", bag.to_str().unwrap(), "--plot", d.join("drive.png").to_str().unwrap()]);
+    let v: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(v["score"]["name"], "car_test_1");
+    assert_eq!(v["completed"], false, "400 steps are not a lap");
+    let err = v["score"]["error_m"].as_f64().unwrap();
+    let sim_err = summary["mean_error_m"].as_f64().unwrap();
+    assert!((err - sim_err).abs() < 0.05 + 0.2 * sim_err, "bag eval error {err} m, simulator {sim_err} m");
+    assert!(std::fs::metadata(d.join("drive.png")).unwrap().len() > 1000);
+    let text = common::oil_ok(&["bag", "info", bag.to_str().unwrap()]);
+    assert!(text.contains("Topic: /odom | Type: nav_msgs/msg/Odometry"), "{text}");
+}
+
+#[test]
+fn a_recorder_killed_mid_run_leaves_a_bag_that_recover_rescues() {
+    let d = temp("kill");
+    let bag = d.join("killed.mcap");
+    let recorder = oil_on(72).args(["bag", "record", "-o", bag.to_str().unwrap(), "--flush-every", "0.1"]).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let teacher = oil_node(72, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=3", "-r", "/teacher_1/cmd:=/cmd"])
+        .spawn()
+        .unwrap();
+    let sim = oil_node(72, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=120", "-p", "track:=car_test_1"])
+        .spawn()
+        .unwrap();
+    // Kill it while the simulator still runs (120 steps at 20 Hz = 6 s).
+    std::thread::sleep(Duration::from_secs(4));
+    let mut recorder = recorder;
+    recorder.kill().unwrap();
+    recorder.wait().unwrap();
+    finish(sim, Duration::from_secs(60), "simulator");
+    finish(teacher, Duration::from_secs(30), "teacher");
+
+    let info = common::oil(&["bag", "info", bag.to_str().unwrap()]);
+    assert!(!info.status.success());
+    let err = String::from_utf8_lossy(&info.stderr);
+    assert!(err.contains("oil bag recover"), "info on a killed bag must point to recover: {err}");
+    let fixed = d.join("fixed.mcap");
+    let out = common::oil_ok(&["bag", "recover", bag.to_str().unwrap(), fixed.to_str().unwrap()]);
+    let v: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let n = v["messages"].as_u64().unwrap();
+    assert!(n > 100, "only {n} messages recovered from ~3 s of driving: {out}");
+    assert_eq!(BagInfo::read(&fixed).unwrap().messages, n);
+    assert_eq!(python_reads(&fixed, None), n as usize);
+    // Every recovered odometry message is a whole one, in order.
+    let stamps: Vec<f64> = BagReader::open(&fixed)
+        .unwrap()
+        .read_all()
+        .unwrap()
+        .iter()
+        .filter(|m| m.topic == "/odom")
+        .map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64())
+        .collect();
+    assert!(stamps.len() > 20 && stamps.windows(2).all(|w| w[1] > w[0]), "{stamps:?}");
+}
+
+#[test]
+fn play_then_record_keeps_every_message_in_order_with_its_timing() {
+    let d = temp("play");
+    let source = common::root().join("bags/car_teacher1.mcap");
+    let topics = ["/track", "/odom", "/waypoints", "/cmd"];
+    let copy = d.join("copy.mcap");
+    let mut rec_args = vec!["bag".to_string(), "record".into(), "-o".into(), copy.display().to_string()];
+    for t in topics {
+        rec_args.extend(["-t".into(), t.into()]);
+    }
+    let recorder = oil_on(73).args(&rec_args).spawn().unwrap();
+    let mut play_args =
+        vec!["bag".to_string(), "play".into(), source.display().to_string(), "--rate".into(), "2".into(), "--delay".into(), "2".into()];
+    for t in topics {
+        play_args.extend(["-t".into(), t.into()]);
+    }
+    let player = oil_on(73).args(&play_args).spawn().unwrap();
+    let played = finish(player, Duration::from_secs(120), "player");
+    std::thread::sleep(Duration::from_millis(500));
+    interrupt(&recorder);
+    finish(recorder, Duration::from_secs(20), "recorder");
+
+    let original: Vec<_> =
+        BagReader::open(&source).unwrap().read_all().unwrap().into_iter().filter(|m| topics.contains(&m.topic.as_str())).collect();
+    let copied = BagReader::open(&copy).unwrap().read_all().unwrap();
+    assert_eq!(played["published"].as_u64().unwrap(), original.len() as u64);
+    for t in topics {
+        let a: Vec<&Vec<u8>> = original.iter().filter(|m| m.topic == t).map(|m| &m.data).collect();
+        let b: Vec<&Vec<u8>> = copied.iter().filter(|m| m.topic == t).map(|m| &m.data).collect();
+        assert_eq!(a.len(), b.len(), "{t}: {} played, {} recorded", a.len(), b.len());
+        assert!(a == b, "{t}: the payloads differ or changed order");
+    }
+    // Timing: the copy spans the original's duration at rate 2.
+    let span = |v: &[oil_bag::BagMessage]| (v.last().unwrap().log_time - v[0].log_time) as f64 * 1e-9;
+    let (want, got) = (span(&original) / 2.0, span(&copied));
+    assert!((got - want).abs() < 0.25 * want + 0.3, "recorded span {got:.2} s, expected {want:.2} s");
+}
+
+#[test]
+fn launch_records_the_whole_graph_from_its_first_frame() {
+    let d = temp("launch");
+    let bag = d.join("launch.mcap");
+    let out = common::oil(&["launch", "--driver", "teacher:1", "--steps", "300", "--domain", "74", "--record", bag.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let info = BagInfo::read(&bag).unwrap();
+    let count = |t: &str| info.topics.iter().find(|x| x.topic == t).map(|x| x.count).unwrap_or(0);
+    assert_eq!(count("/track"), 1);
+    assert!(count("/odom") >= 299 && count("/cmd") >= 299, "{:?}", info.topics);
+    assert!((2..=5).all(|k| count(&format!("/teacher_{k}/cmd")) > 250), "every teacher is recorded: {:?}", info.topics);
+    assert!(info.topics.iter().all(|t| t.count > 0), "no empty channels: {:?}", info.topics);
+    let refused = common::oil(&["launch", "--in-process", "--record", bag.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("leave out --in-process"));
+}
+
+#[test]
+fn bad_files_and_arguments_are_clear_errors() {
+    let d = temp("bad");
+    let text = d.join("notes.mcap");
+    std::fs::write(&text, "not a bag").unwrap();
+    for cmd in [vec!["bag", "info"], vec!["bag", "play"], vec!["bag", "eval"], vec!["bag", "recover"]] {
+        let mut args = cmd.clone();
+        let t = text.to_str().unwrap();
+        args.push(t);
+        let out_path = d.join("out.mcap");
+        if cmd[1] == "recover" {
+            args.push(out_path.to_str().unwrap());
+        }
+        let out = common::oil(&args);
+        assert!(!out.status.success(), "{args:?} succeeded on a text file");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("not an MCAP file"), "{args:?}: {err}");
+    }
+    let missing = common::oil(&["bag", "info", d.join("nope.mcap").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
+    let bad_topic = common::oil(&["bag", "record", "-t", "/nowhere", "--duration", "0.1"]);
+    assert!(String::from_utf8_lossy(&bad_topic.stderr).contains("is not one of the graph's"));
+    let bad_type =
+        common::oil(&["bag", "record", "-t", "/x:foo_msgs/msg/Bar", "--duration", "0.1", "-o", d.join("x.mcap").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&bad_type.stderr).contains("no message type `foo_msgs/msg/Bar`"));
+    let bad_rate = common::oil(&["bag", "play", "bags/car_teacher1.mcap", "--rate", "0"]);
+    assert!(String::from_utf8_lossy(&bad_rate.stderr).contains("rate must be a positive number"));
+}
+
+#[test]
+fn the_reference_bags_are_small_complete_and_readable() {
+    let dir = common::root().join("bags");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "mcap") {
+            let size = std::fs::metadata(&p).unwrap().len();
+            assert!(size < 5 << 20, "{} is {size} bytes", p.display());
+            let info = BagInfo::read(&p).unwrap();
+            assert!(info.topics.iter().any(|t| t.topic == "/track" && t.count == 1), "{}: no /track", p.display());
+            assert_eq!(python_reads(&p, None), info.messages as usize);
+            let out = common::oil_ok(&["bag", "eval", p.to_str().unwrap()]);
+            assert!(out.contains("track "), "{out}");
+            seen += 1;
+        }
+    }
+    assert!(seen >= 3, "bags/ should hold the reference bags");
+}
+
+#[test]
+fn evaluating_a_reference_bag_gives_the_in_process_protocol_score() {
+    use oil_core::VehicleKind;
+    use oil_sim::protocol::{evaluate, ProtocolConfig, TrackScore};
+    for (vehicle, bag, track) in [(VehicleKind::Car, "car_teacher1", "car_test_1"), (VehicleKind::Uav, "uav_teacher1", "uav_test_1")] {
+        let out = common::oil_ok(&["bag", "eval", common::root().join(format!("bags/{bag}.mcap")).to_str().unwrap()]);
+        let v: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+        assert_eq!(v["completed"], true, "{bag}: {out}");
+        let t = common::tracks(vehicle, "test").into_iter().find(|t| t.name() == track).unwrap();
+        let params = common::params(vehicle);
+        let protocol: ProtocolConfig = params.params_for("/evaluator").overlay_on(&ProtocolConfig::default()).unwrap();
+        let mut teacher = common::teachers(vehicle).remove(0);
+        let want = evaluate(&t, &common::sim_config(vehicle), &protocol, teacher.as_mut()).score;
+        let got: TrackScore = serde_json::from_value(v["score"].clone()).unwrap();
+        match (got, want) {
+            (TrackScore::Car { error_m: e1, time_s: t1, resets: r1, .. }, TrackScore::Car { error_m: e2, time_s: t2, resets: r2, .. }) => {
+                assert!((e1 - e2).abs() < 1e-3, "{bag}: error {e1} from the bag, {e2} in process");
+                assert!((t1 - t2).abs() < 0.05, "{bag}: time {t1} from the bag, {t2} in process");
+                assert_eq!(r1, r2);
+            }
+            (TrackScore::Uav { gates_passed: g1, time_s: t1, .. }, TrackScore::Uav { gates_passed: g2, time_s: t2, .. }) => {
+                assert_eq!(g1, g2, "{bag}: gates");
+                assert!((t1 - t2).abs() < 0.05, "{bag}: time {t1} from the bag, {t2} in process");
+            }
+            (a, b) => panic!("{bag}: {a:?} vs {b:?}"),
+        }
+    }
+}
