@@ -281,6 +281,37 @@ fn play_then_record_keeps_every_message_in_order_with_its_timing() {
 }
 
 #[test]
+fn play_loops_and_publishes_the_bags_time_on_clock() {
+    let d = temp("loop");
+    let source = common::root().join("bags/car_camera.mcap");
+    let info = BagInfo::read(&source).unwrap();
+    let copy = d.join("loop.mcap");
+    let recorder = oil_on(75).args(["bag", "record", "-o", copy.to_str().unwrap(), "-t", "/odom", "-t", "/clock"]).spawn().unwrap();
+    let src = source.to_str().unwrap();
+    let player =
+        oil_on(75).args(["bag", "play", src, "--loop", "--clock", "--rate", "4", "-t", "/odom", "--delay", "1.5"]).spawn().unwrap();
+    std::thread::sleep(Duration::from_secs(5));
+    interrupt(&player);
+    let played = finish(player, Duration::from_secs(20), "player");
+    std::thread::sleep(Duration::from_millis(300));
+    interrupt(&recorder);
+    finish(recorder, Duration::from_secs(20), "recorder");
+    let odom_in_bag = info.topics.iter().find(|t| t.topic == "/odom").unwrap().count;
+    let msgs = BagReader::open(&copy).unwrap().read_all().unwrap();
+    let odom = msgs.iter().filter(|m| m.topic == "/odom").count() as u64;
+    assert!(played["published"].as_u64().unwrap() > 2 * odom_in_bag, "--loop plays the bag again: {played}");
+    assert!(odom > 2 * odom_in_bag, "{odom} odometry messages recorded from a bag of {odom_in_bag}");
+    let clocks: Vec<i64> = msgs.iter().filter(|m| m.topic == "/clock").map(|m| m.decode::<Clock>().unwrap().clock.as_nanos()).collect();
+    assert!(clocks.len() > 10, "{} /clock messages", clocks.len());
+    assert!(
+        clocks.iter().all(|c| *c as u64 >= info.start_ns && *c as u64 <= info.end_ns),
+        "/clock carries the bag's own time ({}..{} ns)",
+        info.start_ns,
+        info.end_ns
+    );
+}
+
+#[test]
 fn launch_records_the_whole_graph_from_its_first_frame() {
     let d = temp("launch");
     let bag = d.join("launch.mcap");

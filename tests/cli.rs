@@ -126,3 +126,35 @@ fn reproduce_writes_tables_results_models_and_figures() {
     assert!(dir.join("trajectories/oil_all_car_test_1.png").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn dataset_train_perception_and_eval_run_end_to_end() {
+    let dir = std::env::temp_dir().join(format!("oil-cli-perception-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = |f: &str| dir.join(f).display().to_string();
+    let out = common::oil_ok(&["dataset", "--vehicle", "car", "--out", &d("train.mcap"), "--samples-per-track", "6", "--input", "64x96"]);
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(v["samples"], 36, "6 views on each of the 6 training tracks: {out}");
+    common::oil_ok(&["train-perception", "--data", &d("train.mcap"), "--out", &d("model"), "--epochs", "2", "--batch-size", "12"]);
+    for f in ["perception.onnx", "metrics.csv", "loss_curve.png", "perception.json"] {
+        assert!(dir.join("model").join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("model/metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "a header and a row per epoch: {csv}");
+    let out = common::oil_ok(&["perception", "eval", "--model", &d("model/perception.onnx"), "--samples-per-track", "3"]);
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(v["views"], 12);
+    assert_eq!(v["per_waypoint_m"].as_array().unwrap().len(), 5);
+    assert!(v["mean_error_m"].as_f64().unwrap().is_finite());
+    // A dataset of another vehicle's model, or a missing file, is a clear error.
+    let bad = common::oil(&["eval", "--vehicle", "uav", "--policy", "teacher:1", "--perception", &d("model/perception.onnx")]);
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("the perception model is for the car"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let missing = common::oil(&["train-perception", "--data", &d("nope.mcap"), "--out", &d("m2")]);
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,6 +1,7 @@
 //! Interop with real peers: an ONNX file exported by `oil train` passes the
 //! ONNX checker and onnxruntime computes the same commands as our tract-onnx
-//! runtime and the plain forward pass, within 1e-5; the ROS 2 readers rosbags
+//! runtime and the plain forward pass, within 1e-5, and on the perception CNN
+//! within 1e-4; the ROS 2 readers rosbags
 //! and mcap-ros2-support decode every one of our messages from its CDR bytes
 //! with only our definition texts. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by .ci/run); without it the
@@ -52,6 +53,52 @@ fn onnxruntime_agrees_with_tract_on_a_trained_model() {
         assert!(
             out.status.success(),
             "onnxruntime disagrees for the {vehicle} model: {}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+#[test]
+fn onnxruntime_agrees_with_tract_on_the_perception_network() {
+    use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run .ci/run, or set OIL_PYTHON)", py.display());
+    let input = InputSize { height: 64, width: 96 };
+    for vehicle in VehicleKind::ALL {
+        let t = PerceptionTrainer::new(
+            input,
+            oil_perception::architecture::outputs(vehicle),
+            PerceptionTrainConfig { seed: 9, ..Default::default() },
+        )
+        .unwrap();
+        let bytes = t.to_onnx(vehicle, "interop").unwrap();
+        let model = PerceptionModel::from_bytes(&bytes).unwrap();
+        let (h, w) = (input.height, input.width);
+        let mut images = Vec::new();
+        let mut outputs = Vec::new();
+        for i in 0..3 {
+            let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 31 + i * 17) % 255) as f32 / 255.0).collect();
+            outputs.push(model.run(&x).unwrap());
+            let nested: Vec<Vec<Vec<f32>>> =
+                (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect();
+            images.push(nested);
+        }
+        let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
+        std::fs::write(dir.join("cases.json"), serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
+        let out = std::process::Command::new(&py)
+            .arg(common::root().join("tests/interop/onnx_check.py"))
+            .arg(dir.join("perception.onnx"))
+            .arg(dir.join("cases.json"))
+            .arg("1e-4")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "onnxruntime disagrees with tract on the {vehicle} perception model: {}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );

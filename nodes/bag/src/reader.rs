@@ -93,6 +93,15 @@ impl BagReader {
         }))
     }
 
+    /// The key-value pairs of the metadata record `name` of a finished bag.
+    pub fn metadata(&self, name: &str) -> Result<Option<std::collections::BTreeMap<String, String>>, BagError> {
+        let Some(summary) = mcap::Summary::read(&self.bytes).map_err(|e| damaged(&self.path, e))? else { return Ok(None) };
+        match summary.metadata_indexes.iter().find(|i| i.name == name) {
+            Some(index) => Ok(Some(mcap::read::metadata(&self.bytes, index).map_err(|e| damaged(&self.path, e))?.metadata)),
+            None => Ok(None),
+        }
+    }
+
     /// Every message, failing on the first damage.
     pub fn read_all(&self) -> Result<Vec<BagMessage>, BagError> {
         self.messages().map(|r| r.map(|(m, _)| m)).collect()

@@ -22,6 +22,9 @@ impl SplitPolicy {
     }
 }
 
+/// The smallest chunk a size limit makes.
+const MIN_CHUNK: u64 = 16 << 10;
+
 /// Messages between two looks at the current file's size.
 const SIZE_CHECK_EVERY: u64 = 32;
 
@@ -41,7 +44,12 @@ pub struct SplitRecorder {
 
 impl SplitRecorder {
     /// Starts recording at `path` (split: `<stem>_0.mcap` beside it).
-    pub fn create(path: &Path, opts: BagOptions, policy: SplitPolicy) -> Result<SplitRecorder, BagError> {
+    /// With a size limit, chunks are kept to an eighth of it, since a file
+    /// only grows on disk when a chunk is closed.
+    pub fn create(path: &Path, mut opts: BagOptions, policy: SplitPolicy) -> Result<SplitRecorder, BagError> {
+        if let Some(max) = policy.max_bytes {
+            opts.chunk_size = opts.chunk_size.min((max / 8).max(MIN_CHUNK));
+        }
         let mut r = SplitRecorder {
             base: path.to_path_buf(),
             opts,

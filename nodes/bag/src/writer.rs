@@ -218,6 +218,18 @@ impl<W: Write + Seek> BagWriter<W> {
         &self.channels
     }
 
+    /// Writes a metadata record (key-value pairs under `name`, indexed in the summary).
+    pub fn write_metadata(&mut self, name: &str, pairs: BTreeMap<String, String>) -> Result<(), BagError> {
+        if name == "rosbag2" {
+            return Err(BagError::File {
+                path: self.file_name.clone(),
+                reason: "the `rosbag2` metadata record is written by finish".into(),
+            });
+        }
+        self.writer.write_metadata(&mcap::records::Metadata { name: name.into(), metadata: pairs })?;
+        Ok(())
+    }
+
     /// Writes the `rosbag2` metadata record, the summary and the footer;
     /// returns the number of messages.
     pub fn finish(mut self) -> Result<u64, BagError> {

@@ -45,9 +45,14 @@ fn written_messages_read_back_with_their_times_for_every_compression() {
             w.write(cmd, &command(i), 1_000 + i as u64 * 10, 990 + i as u64 * 10).expect("write");
             w.write(cam, &image(i), 1_005 + i as u64 * 10, 1_000 + i as u64 * 10).expect("write");
         }
+        w.write_metadata("oil_test", [("k".to_string(), "v".to_string())].into()).expect("metadata");
+        assert!(w.write_metadata("rosbag2", Default::default()).is_err(), "rosbag2 is finish's");
         assert_eq!(w.finish().expect("finish"), 100);
 
         let r = BagReader::open(&path).expect("open");
+        assert_eq!(r.metadata("oil_test").expect("summary").expect("record").get("k").map(String::as_str), Some("v"));
+        assert!(r.metadata("rosbag2").expect("summary").expect("record").contains_key("serialized_metadata"));
+        assert_eq!(r.metadata("none").expect("summary"), None);
         let all = r.read_all().expect("read");
         assert_eq!(all.len(), 100);
         let cmds: Vec<CarControl> = all.iter().filter(|m| m.topic == "/cmd").map(|m| m.decode().expect("decode")).collect();
@@ -137,6 +142,30 @@ fn a_split_recording_makes_complete_files_that_together_hold_everything() {
         all.extend(BagReader::open(f).expect("open").read_all().expect("read").iter().map(|m| m.decode::<CarControl>().expect("decode")));
     }
     assert_eq!(all, (0..35).map(command).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_size_limit_splits_into_files_near_that_size() {
+    let d = dir("split_size");
+    let base = d.join("big.mcap");
+    let max = 50_000u64;
+    let opts = BagOptions { compression: Compression::None, ..BagOptions::default() };
+    let mut r = SplitRecorder::create(&base, opts, SplitPolicy { max_bytes: Some(max), max_duration_ns: None }).expect("create");
+    let ch = r.add_channel(ChannelSpec::of::<CarControl>("/cmd", &RELIABLE)).expect("channel");
+    for i in 0..3000u32 {
+        r.write_cdr(ch, &oil_msgs::encode(&command(i)).expect("encode"), i as u64, 0).expect("write");
+    }
+    let files = r.finish().expect("finish");
+    assert!(files.len() >= 3, "{} files", files.len());
+    let mut total = 0;
+    for (k, f) in files.iter().enumerate() {
+        let size = std::fs::metadata(f).expect("file").len();
+        if k + 1 < files.len() {
+            assert!(size >= max / 2 && size <= max + (16 << 10) + 8_000, "file {k}: {size} bytes for a {max}-byte limit");
+        }
+        total += BagInfo::read(f).expect("complete").messages;
+    }
+    assert_eq!(total, 3000);
 }
 
 #[test]

@@ -9,12 +9,17 @@ use tract_onnx::pb;
 
 const FLOAT: i32 = 1;
 
-fn value_info(name: &str, cols: usize) -> pb::ValueInfoProto {
+/// A float tensor's name and shape for a graph's inputs and outputs; a
+/// negative dimension is the batch size `N`.
+pub fn tensor_info(name: &str, dims: &[i64]) -> pb::ValueInfoProto {
     use pb::tensor_shape_proto::{dimension, Dimension};
-    let dims = vec![
-        Dimension { denotation: String::new(), value: Some(dimension::Value::DimParam("N".into())) },
-        Dimension { denotation: String::new(), value: Some(dimension::Value::DimValue(cols as i64)) },
-    ];
+    let dims = dims
+        .iter()
+        .map(|d| Dimension {
+            denotation: String::new(),
+            value: Some(if *d < 0 { dimension::Value::DimParam("N".into()) } else { dimension::Value::DimValue(*d) }),
+        })
+        .collect();
     pb::ValueInfoProto {
         name: name.into(),
         r#type: Some(pb::TypeProto {
@@ -28,7 +33,12 @@ fn value_info(name: &str, cols: usize) -> pb::ValueInfoProto {
     }
 }
 
-fn initializer(name: String, dims: Vec<i64>, data: &[f32]) -> pb::TensorProto {
+fn value_info(name: &str, cols: usize) -> pb::ValueInfoProto {
+    tensor_info(name, &[-1, cols as i64])
+}
+
+/// A float initializer (weights) of the graph.
+pub fn initializer(name: String, dims: Vec<i64>, data: &[f32]) -> pb::TensorProto {
     pb::TensorProto { name, dims, data_type: FLOAT, float_data: data.to_vec(), ..Default::default() }
 }
 
@@ -72,6 +82,11 @@ pub fn to_onnx(weights: &MlpWeights, doc: &str) -> Result<Vec<u8>, LearnError> {
         output: vec![value_info("commands", weights.outputs())],
         ..Default::default()
     };
+    Ok(model_bytes(graph, doc))
+}
+
+/// The encoded ONNX model (IR 8, opset 17) of `graph`.
+pub fn model_bytes(graph: pb::GraphProto, doc: &str) -> Vec<u8> {
     let model = pb::ModelProto {
         ir_version: 8,
         opset_import: vec![pb::OperatorSetIdProto { domain: String::new(), version: 17 }],
@@ -81,5 +96,5 @@ pub fn to_onnx(weights: &MlpWeights, doc: &str) -> Result<Vec<u8>, LearnError> {
         graph: Some(graph),
         ..Default::default()
     };
-    Ok(model.encode_to_vec())
+    model.encode_to_vec()
 }

@@ -35,6 +35,13 @@ enum Command {
     Eval(commands::eval::EvalArgs),
     /// Train a controller with OIL, behaviour cloning, DAgger or DDPG.
     Train(commands::train::TrainArgs),
+    /// Render an auto-labelled perception dataset (images + ground-truth waypoints) into a bag.
+    Dataset(commands::perception::DatasetArgs),
+    /// Train the perception CNN on a dataset; export ONNX.
+    TrainPerception(commands::perception::TrainPerceptionArgs),
+    /// The perception network's waypoint error.
+    #[command(subcommand)]
+    Perception(commands::perception::PerceptionCommand),
     /// The paper's comparison: teachers, BC, DAgger, OIL and ablations, tables and figures.
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Measure the simulator's speed (ratios against baselines from the same run).
@@ -59,6 +66,9 @@ fn main() -> Result<()> {
         Command::Eval(a) => commands::eval::run(a),
         Command::Bench(c) => commands::bench::run(c),
         Command::Train(a) => commands::train::run(a),
+        Command::Dataset(a) => commands::perception::dataset(a),
+        Command::TrainPerception(a) => commands::perception::train(a),
+        Command::Perception(commands::perception::PerceptionCommand::Eval(a)) => commands::perception::eval(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Node(a) => nodes::run(a),
         Command::Launch(a) => commands::launch::run(a),

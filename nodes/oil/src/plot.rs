@@ -184,3 +184,37 @@ pub fn plot_learning_curve(metrics: &oil_train::Metrics, title: &str, path: &Pat
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// Training and test loss per epoch against training time.
+pub fn plot_loss_curve(curve: &[(f64, f64, Option<f64>)], title: &str, path: &Path) -> Result<()> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let x_max = curve.last().map(|c| c.0).unwrap_or(1.0).max(1e-6);
+    let y_max = curve.iter().map(|c| c.1.max(c.2.unwrap_or(0.0))).fold(1e-6, f64::max);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: loss (MSE, m^2)"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max * 1.02, 0.0..y_max * 1.05)
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("training time (s)").draw().map_err(|e| err(&e))?;
+    chart
+        .draw_series(LineSeries::new(curve.iter().map(|c| (c.0, c.1)), RGBColor(30, 90, 200)))
+        .map_err(|e| err(&e))?
+        .label("training")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(30, 90, 200)));
+    let test: Vec<(f64, f64)> = curve.iter().filter_map(|c| c.2.map(|t| (c.0, t))).collect();
+    if !test.is_empty() {
+        chart
+            .draw_series(LineSeries::new(test, RGBColor(200, 120, 20)))
+            .map_err(|e| err(&e))?
+            .label("test tracks")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(200, 120, 20)));
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

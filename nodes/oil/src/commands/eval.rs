@@ -1,5 +1,6 @@
 //! `oil eval`: the paper's protocol for one or more policies on a set of
-//! tracks, printed as the paper's table or as JSON, with optional trajectory plots.
+//! tracks, printed as the paper's table or as JSON, with optional trajectory
+//! plots; `--perception MODEL` drives from predicted waypoints.
 
 use crate::defaults::Split;
 use crate::plot::plot_trajectory;
@@ -8,7 +9,11 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_sim::protocol::{evaluate, EpisodeResult};
+use oil_perception::dataset::camera_for;
+use oil_perception::PerceptionModel;
+use oil_sim::protocol::{evaluate, evaluate_with, EpisodeResult};
+use oil_sim::render::SceneRenderer;
+use oil_sim::Simulator;
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -31,12 +36,50 @@ pub struct EvalArgs {
     /// Write each trajectory, coloured by speed, as a PNG into this folder.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Drive from the waypoints this perception model (perception.onnx)
+    /// predicts from the rendered camera image, instead of the ground truth.
+    #[arg(long)]
+    perception: Option<PathBuf>,
+}
+
+/// Runs the protocol for `policy`, with ground-truth waypoints or, with a
+/// perception model, the waypoints it predicts from each rendered frame (a
+/// frame it cannot use gives non-finite waypoints: the policy's safe command).
+pub fn evaluate_policy(
+    track: &oil_sim::Track,
+    setup: &crate::setup::Setup,
+    policy: &mut dyn oil_core::Policy,
+    perception: Option<&PerceptionModel>,
+) -> EpisodeResult {
+    let Some(model) = perception else { return evaluate(track, &setup.sim, &setup.protocol, policy) };
+    let camera = camera_for(&setup.sim.camera, model.input());
+    let mut renderer: Option<SceneRenderer> = None;
+    let mut observe = |sim: &Simulator| {
+        let r = renderer.get_or_insert_with(|| SceneRenderer::for_simulator(sim, camera.clone()));
+        let frame = r.render(sim);
+        let mut obs = sim.observe();
+        match model.predict_rgb(&frame.data, frame.width, frame.height) {
+            Ok(w) => obs.waypoints = w,
+            Err(e) => {
+                tracing::warn!(error = %e, "perception failed on a frame");
+                obs.waypoints.0.iter_mut().for_each(|w| w.x = f32::NAN);
+            }
+        }
+        obs
+    };
+    evaluate_with(track, &setup.sim, &setup.protocol, policy, &mut observe)
 }
 
 pub fn run(a: EvalArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
     let tracks = load_tracks(setup.vehicle, &a.tracks, if a.train { Split::Train } else { Split::Test })?;
     let policies = setup.policies(&a.policy)?;
+    let perception = a.perception.as_ref().map(|p| PerceptionModel::from_file(p)).transpose()?;
+    if let Some(m) = &perception {
+        if m.vehicle() != setup.vehicle {
+            anyhow::bail!("the perception model is for the {}, not the {}", m.vehicle(), setup.vehicle);
+        }
+    }
     let jobs: Vec<(usize, usize)> = (0..policies.len()).flat_map(|p| (0..tracks.len()).map(move |t| (p, t))).collect();
     let bar = ProgressBar::new(jobs.len() as u64).with_style(
         ProgressStyle::with_template("{spinner} eval {pos}/{len} runs [{elapsed_precise}] {wide_bar}")
@@ -49,7 +92,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let results: Vec<EpisodeResult> = runs
         .into_par_iter()
         .map(|(t, mut policy)| {
-            let r = evaluate(&tracks[t], &setup.sim, &setup.protocol, policy.as_mut());
+            let r = evaluate_policy(&tracks[t], &setup, policy.as_mut(), perception.as_ref());
             bar.inc(1);
             r
         })
@@ -85,7 +128,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
         };
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
-        let title = format!("{} — {} on {} tracks", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
+        let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
+        let title = format!("{} — {} on {} tracks{seeing}", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
         println!("{}", markdown_table(setup.vehicle, &title, &all));
     }
     Ok(())

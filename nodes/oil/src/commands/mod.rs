@@ -7,6 +7,7 @@ pub mod bench_graph;
 pub mod bench_race;
 pub mod eval;
 pub mod launch;
+pub mod perception;
 pub mod render;
 pub mod reproduce;
 pub mod track;

@@ -1,0 +1,243 @@
+//! `oil dataset`, `oil train-perception`, `oil perception eval`: the
+//! perception network's data, training and waypoint error (library:
+//! `oil-perception`).
+
+use crate::defaults::Split;
+use crate::setup::{load_tracks, VehicleArgs};
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use oil_core::NUM_WAYPOINTS;
+use oil_perception::architecture::outputs;
+use oil_perception::dataset::{generate, track_samples};
+use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use rand::seq::SliceRandom;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(&format!("{{spinner}} {what} {{pos}}/{{len}} [{{elapsed_precise}} < {{eta}}] {{wide_bar}} {{msg}}"))
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    )
+}
+
+#[derive(Args)]
+pub struct DatasetArgs {
+    #[command(flatten)]
+    vehicle: VehicleArgs,
+    /// Output bag.
+    #[arg(long)]
+    out: PathBuf,
+    /// Tracks to sample: the committed `train` or `test` set.
+    #[arg(long, default_value = "train")]
+    split: String,
+    /// Track files instead of a committed set (repeatable).
+    #[arg(long = "track")]
+    tracks: Vec<PathBuf>,
+    /// Samples per track.
+    #[arg(long, default_value_t = 500)]
+    samples_per_track: usize,
+    /// Image size: small (90x160), paper (180x320) or HxW.
+    #[arg(long, default_value = "small")]
+    input: String,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn split(s: &str) -> Result<Split> {
+    match s {
+        "train" => Ok(Split::Train),
+        "test" => Ok(Split::Test),
+        other => bail!("--split {other}: train or test"),
+    }
+}
+
+pub fn dataset(a: DatasetArgs) -> Result<()> {
+    let setup = a.vehicle.setup()?;
+    let tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
+    let cfg = DatasetConfig {
+        input: InputSize::parse(&a.input)?,
+        samples_per_track: a.samples_per_track,
+        seed: a.seed,
+        ..DatasetConfig::default()
+    };
+    let pb = bar((tracks.len() * cfg.samples_per_track) as u64, "rendering");
+    let start = Instant::now();
+    let n = generate(setup.vehicle, &tracks, &setup.sim, &cfg, &a.out, &mut |k| pb.set_position(k))?;
+    pb.finish_and_clear();
+    let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
+    println!(
+        "{}",
+        serde_json::json!({ "out": a.out.display().to_string(), "samples": n, "input": cfg.input.to_string(), "tracks": tracks.len(), "bytes": size, "seconds": start.elapsed().as_secs_f64() })
+    );
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct TrainPerceptionArgs {
+    /// Dataset bag from `oil dataset`.
+    #[arg(long)]
+    data: PathBuf,
+    /// Held-out dataset for the per-epoch test loss (e.g. `oil dataset --split test`).
+    #[arg(long)]
+    test_data: Option<PathBuf>,
+    /// Output folder: perception.onnx (after every epoch), metrics.csv, loss_curve.png, perception.json.
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 10)]
+    epochs: usize,
+    #[arg(long, default_value_t = 16)]
+    batch_size: usize,
+    #[arg(long, default_value_t = 1e-4)]
+    learning_rate: f64,
+    #[arg(long, default_value_t = 0.5)]
+    dropout: f64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// Mean squared error of `trainer` over all of `data`, in batches.
+fn test_loss(trainer: &PerceptionTrainer, data: &DatasetReader) -> Result<f64> {
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for chunk in (0..data.len()).collect::<Vec<_>>().chunks(32) {
+        let (x, y) = data.batch(chunk)?;
+        let p = trainer.predict(x, chunk.len());
+        sum += p.iter().zip(&y).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>();
+        n += y.len();
+    }
+    Ok(sum / n.max(1) as f64)
+}
+
+pub fn train(a: TrainPerceptionArgs) -> Result<()> {
+    let data = DatasetReader::open(&a.data)?;
+    if data.is_empty() {
+        bail!("{}: no samples", a.data.display());
+    }
+    let test = a.test_data.as_ref().map(|p| DatasetReader::open(p)).transpose()?;
+    if let Some(t) = &test {
+        if (t.vehicle, t.input) != (data.vehicle, data.input) {
+            bail!("the test data is {} {}, the training data {} {}", t.vehicle, t.input, data.vehicle, data.input);
+        }
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size: a.batch_size.max(1), dropout: a.dropout, seed: a.seed };
+    let mut trainer = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
+    let mut csv = std::fs::File::create(a.out.join("metrics.csv"))?;
+    writeln!(csv, "epoch,updates,images,seconds,train_loss,test_loss")?;
+    let batches = data.len().div_ceil(cfg.batch_size);
+    let pb = bar((a.epochs * batches) as u64, "training");
+    let start = Instant::now();
+    let mut curve = Vec::new();
+    let mut order: Vec<usize> = (0..data.len()).collect();
+    for epoch in 1..=a.epochs {
+        order.shuffle(trainer.rng());
+        let mut sum = 0.0f64;
+        for chunk in order.chunks(cfg.batch_size) {
+            let (x, y) = data.batch(chunk)?;
+            sum += trainer.step(x, y, chunk.len())? as f64;
+            pb.inc(1);
+        }
+        let train_loss = sum / batches as f64;
+        let test = test.as_ref().map(|t| test_loss(&trainer, t)).transpose()?;
+        pb.set_message(format!("epoch {epoch}: loss {train_loss:.4}{}", test.map(|t| format!(", test {t:.4}")).unwrap_or_default()));
+        let secs = start.elapsed().as_secs_f64();
+        writeln!(
+            csv,
+            "{epoch},{},{},{secs:.1},{train_loss},{}",
+            trainer.updates(),
+            epoch * data.len(),
+            test.map(|t| t.to_string()).unwrap_or_default()
+        )?;
+        curve.push((secs, train_loss, test));
+        let onnx = trainer.to_onnx(data.vehicle, &format!("OIL perception, {} {}, epoch {epoch}", data.vehicle, data.input))?;
+        std::fs::write(a.out.join("perception.onnx"), onnx)?;
+    }
+    pb.finish_and_clear();
+    crate::plot::plot_loss_curve(&curve, &format!("perception {} {}", data.vehicle, data.input), &a.out.join("loss_curve.png"))?;
+    let secs = start.elapsed().as_secs_f64();
+    let summary = serde_json::json!({
+        "vehicle": data.vehicle.as_str(),
+        "input": data.input.to_string(),
+        "samples": data.len(),
+        "epochs": a.epochs,
+        "updates": trainer.updates(),
+        "config": cfg,
+        "seconds": secs,
+        "images_per_s": (a.epochs * data.len()) as f64 / secs.max(1e-9),
+        "train_loss": curve.last().map(|c| c.1),
+        "test_loss": curve.last().and_then(|c| c.2),
+    });
+    std::fs::write(a.out.join("perception.json"), serde_json::to_string_pretty(&summary)?)?;
+    println!("{summary}");
+    Ok(())
+}
+
+#[derive(Subcommand)]
+pub enum PerceptionCommand {
+    /// Waypoint error of a model on freshly rendered views of the test tracks.
+    Eval(PerceptionEvalArgs),
+}
+
+#[derive(Args)]
+pub struct PerceptionEvalArgs {
+    /// The model (perception.onnx).
+    #[arg(long)]
+    model: PathBuf,
+    /// Track files (repeatable; default: the committed test tracks of the model's vehicle).
+    #[arg(long = "track")]
+    tracks: Vec<PathBuf>,
+    /// Views per track.
+    #[arg(long, default_value_t = 100)]
+    samples_per_track: usize,
+    /// Seed of the views (another than the training data's).
+    #[arg(long, default_value_t = 1000)]
+    seed: u64,
+    /// ROS 2 parameter file for the camera (default: embedded).
+    #[arg(long)]
+    params: Option<PathBuf>,
+}
+
+pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
+    let model = PerceptionModel::from_file(&a.model)?;
+    let vehicle = model.vehicle();
+    let setup = VehicleArgs { vehicle, params: a.params.clone(), overrides: Vec::new() }.setup()?;
+    let tracks = load_tracks(vehicle, &a.tracks, Split::Test)?;
+    let cfg = DatasetConfig { input: model.input(), samples_per_track: a.samples_per_track, seed: a.seed, ..DatasetConfig::default() };
+    let mut per_index = [0.0f64; NUM_WAYPOINTS];
+    let mut per_track = Vec::new();
+    let mut n = 0usize;
+    let mut latency = Vec::new();
+    for (i, track) in tracks.iter().enumerate() {
+        let mut sum = 0.0f64;
+        let samples = track_samples(track, &setup.sim, &cfg, i);
+        for s in &samples {
+            let t = Instant::now();
+            let w = model.predict_rgb(&s.rgb, cfg.input.width as u32, cfg.input.height as u32)?;
+            latency.push(t.elapsed().as_secs_f64() * 1e3);
+            for ((acc, p), g) in per_index.iter_mut().zip(&w.0).zip(&s.waypoints.0) {
+                let dz = if oil_perception::architecture::coords(vehicle) == 3 { p.z - g.z } else { 0.0 };
+                let e = ((p.x - g.x).powi(2) + (p.y - g.y).powi(2) + dz.powi(2)).sqrt() as f64;
+                *acc += e;
+                sum += e;
+            }
+            n += 1;
+        }
+        per_track.push(serde_json::json!({ "track": track.name(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
+    }
+    let per_index: Vec<f64> = per_index.iter().map(|e| e / n.max(1) as f64).collect();
+    latency.sort_by(|a, b| a.total_cmp(b));
+    let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
+    println!("{} model {}, {} views on {} test tracks", vehicle, model.input(), n, tracks.len());
+    for (k, e) in per_index.iter().enumerate() {
+        println!("  waypoint {}: {e:.3} m", k + 1);
+    }
+    let mean = per_index.iter().sum::<f64>() / NUM_WAYPOINTS as f64;
+    println!("  mean: {mean:.3} m; tract inference p50 {:.2} ms, p99 {:.2} ms", pct(0.5), pct(0.99));
+    println!(
+        "{}",
+        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
+    );
+    Ok(())
+}

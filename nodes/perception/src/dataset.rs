@@ -1,0 +1,272 @@
+//! Auto-labelled perception data. Poses are sampled uniformly along each
+//! track — a share on the centre line, the rest shifted sideways and turned
+//! so that the views a drifting vehicle sees are covered — the camera image
+//! is rendered at the network's input size and the simulator's ground-truth
+//! waypoints are the label. Deterministic from the seed.
+//!
+//! Stored as a ROS 2 bag: per sample a sensor_msgs/Image on
+//! `/camera/image_raw` and a nav_msgs/Path of the waypoints (heading frame)
+//! on `/waypoints` with the same stamp (the sample's index in ms), and an
+//! `oil_dataset` metadata record (vehicle, input size, seed, sample count).
+//! Foxglove shows it; [`DatasetReader`] reads it back chunk by chunk.
+
+use crate::architecture::InputSize;
+use crate::labels::{image_input, label};
+use crate::PerceptionError;
+use oil_bag::{BagOptions, BagReader, BagWriter, QosDescription};
+use oil_core::{VehicleKind, Waypoint, Waypoints, NUM_WAYPOINTS};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::geometry_msgs::{Point, Pose, PoseStamped};
+use oil_msgs::nav_msgs::Path as PathMsg;
+use oil_msgs::sensor_msgs::Image;
+use oil_msgs::std_msgs::Header;
+use oil_sim::camera::CameraConfig;
+use oil_sim::render::SceneRenderer;
+use oil_sim::{SimConfig, Simulator, Track};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// How poses are sampled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DatasetConfig {
+    pub input: InputSize,
+    pub samples_per_track: usize,
+    /// Share of samples on the centre line, heading along the track.
+    pub centre_share: f64,
+    /// Largest sideways shift: a fraction of the car's half road width ...
+    pub car_lateral_share: f32,
+    /// ... or metres for the UAV.
+    pub uav_lateral_m: f32,
+    /// Largest turn away from the track direction, degrees.
+    pub heading_deg: f32,
+    pub seed: u64,
+}
+
+impl Default for DatasetConfig {
+    fn default() -> Self {
+        DatasetConfig {
+            input: InputSize::SMALL,
+            samples_per_track: 500,
+            centre_share: 0.3,
+            car_lateral_share: 0.7,
+            uav_lateral_m: 2.0,
+            heading_deg: 15.0,
+            seed: 0,
+        }
+    }
+}
+
+/// The camera of `cfg` rendering at `input` (intrinsics scaled with the image).
+pub fn camera_for(cfg: &CameraConfig, input: InputSize) -> CameraConfig {
+    let (sx, sy) = (input.width as f32 / cfg.width as f32, input.height as f32 / cfg.height as f32);
+    CameraConfig {
+        width: input.width as u32,
+        height: input.height as u32,
+        fx: cfg.fx * sx,
+        fy: cfg.fy * sy,
+        cx: cfg.cx * sx,
+        cy: cfg.cy * sy,
+        ..cfg.clone()
+    }
+}
+
+/// One labelled sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// rgb8, row-major, packed.
+    pub rgb: Vec<u8>,
+    pub waypoints: Waypoints,
+}
+
+fn path_msg(w: &Waypoints, stamp: Time) -> PathMsg {
+    let header = Header::new(stamp, "base_link");
+    let poses =
+        w.0.iter()
+            .map(|p| PoseStamped {
+                header: header.clone(),
+                pose: Pose { position: Point { x: p.x as f64, y: p.y as f64, z: p.z as f64 }, ..Pose::default() },
+            })
+            .collect();
+    PathMsg { header, poses }
+}
+
+fn waypoints_of(p: &PathMsg) -> Option<Waypoints> {
+    if p.poses.len() != NUM_WAYPOINTS {
+        return None;
+    }
+    let mut w = Waypoints::default();
+    for (i, q) in p.poses.iter().enumerate() {
+        let q = &q.pose.position;
+        w.0[i] = Waypoint { x: q.x as f32, y: q.y as f32, z: q.z as f32 };
+    }
+    w.0.iter().all(|p| p.x.is_finite() && p.y.is_finite() && p.z.is_finite()).then_some(w)
+}
+
+/// Renders the samples of one track (its own generator, so tracks can be made in any order).
+pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, track_index: usize) -> Vec<Sample> {
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (track_index as u64 + 1));
+    let mut sim = Simulator::new(track, sim_cfg.clone());
+    let renderer = SceneRenderer::for_simulator(&sim, camera_for(&sim_cfg.camera, cfg.input));
+    let lap = sim.lap_length() as f64;
+    let max_lateral = match track {
+        Track::Car(t) => cfg.car_lateral_share * t.width_m / 2.0,
+        Track::Uav(_) => cfg.uav_lateral_m,
+    };
+    let max_heading = cfg.heading_deg.to_radians();
+    (0..cfg.samples_per_track)
+        .map(|_| {
+            let progress = rng.random_range(0.0..lap);
+            let (lateral, heading) = if rng.random_bool(cfg.centre_share.clamp(0.0, 1.0)) {
+                (0.0, 0.0)
+            } else {
+                (rng.random_range(-1.0f32..=1.0) * max_lateral, rng.random_range(-1.0f32..=1.0) * max_heading)
+            };
+            sim.place(progress, lateral, heading);
+            let waypoints = sim.observe().waypoints;
+            Sample { rgb: renderer.render(&sim).data, waypoints }
+        })
+        .collect()
+}
+
+/// Writes the dataset of `tracks` to `out`; `progress` gets the samples written so far.
+pub fn generate(
+    vehicle: VehicleKind,
+    tracks: &[Track],
+    sim_cfg: &SimConfig,
+    cfg: &DatasetConfig,
+    out: &Path,
+    progress: &mut dyn FnMut(u64),
+) -> Result<u64, PerceptionError> {
+    cfg.input.conv_output()?;
+    if let Some(t) = tracks.iter().find(|t| t.vehicle() != vehicle) {
+        return Err(PerceptionError::Dataset(format!("track {} is a {} track, not a {vehicle} track", t.name(), t.vehicle())));
+    }
+    let mut w = BagWriter::create(out, &BagOptions::default())?;
+    let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
+    let images = w.add_topic::<Image>("/camera/image_raw", &qos)?;
+    let paths = w.add_topic::<PathMsg>("/waypoints", &qos)?;
+    let mut n = 0u64;
+    for (i, track) in tracks.iter().enumerate() {
+        for s in track_samples(track, sim_cfg, cfg, i) {
+            let stamp = Time::from_nanos(n as i64 * 1_000_000);
+            let img = Image::rgb8(Header::new(stamp, "camera"), cfg.input.width as u32, cfg.input.height as u32, s.rgb);
+            w.write(images, &img, n * 1_000_000, n * 1_000_000)?;
+            w.write(paths, &path_msg(&s.waypoints, stamp), n * 1_000_000 + 1, n * 1_000_000 + 1)?;
+            n += 1;
+            progress(n);
+        }
+    }
+    let meta = BTreeMap::from([
+        ("vehicle".to_string(), vehicle.as_str().to_string()),
+        ("height".to_string(), cfg.input.height.to_string()),
+        ("width".to_string(), cfg.input.width.to_string()),
+        ("samples".to_string(), n.to_string()),
+        ("seed".to_string(), cfg.seed.to_string()),
+        ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
+        ("config".to_string(), serde_json::to_string(cfg).unwrap_or_default()),
+    ]);
+    w.write_metadata("oil_dataset", meta)?;
+    w.finish()?;
+    Ok(n)
+}
+
+/// A dataset read back: images as rgb8 bytes (a quarter of the memory of
+/// floats), labels as the network's vectors.
+pub struct DatasetReader {
+    pub vehicle: VehicleKind,
+    pub input: InputSize,
+    rgb: Vec<u8>,
+    labels: Vec<f32>,
+    n: usize,
+}
+
+impl DatasetReader {
+    /// Reads a dataset bag; an image of the wrong size or a sample without
+    /// its waypoints is a clear error naming the sample.
+    pub fn open(path: &Path) -> Result<DatasetReader, PerceptionError> {
+        let bag = BagReader::open(path)?;
+        let meta = bag.metadata("oil_dataset")?.ok_or_else(|| {
+            PerceptionError::Dataset(format!("{}: no oil_dataset metadata record (not made by `oil dataset`?)", path.display()))
+        })?;
+        let get =
+            |k: &str| meta.get(k).cloned().ok_or_else(|| PerceptionError::Dataset(format!("{}: metadata has no `{k}`", path.display())));
+        let vehicle: VehicleKind = get("vehicle")?.parse().map_err(|e| PerceptionError::Dataset(format!("{}: {e}", path.display())))?;
+        let dims = |k: &str| -> Result<usize, PerceptionError> {
+            get(k)?.parse().map_err(|_| PerceptionError::Dataset(format!("{}: metadata `{k}` is not a number", path.display())))
+        };
+        let input = InputSize { height: dims("height")?, width: dims("width")? };
+        let (mut rgb, mut labels, mut n) = (Vec::new(), Vec::new(), 0usize);
+        let mut pending: Option<(Time, Vec<u8>)> = None;
+        for item in bag.messages() {
+            let (m, _) = item?;
+            match m.topic.as_str() {
+                "/camera/image_raw" => {
+                    let img: Image = m.decode()?;
+                    img.check(Some((input.width as u32, input.height as u32, "rgb8")))
+                        .map_err(|e| PerceptionError::Image(format!("{} sample {n}: {e}", path.display())))?;
+                    pending = Some((img.header.stamp, img.data));
+                }
+                "/waypoints" => {
+                    let p: PathMsg = m.decode()?;
+                    let Some((stamp, data)) = pending.take() else {
+                        return Err(PerceptionError::Dataset(format!(
+                            "{}: waypoints at {:?} without an image",
+                            path.display(),
+                            p.header.stamp
+                        )));
+                    };
+                    if stamp != p.header.stamp {
+                        return Err(PerceptionError::Dataset(format!(
+                            "{}: sample {n}: image and waypoints have different stamps",
+                            path.display()
+                        )));
+                    }
+                    let w = waypoints_of(&p)
+                        .ok_or_else(|| PerceptionError::Dataset(format!("{}: sample {n}: unusable waypoints", path.display())))?;
+                    rgb.extend_from_slice(&data);
+                    labels.extend(label(vehicle, &w));
+                    n += 1;
+                }
+                _ => {}
+            }
+        }
+        Ok(DatasetReader { vehicle, input, rgb, labels, n })
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True without samples.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Label values per sample.
+    pub fn label_len(&self) -> usize {
+        self.labels.len() / self.n.max(1)
+    }
+
+    /// The rgb8 bytes and label of sample `i`.
+    pub fn sample(&self, i: usize) -> (&[u8], &[f32]) {
+        let (p, l) = (self.input.pixels(), self.label_len());
+        (&self.rgb[i * p..(i + 1) * p], &self.labels[i * l..(i + 1) * l])
+    }
+
+    /// The network's inputs and labels of the samples `indices`.
+    pub fn batch(&self, indices: &[usize]) -> Result<(Vec<f32>, Vec<f32>), PerceptionError> {
+        let mut x = Vec::with_capacity(indices.len() * self.input.pixels());
+        let mut y = Vec::with_capacity(indices.len() * self.label_len());
+        for &i in indices {
+            let (rgb, l) = self.sample(i);
+            image_input(rgb, self.input.height, self.input.width, &mut x)?;
+            y.extend_from_slice(l);
+        }
+        Ok((x, y))
+    }
+}

@@ -1,0 +1,41 @@
+//! The perception network of OIL (paper, "Perception"): a CNN that regresses
+//! the next five waypoints from one RGB camera image. The image-to-waypoint
+//! mapping is unique, so the simulator labels the data for free: poses are
+//! sampled along the training tracks (on the centre line and perturbed, so
+//! that recovery views are covered), rendered, and stored with their
+//! ground-truth waypoints as a ROS 2 bag ([`dataset`]).
+//!
+//! The network is the paper's: five convolutions with {20, 24, 28, 30, 32}
+//! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
+//! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
+//! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
+//! ([`runtime`]). Labels are the waypoints' (x, y) in the heading frame for
+//! the car and (x, y, z) for the UAV ([`labels`]).
+
+pub mod architecture;
+pub mod dataset;
+pub mod labels;
+pub mod net;
+pub mod onnx;
+pub mod runtime;
+pub mod trainer;
+
+pub use architecture::InputSize;
+pub use dataset::{DatasetConfig, DatasetReader, Sample};
+pub use runtime::PerceptionModel;
+pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
+
+/// What can go wrong in this crate.
+#[derive(Debug, thiserror::Error)]
+pub enum PerceptionError {
+    #[error("input size: {0}")]
+    Input(String),
+    #[error("image: {0}")]
+    Image(String),
+    #[error("ONNX model: {0}")]
+    Onnx(String),
+    #[error("dataset: {0}")]
+    Dataset(String),
+    #[error(transparent)]
+    Bag(#[from] oil_bag::BagError),
+}

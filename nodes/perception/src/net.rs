@@ -1,0 +1,84 @@
+//! The paper's perception CNN as a burn module: five valid convolutions with
+//! ReLU, flatten, three fully connected layers with ReLU and dropout, a
+//! linear output. Weights are drawn from the caller's seeded generator (not
+//! burn's device-global one), so training is reproducible.
+
+use crate::architecture::{InputSize, FC, FILTERS, KERNELS, STRIDES};
+use crate::PerceptionError;
+use burn::module::{Module, Param};
+use burn::nn::conv::Conv2d;
+use burn::nn::{Linear, PaddingConfig2d, Relu};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// The network.
+#[derive(Module, Debug)]
+pub struct PerceptionNet {
+    pub(crate) convs: Vec<Conv2d>,
+    pub(crate) fcs: Vec<Linear>,
+    pub(crate) out: Linear,
+    relu: Relu,
+}
+
+fn uniform(n: usize, fan_in: usize, rng: &mut ChaCha8Rng) -> Vec<f32> {
+    let bound = 1.0 / (fan_in as f32).sqrt();
+    (0..n).map(|_| rng.random_range(-bound..bound)).collect()
+}
+
+fn conv(inputs: usize, outputs: usize, k: usize, stride: usize, rng: &mut ChaCha8Rng, device: &Device) -> Conv2d {
+    let fan_in = inputs * k * k;
+    Conv2d {
+        weight: Param::from_data(TensorData::new(uniform(outputs * fan_in, fan_in, rng), [outputs, inputs, k, k]), device),
+        bias: Some(Param::from_data(TensorData::new(uniform(outputs, fan_in, rng), [outputs]), device)),
+        stride: [stride, stride],
+        kernel_size: [k, k],
+        dilation: [1, 1],
+        groups: 1,
+        padding: PaddingConfig2d::Valid,
+    }
+}
+
+fn linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Linear {
+    Linear {
+        weight: Param::from_data(TensorData::new(uniform(inputs * outputs, inputs, rng), [inputs, outputs]), device),
+        bias: Some(Param::from_data(TensorData::new(uniform(outputs, inputs, rng), [outputs]), device)),
+    }
+}
+
+impl PerceptionNet {
+    /// A freshly initialised network for `input` images and `outputs` values.
+    pub fn new(input: InputSize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Result<PerceptionNet, PerceptionError> {
+        let flat = input.flat_len()?;
+        let mut channels = 3;
+        let mut convs = Vec::new();
+        for i in 0..FILTERS.len() {
+            convs.push(conv(channels, FILTERS[i], KERNELS[i], STRIDES[i], rng, device));
+            channels = FILTERS[i];
+        }
+        let mut fcs = Vec::new();
+        let mut width = flat;
+        for units in FC {
+            fcs.push(linear(width, units, rng, device));
+            width = units;
+        }
+        Ok(PerceptionNet { convs, fcs, out: linear(width, outputs, rng, device), relu: Relu::new() })
+    }
+
+    /// Forward pass on images `[n, 3, H, W]`; `keep` holds a dropout mask per
+    /// fully connected layer (scaled by 1 / (1 - p)), none at inference.
+    pub fn forward(&self, x: Tensor<4>, keep: Option<&[Tensor<2>]>) -> Tensor<2> {
+        let mut x = x;
+        for c in &self.convs {
+            x = self.relu.forward(c.forward(x));
+        }
+        let mut h: Tensor<2> = x.flatten(1, 3);
+        for (i, fc) in self.fcs.iter().enumerate() {
+            h = self.relu.forward(fc.forward(h));
+            if let Some(mask) = keep.and_then(|k| k.get(i)) {
+                h = h * mask.clone();
+            }
+        }
+        self.out.forward(h)
+    }
+}

@@ -1,0 +1,119 @@
+//! The perception network from an ONNX file, run with tract-onnx (an
+//! optimised plan for one image): camera image in, waypoints out. The input
+//! size and the vehicle come from the file (input shape, number of outputs);
+//! an image of another size or encoding is refused, saying why.
+
+use crate::architecture::{outputs, InputSize};
+use crate::labels::{image_input, waypoints};
+use crate::PerceptionError;
+use oil_core::{VehicleKind, Waypoints};
+use oil_msgs::sensor_msgs::Image;
+use prost::Message;
+use std::path::Path;
+use std::sync::Arc;
+use tract_onnx::pb;
+use tract_onnx::prelude::*;
+
+/// A loaded perception model.
+#[derive(Clone)]
+pub struct PerceptionModel {
+    vehicle: VehicleKind,
+    input: InputSize,
+    plan: Arc<TypedRunnableModel>,
+}
+
+fn dim(v: &pb::ValueInfoProto, i: usize) -> Option<i64> {
+    use pb::tensor_shape_proto::dimension::Value;
+    let pb::type_proto::Value::TensorType(t) = v.r#type.as_ref()?.value.as_ref()?;
+    match t.shape.as_ref()?.dim.get(i)?.value.as_ref()? {
+        Value::DimValue(d) => Some(*d),
+        Value::DimParam(_) => None,
+    }
+}
+
+impl PerceptionModel {
+    /// Loads an ONNX file.
+    pub fn from_file(path: &Path) -> Result<PerceptionModel, PerceptionError> {
+        let bytes = std::fs::read(path).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))?;
+        PerceptionModel::from_bytes(&bytes).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
+    }
+
+    /// Loads ONNX bytes: input [N, 3, H, W], output [N, 10] (car) or [N, 15] (UAV).
+    pub fn from_bytes(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
+        let proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
+        let graph = proto.graph.as_ref().ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
+        let (input, output) = match (graph.input.first(), graph.output.first()) {
+            (Some(i), Some(o)) => (i, o),
+            _ => return Err(PerceptionError::Onnx("the graph has no input or output".into())),
+        };
+        let (c, h, w) = (dim(input, 1), dim(input, 2), dim(input, 3));
+        let Some((3, h, w)) = c.zip(h).zip(w).map(|((c, h), w)| (c, h as usize, w as usize)) else {
+            return Err(PerceptionError::Onnx(format!("input `{}` is not [N, 3, H, W] with fixed H and W", input.name)));
+        };
+        let n_out = dim(output, 1).unwrap_or(0) as usize;
+        let vehicle = VehicleKind::ALL.into_iter().find(|v| outputs(*v) == n_out).ok_or_else(|| {
+            PerceptionError::Onnx(format!(
+                "{n_out} outputs: a car model has {}, a UAV model {}",
+                outputs(VehicleKind::Car),
+                outputs(VehicleKind::Uav)
+            ))
+        })?;
+        let input = InputSize { height: h, width: w };
+        let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
+        let plan = tract_onnx::onnx()
+            .model_for_read(&mut std::io::Cursor::new(bytes))
+            .map_err(err)?
+            .with_input_fact(0, f32::fact([1, 3, h, w]).into())
+            .map_err(err)?
+            .into_optimized()
+            .map_err(err)?
+            .into_runnable()
+            .map_err(err)?;
+        Ok(PerceptionModel { vehicle, input, plan })
+    }
+
+    /// The vehicle the model predicts waypoints for.
+    pub fn vehicle(&self) -> VehicleKind {
+        self.vehicle
+    }
+
+    /// The image size it takes.
+    pub fn input(&self) -> InputSize {
+        self.input
+    }
+
+    /// Raw outputs for one image in the network's layout (3 x H x W, [0, 1]).
+    pub fn run(&self, x: &[f32]) -> Result<Vec<f32>, PerceptionError> {
+        let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
+        let t = tract_onnx::prelude::Tensor::from_shape(&[1, 3, self.input.height, self.input.width], x).map_err(err)?;
+        let out = self.plan.run(tvec!(t.into())).map_err(err)?;
+        let view = out[0].to_plain_array_view::<f32>().map_err(err)?;
+        Ok(view.iter().copied().collect())
+    }
+
+    /// Waypoints from an rgb8 frame of `width` x `height`.
+    pub fn predict_rgb(&self, rgb: &[u8], width: u32, height: u32) -> Result<Waypoints, PerceptionError> {
+        if (height as usize, width as usize) != (self.input.height, self.input.width) {
+            return Err(PerceptionError::Image(format!(
+                "{width}x{height} image, the model takes {}x{}",
+                self.input.width, self.input.height
+            )));
+        }
+        let mut x = Vec::with_capacity(self.input.pixels());
+        image_input(rgb, self.input.height, self.input.width, &mut x)?;
+        waypoints(self.vehicle, &self.run(&x)?)
+    }
+
+    /// Waypoints from a sensor_msgs/Image (rgb8, the model's size, rows without padding).
+    pub fn predict_image(&self, img: &Image) -> Result<Waypoints, PerceptionError> {
+        img.check(Some((self.input.width as u32, self.input.height as u32, "rgb8"))).map_err(|e| PerceptionError::Image(e.to_string()))?;
+        if img.step != img.width * 3 {
+            return Err(PerceptionError::Image(format!(
+                "row step {} is padded; the model takes packed rows of {}",
+                img.step,
+                img.width * 3
+            )));
+        }
+        self.predict_rgb(&img.data, img.width, img.height)
+    }
+}

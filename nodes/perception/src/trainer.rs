@@ -1,0 +1,134 @@
+//! Training the perception CNN with burn on the CPU (`flex` backend with
+//! autodiff): L2 loss on the waypoint labels, Adam, dropout 0.5 in the fully
+//! connected layers. Initial weights, dropout masks and minibatch order come
+//! from the trainer's own seeded generator.
+
+use crate::architecture::{InputSize, FC, LABEL_SCALE_M};
+use crate::net::PerceptionNet;
+use crate::PerceptionError;
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Training hyperparameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PerceptionTrainConfig {
+    pub learning_rate: f64,
+    pub batch_size: usize,
+    pub dropout: f64,
+    pub seed: u64,
+}
+
+impl Default for PerceptionTrainConfig {
+    fn default() -> Self {
+        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0 }
+    }
+}
+
+/// A perception network being trained, with its optimizer state.
+pub struct PerceptionTrainer {
+    model: Option<PerceptionNet>,
+    optim: ModuleOptimizer,
+    cfg: PerceptionTrainConfig,
+    input: InputSize,
+    outputs: usize,
+    device: Device,
+    rng: ChaCha8Rng,
+    updates: u64,
+}
+
+impl PerceptionTrainer {
+    /// A freshly initialised network for `input` images and `outputs` label values.
+    pub fn new(input: InputSize, outputs: usize, cfg: PerceptionTrainConfig) -> Result<PerceptionTrainer, PerceptionError> {
+        let device = Device::flex().autodiff();
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
+        let model = PerceptionNet::new(input, outputs, &mut rng, &device)?;
+        Ok(PerceptionTrainer { model: Some(model), optim: AdamConfig::new().init(), cfg, input, outputs, device, rng, updates: 0 })
+    }
+
+    /// Gradient updates made so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The input size.
+    pub fn input(&self) -> InputSize {
+        self.input
+    }
+
+    /// Label values per image.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// The generator for minibatch order (shared with dropout, so one seed fixes the run).
+    pub fn rng(&mut self) -> &mut ChaCha8Rng {
+        &mut self.rng
+    }
+
+    fn images(&self, x: Vec<f32>, n: usize, device: &Device) -> Tensor<4> {
+        Tensor::from_data(TensorData::new(x, [n, 3, self.input.height, self.input.width]), device)
+    }
+
+    fn masks(&mut self, n: usize) -> Option<Vec<Tensor<2>>> {
+        let p = self.cfg.dropout;
+        if p <= 0.0 {
+            return None;
+        }
+        let scale = (1.0 / (1.0 - p)) as f32;
+        let masks = FC
+            .iter()
+            .map(|units| {
+                let m: Vec<f32> = (0..n * units).map(|_| if self.rng.random_bool(1.0 - p) { scale } else { 0.0 }).collect();
+                Tensor::from_data(TensorData::new(m, [n, *units]), &self.device)
+            })
+            .collect();
+        Some(masks)
+    }
+
+    /// One Adam step on a minibatch: `x` holds `n` images (3 x H x W each, see
+    /// [`crate::labels::image_input`]), `y` their labels in metres. Returns
+    /// the loss (mean squared error, m^2).
+    pub fn step(&mut self, x: Vec<f32>, y: Vec<f32>, n: usize) -> Result<f32, PerceptionError> {
+        if n == 0 || x.len() != n * self.input.pixels() || y.len() != n * self.outputs {
+            return Err(PerceptionError::Dataset(format!(
+                "a batch of {n} needs {} pixel values and {} labels, got {} and {}",
+                n * self.input.pixels(),
+                n * self.outputs,
+                x.len(),
+                y.len()
+            )));
+        }
+        let x = self.images(x, n, &self.device.clone());
+        let y: Vec<f32> = y.iter().map(|v| v / LABEL_SCALE_M).collect();
+        let y = Tensor::from_data(TensorData::new(y, [n, self.outputs]), &self.device);
+        let keep = self.masks(n);
+        let Some(model) = self.model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
+        let diff = model.forward(x, keep.as_deref()) - y;
+        let loss = (diff.clone() * diff).mean();
+        let value = loss.clone().into_scalar::<f32>() * LABEL_SCALE_M * LABEL_SCALE_M;
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        self.model = Some(self.optim.step(self.cfg.learning_rate, model, grads));
+        self.updates += 1;
+        Ok(value)
+    }
+
+    /// The network's outputs (metres) for `n` images, in inference mode (no dropout).
+    pub fn predict(&self, x: Vec<f32>, n: usize) -> Vec<f32> {
+        let Some(model) = &self.model else { return Vec::new() };
+        let valid = model.valid();
+        let t = self.images(x, n, &Device::flex());
+        let out = valid.forward(t, None).into_data().try_to_vec::<f32>().unwrap_or_default();
+        out.into_iter().map(|v| v * LABEL_SCALE_M).collect()
+    }
+
+    /// The trained network as an ONNX file (`doc` in its doc string).
+    pub fn to_onnx(&self, vehicle: oil_core::VehicleKind, doc: &str) -> Result<Vec<u8>, PerceptionError> {
+        let Some(model) = &self.model else { return Err(PerceptionError::Onnx("no model".into())) };
+        crate::onnx::to_onnx(&model.valid(), self.input, vehicle, doc)
+    }
+}

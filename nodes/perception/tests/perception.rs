@@ -1,0 +1,141 @@
+//! The perception pipeline on real renders: labels agree with the camera's
+//! geometry, datasets are deterministic and read back, a tiny network
+//! overfits a tiny dataset, the ONNX export run by tract equals burn's
+//! forward pass, and a wrong image is a clear error.
+
+use nalgebra::Vector3;
+use oil_core::VehicleKind;
+use oil_perception::architecture::outputs;
+use oil_perception::dataset::{camera_for, generate, track_samples};
+use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_sim::{SimConfig, Track};
+use std::path::PathBuf;
+
+/// The smallest input the five convolutions take, near it: quick to train.
+const TINY: InputSize = InputSize { height: 64, width: 96 };
+
+fn car_track() -> Track {
+    Track::Car(oil_sim::track::generate::car_track("perception_test", 11).expect("track"))
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("oil-perception-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("dir");
+    d
+}
+
+#[test]
+fn centre_line_waypoints_project_onto_the_road_in_the_rendered_image() {
+    let cfg = DatasetConfig { input: InputSize::PAPER, samples_per_track: 12, centre_share: 1.0, ..DatasetConfig::default() };
+    let sim = SimConfig::for_vehicle(VehicleKind::Car);
+    let cam = camera_for(&sim.camera, cfg.input);
+    let mut checked = 0;
+    for s in track_samples(&car_track(), &sim, &cfg, 0) {
+        for w in s.waypoints.0 {
+            let Some((u, v)) = cam.project_vehicle_point(&Vector3::new(w.x, w.y, 0.0)) else { continue };
+            let (u, v) = (u.round() as i64, v.round() as i64);
+            if u < 0 || v < 0 || u >= cam.width as i64 || v >= cam.height as i64 {
+                continue;
+            }
+            let i = (v as usize * cam.width as usize + u as usize) * 3;
+            let (r, g, b) = (s.rgb[i] as i32, s.rgb[i + 1] as i32, s.rgb[i + 2] as i32);
+            let asphalt = (r - g).abs() < 25 && (g - b).abs() < 25 && r < 140;
+            let centre_dash = r > 200 && g > 170 && b < 100;
+            assert!(asphalt || centre_dash, "waypoint ({:.1}, {:.1}) falls on pixel ({u}, {v}) = ({r}, {g}, {b}), not road", w.x, w.y);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30, "only {checked} waypoints in view");
+}
+
+#[test]
+fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
+    let d = dir("dataset");
+    let cfg = DatasetConfig { input: TINY, samples_per_track: 6, seed: 3, ..DatasetConfig::default() };
+    let sim = SimConfig::for_vehicle(VehicleKind::Car);
+    let tracks = [car_track()];
+    let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
+    assert_eq!(generate(VehicleKind::Car, &tracks, &sim, &cfg, &a, &mut |_| {}).unwrap(), 6);
+    generate(VehicleKind::Car, &tracks, &sim, &cfg, &b, &mut |_| {}).unwrap();
+    // Every message and the dataset record are the same (the files differ only in their own names).
+    let content = |p: &std::path::Path| {
+        let r = oil_bag::BagReader::open(p).unwrap();
+        (r.read_all().unwrap(), r.metadata("oil_dataset").unwrap())
+    };
+    assert!(content(&a) == content(&b), "the same seed gives the same dataset");
+    let other = d.join("c.mcap");
+    generate(VehicleKind::Car, &tracks, &sim, &DatasetConfig { seed: 4, ..cfg.clone() }, &other, &mut |_| {}).unwrap();
+    assert!(content(&a).0 != content(&other).0, "another seed, other samples");
+
+    let data = DatasetReader::open(&a).unwrap();
+    assert_eq!((data.len(), data.input, data.vehicle, data.label_len()), (6, TINY, VehicleKind::Car, 10));
+    let samples = track_samples(&tracks[0], &sim, &cfg, 0);
+    for (i, s) in samples.iter().enumerate() {
+        let (rgb, label) = data.sample(i);
+        assert_eq!(rgb, &s.rgb[..]);
+        assert_eq!(label, &oil_perception::labels::label(VehicleKind::Car, &s.waypoints)[..]);
+    }
+    // A UAV track in a car dataset is refused; so is a file that is no dataset.
+    let uav = Track::Uav(oil_sim::track::generate::uav_track("perception_uav", 2).unwrap());
+    assert!(generate(VehicleKind::Car, &[uav], &sim, &cfg, &d.join("bad.mcap"), &mut |_| {}).is_err());
+    let plain = d.join("plain.mcap");
+    let w = oil_bag::BagWriter::create(&plain, &oil_bag::BagOptions::default()).unwrap();
+    w.finish().unwrap();
+    let err = DatasetReader::open(&plain).err().expect("no metadata");
+    assert!(err.to_string().contains("oil_dataset"), "{err}");
+}
+
+#[test]
+fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() {
+    let d = dir("overfit");
+    let cfg = DatasetConfig { input: TINY, samples_per_track: 8, seed: 1, ..DatasetConfig::default() };
+    let path = d.join("tiny.mcap");
+    generate(VehicleKind::Car, &[car_track()], &SimConfig::for_vehicle(VehicleKind::Car), &cfg, &path, &mut |_| {}).unwrap();
+    let data = DatasetReader::open(&path).unwrap();
+    let all: Vec<usize> = (0..data.len()).collect();
+    let (x, y) = data.batch(&all).unwrap();
+    let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5 };
+    let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train).unwrap();
+    let first = t.step(x.clone(), y.clone(), data.len()).unwrap();
+    let mut last = first;
+    for _ in 0..150 {
+        last = t.step(x.clone(), y.clone(), data.len()).unwrap();
+    }
+    assert!(last < 0.05 * first, "loss {first} -> {last}");
+
+    let bytes = t.to_onnx(VehicleKind::Car, "test").unwrap();
+    let model = PerceptionModel::from_bytes(&bytes).unwrap();
+    assert_eq!((model.vehicle(), model.input()), (VehicleKind::Car, TINY));
+    let burn = t.predict(x.clone(), data.len());
+    for i in 0..data.len() {
+        let px = TINY.pixels();
+        let tract = model.run(&x[i * px..(i + 1) * px]).unwrap();
+        for (a, b) in tract.iter().zip(&burn[i * 10..(i + 1) * 10]) {
+            assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "tract {a} vs burn {b}");
+        }
+        let (rgb, _) = data.sample(i);
+        let w = model.predict_rgb(rgb, TINY.width as u32, TINY.height as u32).unwrap();
+        assert!((w.0[2].x - tract[4]).abs() < 1e-6 && w.0[2].z == 0.0);
+    }
+    std::fs::write(d.join("tiny.onnx"), &bytes).unwrap();
+}
+
+#[test]
+fn wrong_images_and_models_are_clear_errors() {
+    let t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Uav), PerceptionTrainConfig::default()).unwrap();
+    let model = PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Uav, "uav").unwrap()).unwrap();
+    assert_eq!(model.vehicle(), VehicleKind::Uav);
+    let err = model.predict_rgb(&[0; 320 * 180 * 3], 320, 180).unwrap_err();
+    assert!(err.to_string().contains("320x180 image, the model takes 96x64"), "{err}");
+    let header = oil_msgs::std_msgs::Header::default();
+    let mut img = oil_msgs::sensor_msgs::Image::rgb8(header, 96, 64, vec![0; 96 * 64 * 3]);
+    assert!(model.predict_image(&img).is_ok());
+    img.encoding = "mono8".into();
+    assert!(model.predict_image(&img).unwrap_err().to_string().contains("encoding"));
+    img.encoding = "rgb8".into();
+    img.data.truncate(100);
+    assert!(model.predict_image(&img).is_err());
+    assert!(PerceptionModel::from_bytes(b"not a model").is_err());
+    assert!(PerceptionTrainer::new(InputSize { height: 40, width: 40 }, 10, PerceptionTrainConfig::default()).is_err());
+}
