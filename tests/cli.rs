@@ -103,6 +103,10 @@ fn benchmarks_run_and_report_rates() {
     assert!(out.contains("teacher5") && out.contains("every teacher:") && out.matches(" m ").count() >= 6, "{out}");
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
+    let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96", "--runs", "5", "--steps", "1"]);
+    assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
+    let out = common::oil_ok(&["bench", "bag", "--frames", "10", "--graph-seconds", "0"]);
+    assert!(out.matches("MB/s").count() >= 4, "{out}");
 }
 
 #[test]

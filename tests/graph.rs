@@ -150,6 +150,7 @@ fn bad_node_arguments_are_clear_errors() {
         (vec!["simulator", "--ros-args", "-r", "oops"], "NAME:=VALUE"),
         (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),
         (vec!["warp_drive"], "unknown node"),
+        (vec!["perception", "--ros-args"], "parameter model:=FILE"),
     ] {
         let out = oil_node(63, &args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -287,4 +288,66 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     assert_eq!(versions, (1..=published as u32).collect::<Vec<_>>());
     assert_eq!(msgs.iter().filter(|m| m.topic == "/oil/status").count() as u64, published);
     std::fs::remove_file(&history).ok();
+}
+
+#[test]
+fn a_teacher_drives_from_the_perception_node_over_dds() {
+    use oil_perception::dataset::camera_for;
+    use oil_perception::{InputSize, PerceptionTrainConfig, PerceptionTrainer};
+    let domain = 77u16;
+    let model = std::env::temp_dir().join(format!("oil-graph-perception-{}.onnx", std::process::id()));
+    let t = PerceptionTrainer::new(InputSize::SMALL, 10, PerceptionTrainConfig::default()).unwrap();
+    std::fs::write(&model, t.to_onnx(VehicleKind::Car, "graph test").unwrap()).unwrap();
+    let cam = camera_for(&oil_sim::camera::CameraConfig::car(), InputSize::SMALL);
+    let camera_params: Vec<String> = [
+        format!("camera.width:={}", cam.width),
+        format!("camera.height:={}", cam.height),
+        format!("camera.fx:={}", cam.fx),
+        format!("camera.fy:={}", cam.fy),
+        format!("camera.cx:={}", cam.cx),
+        format!("camera.cy:={}", cam.cy),
+    ]
+    .into();
+    let m = format!("model:={}", model.display());
+    let perception = oil_node(domain, &["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=3"]).spawn().unwrap();
+    let teacher = oil_node(
+        domain,
+        &[
+            "teacher_pid",
+            "--ros-args",
+            "-p",
+            "teacher_id:=1",
+            "-p",
+            "max_idle_s:=3",
+            "-r",
+            "/teacher_1/cmd:=/cmd",
+            "-r",
+            "/waypoints:=/perception/waypoints",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let mut sim_args = vec!["simulator", "--ros-args", "-p", "max_steps:=60", "-p", "camera:=true"];
+    for p in &camera_params {
+        sim_args.extend(["-p", p.as_str()]);
+    }
+    let sim = oil_node(domain, &sim_args).spawn().unwrap();
+    let summary = finish(sim, Duration::from_secs(120), "simulator");
+    let t = finish(teacher, Duration::from_secs(30), "teacher");
+    let p = finish(perception, Duration::from_secs(30), "perception");
+    assert_eq!(summary["steps"], 60, "{summary}");
+    assert!(p["published"].as_u64().unwrap() >= 60, "the perception node answered every frame: {p}");
+    assert_eq!(p["dropped"], 0, "{p}");
+    assert!(t["commands"].as_u64().unwrap() >= 60, "the teacher drove from predicted waypoints: {t}");
+    // A wrong-sized camera is dropped with a reason and the node keeps running.
+    let perception = oil_node(domain + 1, &["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=2"]).spawn().unwrap();
+    let sim = oil_node(domain + 1, &["simulator", "--ros-args", "-p", "max_steps:=180", "-p", "camera:=true", "-p", "mode:=realtime"])
+        .spawn()
+        .unwrap();
+    finish(sim, Duration::from_secs(60), "simulator");
+    let out = perception.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("320x180 image, expected 160x90"), "{err}");
+    std::fs::remove_file(&model).ok();
 }

@@ -25,6 +25,8 @@ pub enum BenchCommand {
     Graph(super::bench_graph::GraphBenchArgs),
     /// Bag writing MB/s with zstd, lz4 and none; the recorder's CPU share on the live car graph.
     Bag(super::bench_bag::BagBenchArgs),
+    /// Perception CNN: training images/s, inference p50/p99 with tract against onnxruntime.
+    Perception(super::bench_perception::PerceptionBenchArgs),
 }
 
 #[derive(Args)]
@@ -61,6 +63,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Race(r) => return super::bench_race::run(r),
         BenchCommand::Graph(g) => return super::bench_graph::run(g),
         BenchCommand::Bag(b) => return super::bench_bag::run(b),
+        BenchCommand::Perception(p) => return super::bench_perception::run(p),
     };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {

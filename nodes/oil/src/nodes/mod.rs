@@ -9,6 +9,7 @@
 //! configuration (`-p rate_hz:=30`).
 
 pub mod control;
+pub mod perception;
 pub mod publish_model;
 pub mod simulator;
 pub mod supervisor;
@@ -25,7 +26,7 @@ use std::sync::Arc;
 
 #[derive(Args)]
 pub struct NodeArgs {
-    /// simulator, teacher_pid, control, publish_model or supervisor.
+    /// simulator, teacher_pid, control, publish_model, supervisor or perception.
     pub name: String,
     /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
@@ -118,6 +119,7 @@ pub fn run(a: NodeArgs) -> Result<()> {
         "control" => control::run(&a.args),
         "publish_model" => publish_model::run(&a.args),
         "supervisor" => supervisor::run(&a.args),
-        other => bail!("unknown node `{other}`: simulator, teacher_pid, control, publish_model or supervisor"),
+        "perception" => perception::run(&a.args),
+        other => bail!("unknown node `{other}`: simulator, teacher_pid, control, publish_model, supervisor or perception"),
     }
 }

@@ -1,0 +1,104 @@
+//! `oil bench perception`: the perception CNN's cost at the small preset and
+//! the paper's 180x320 — training images/s (burn, batch 16) and single-image
+//! inference p50/p99 with tract-onnx against onnxruntime on the same ONNX
+//! file (one thread each), with their ratio. onnxruntime runs through the
+//! interop Python (`OIL_PYTHON`, default `.venv/bin/python`); without it only
+//! tract is reported, and the bench says so.
+
+use anyhow::Result;
+use clap::Args;
+use oil_core::VehicleKind;
+use oil_perception::architecture::outputs;
+use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use rand::{Rng, SeedableRng};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct PerceptionBenchArgs {
+    /// Inference runs per size.
+    #[arg(long, default_value_t = 100)]
+    runs: usize,
+    /// Training steps (batch 16) per size.
+    #[arg(long, default_value_t = 10)]
+    steps: usize,
+    /// Input sizes (small, paper or HxW).
+    #[arg(long, value_delimiter = ',', default_value = "small,paper")]
+    sizes: Vec<String>,
+}
+
+/// The onnxruntime timing script (shipped in the binary, so the bench runs from any folder).
+const ORT_LATENCY: &str = include_str!("../../../../tests/interop/ort_latency.py");
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN)
+}
+
+fn python() -> PathBuf {
+    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".venv/bin/python"))
+}
+
+pub fn run(a: PerceptionBenchArgs) -> Result<()> {
+    println!(
+        "oil bench perception — car outputs, batch 16 training on {} rayon threads, inference on one thread",
+        rayon::current_num_threads()
+    );
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    for size in &a.sizes {
+        let input = InputSize::parse(size)?;
+        let cfg = PerceptionTrainConfig { seed: 1, ..PerceptionTrainConfig::default() };
+        let mut trainer = PerceptionTrainer::new(input, outputs(VehicleKind::Car), cfg.clone())?;
+        let batch = cfg.batch_size;
+        let x: Vec<f32> = (0..batch * input.pixels()).map(|_| rng.random::<f32>()).collect();
+        let y: Vec<f32> = (0..batch * 10).map(|_| rng.random_range(-5.0..30.0)).collect();
+        trainer.step(x.clone(), y.clone(), batch)?; // warm-up
+        let start = Instant::now();
+        for _ in 0..a.steps {
+            trainer.step(x.clone(), y.clone(), batch)?;
+        }
+        let train_s = start.elapsed().as_secs_f64();
+        let bytes = trainer.to_onnx(VehicleKind::Car, "bench")?;
+        let file = std::env::temp_dir().join(format!("oil-bench-perception-{}-{input}.onnx", std::process::id()));
+        std::fs::write(&file, &bytes)?;
+        let model = PerceptionModel::from_bytes(&bytes)?;
+        let one = &x[..input.pixels()];
+        for _ in 0..5 {
+            model.run(one)?;
+        }
+        let mut times: Vec<f64> = (0..a.runs)
+            .map(|_| {
+                let t = Instant::now();
+                let _ = model.run(one);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        let (p50, p99) = (percentile(&mut times, 0.5), percentile(&mut times, 0.99));
+        println!(
+            "{input}: {:.1} MB ONNX; training {:.1} images/s ({:.0} ms per step); tract p50 {p50:.2} ms, p99 {p99:.2} ms",
+            bytes.len() as f64 / 1e6,
+            (a.steps * batch) as f64 / train_s,
+            1e3 * train_s / a.steps.max(1) as f64
+        );
+        let py = python();
+        let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
+        std::fs::write(&script, ORT_LATENCY)?;
+        match std::process::Command::new(&py).arg(&script).arg(&file).arg(a.runs.to_string()).output() {
+            Ok(out) if out.status.success() => {
+                let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+                let (o50, o99) = (v["p50_ms"].as_f64().unwrap_or(f64::NAN), v["p99_ms"].as_f64().unwrap_or(f64::NAN));
+                println!(
+                    "  onnxruntime {} p50 {o50:.2} ms, p99 {o99:.2} ms; tract / onnxruntime = {:.2} (p50), {:.2} (p99)",
+                    v["version"].as_str().unwrap_or("?"),
+                    p50 / o50,
+                    p99 / o99
+                );
+            }
+            Ok(out) => println!("  onnxruntime failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")),
+            Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
+        }
+        std::fs::remove_file(&file).ok();
+        std::fs::remove_file(&script).ok();
+    }
+    Ok(())
+}
