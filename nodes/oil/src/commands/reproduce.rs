@@ -16,7 +16,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
-use oil_sim::protocol::{evaluate, mean_score, EpisodeResult, TrackScore};
+use oil_sim::protocol::{mean_score, EpisodeResult, TrackScore};
 use oil_train::Algorithm;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -37,6 +37,12 @@ pub struct ReproduceArgs {
     /// Skip the DDPG baseline (the slowest to train: one update per environment step).
     #[arg(long)]
     no_ddpg: bool,
+    /// Evaluate every policy (teachers and learners) from the waypoints this
+    /// perception model predicts from the rendered camera, as in the paper;
+    /// the tables say so. Training is unchanged (ground truth), so a run with
+    /// and one without give the two tables side by side for the same networks.
+    #[arg(long)]
+    perception: Option<PathBuf>,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
@@ -72,6 +78,11 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     if let Some(s) = a.steps {
         base.max_env_steps = s;
     }
+    let perception = a.perception.as_ref().map(|p| oil_perception::PerceptionModel::from_file(p)).transpose()?;
+    if let Some(m) = &perception {
+        anyhow::ensure!(m.vehicle() == vehicle, "the perception model is for the {}, not the {vehicle}", m.vehicle());
+    }
+    let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
     let train_tracks = load_tracks(vehicle, &[], Split::Train)?;
     let test_tracks = load_tracks(vehicle, &[], Split::Test)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
@@ -107,7 +118,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                     .iter()
                     .map(|t| {
                         let mut p = p.boxed_clone();
-                        evaluate(t, &setup.sim, &setup.protocol, p.as_mut())
+                        super::eval::evaluate_policy(t, &setup, p.as_mut(), perception.as_ref())
                     })
                     .collect();
                 (name, runs)
@@ -196,14 +207,14 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let tn: Vec<&str> = teacher_names.iter().map(String::as_str).collect();
     md.push_str(&markdown_table(
         vehicle,
-        &format!("Regular baselines — {} (PID teachers)", vehicle.as_str().to_uppercase()),
+        &format!("Regular baselines — {} (PID teachers{seeing})", vehicle.as_str().to_uppercase()),
         &scores(&tn, 0),
     ));
     let learned = ["bc_best", "bc_all", "dagger_best", "dagger_all", "ddpg", "oil_best", "oil_all"];
     md.push('\n');
     md.push_str(&seeds_table(
         vehicle,
-        &format!("Learned baselines — {} (mean ± sd over {} seeds)", vehicle.as_str().to_uppercase(), a.seeds),
+        &format!("Learned baselines — {} (mean ± sd over {} seeds{seeing})", vehicle.as_str().to_uppercase(), a.seeds),
         &learned,
         &per_seed,
     ));
@@ -212,7 +223,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         md.push('\n');
         md.push_str(&seeds_table(
             vehicle,
-            &format!("Ablations — {} (trajectory length N; teacher sets)", vehicle.as_str().to_uppercase()),
+            &format!("Ablations — {} (trajectory length N; teacher sets{seeing})", vehicle.as_str().to_uppercase()),
             &abl,
             &per_seed,
         ));
