@@ -151,6 +151,19 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert_eq!(v["views"], 12);
     assert_eq!(v["per_waypoint_m"].as_array().unwrap().len(), 5);
     assert!(v["mean_error_m"].as_f64().unwrap().is_finite());
+    // The protocol driven from predicted waypoints (one test track; this tiny model drives badly).
+    let out = common::oil_ok(&[
+        "eval",
+        "--vehicle",
+        "car",
+        "--policy",
+        "teacher:1",
+        "--perception",
+        &d("model/perception.onnx"),
+        "--track",
+        "params/tracks/car/test_1.yaml",
+    ]);
+    assert!(out.contains("waypoints from the perception network") && out.contains("teacher1"), "{out}");
     // A dataset of another vehicle's model, or a missing file, is a clear error.
     let bad = common::oil(&["eval", "--vehicle", "uav", "--policy", "teacher:1", "--perception", &d("model/perception.onnx")]);
     assert!(
