@@ -1,6 +1,7 @@
 //! Auto-labelled perception data. Poses are sampled uniformly along each
 //! track — a share on the centre line, the rest shifted sideways and turned
-//! so that the views a drifting vehicle sees are covered — the camera image
+//! (the UAV also up or down, rolled and pitched) so that the views a
+//! drifting vehicle sees are covered — the camera image
 //! is rendered at the network's input size and the simulator's ground-truth
 //! waypoints are the label. Deterministic from the seed.
 //!
@@ -41,6 +42,10 @@ pub struct DatasetConfig {
     pub car_lateral_share: f32,
     /// ... or metres for the UAV.
     pub uav_lateral_m: f32,
+    /// UAV: largest shift up or down from the racing line, metres.
+    pub uav_vertical_m: f32,
+    /// UAV: largest roll and pitch, degrees.
+    pub uav_tilt_deg: f32,
     /// Largest turn away from the track direction, degrees.
     pub heading_deg: f32,
     pub seed: u64,
@@ -54,6 +59,8 @@ impl Default for DatasetConfig {
             centre_share: 0.3,
             car_lateral_share: 0.7,
             uav_lateral_m: 2.0,
+            uav_vertical_m: 1.0,
+            uav_tilt_deg: 10.0,
             heading_deg: 15.0,
             seed: 0,
         }
@@ -117,15 +124,18 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
         Track::Uav(_) => cfg.uav_lateral_m,
     };
     let max_heading = cfg.heading_deg.to_radians();
+    let max_tilt = cfg.uav_tilt_deg.to_radians();
     (0..cfg.samples_per_track)
         .map(|_| {
             let progress = rng.random_range(0.0..lap);
-            let (lateral, heading) = if rng.random_bool(cfg.centre_share.clamp(0.0, 1.0)) {
-                (0.0, 0.0)
-            } else {
-                (rng.random_range(-1.0f32..=1.0) * max_lateral, rng.random_range(-1.0f32..=1.0) * max_heading)
+            let centre = rng.random_bool(cfg.centre_share.clamp(0.0, 1.0));
+            let mut draw = |max: f32| if centre { 0.0 } else { rng.random_range(-1.0f32..=1.0) * max };
+            let (lateral, heading) = (draw(max_lateral), draw(max_heading));
+            let (vertical, roll, pitch) = match track {
+                Track::Car(_) => (0.0, 0.0, 0.0),
+                Track::Uav(_) => (draw(cfg.uav_vertical_m), draw(max_tilt), draw(max_tilt)),
             };
-            sim.place(progress, lateral, heading);
+            sim.place_with_attitude(progress, lateral, vertical, heading, roll, pitch);
             let waypoints = sim.observe().waypoints;
             Sample { rgb: renderer.render(&sim).data, waypoints }
         })

@@ -87,6 +87,22 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
 }
 
 #[test]
+fn uav_views_are_shifted_up_and_down_and_tilted() {
+    let track = Track::Uav(oil_sim::track::generate::uav_track("perception_uav", 5).unwrap());
+    let sim = SimConfig::for_vehicle(VehicleKind::Uav);
+    let cfg = DatasetConfig { input: TINY, samples_per_track: 20, centre_share: 0.0, ..DatasetConfig::default() };
+    let samples = track_samples(&track, &sim, &cfg, 0);
+    let labels: Vec<Vec<f32>> = samples.iter().map(|s| oil_perception::labels::label(VehicleKind::Uav, &s.waypoints)).collect();
+    assert!(labels.iter().all(|l| l.len() == 15));
+    // The first waypoint's height relative to the UAV spreads over the vertical shift.
+    let z: Vec<f32> = labels.iter().map(|l| l[2]).collect();
+    let (lo, hi) = z.iter().fold((f32::MAX, f32::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+    assert!(hi - lo > 0.5, "heights {z:?}");
+    let level = track_samples(&track, &sim, &DatasetConfig { uav_tilt_deg: 0.0, ..cfg.clone() }, 0);
+    assert!(samples.iter().zip(&level).any(|(a, b)| a.rgb != b.rgb), "tilting changes the views");
+}
+
+#[test]
 fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() {
     let d = dir("overfit");
     let cfg = DatasetConfig { input: TINY, samples_per_track: 8, seed: 1, ..DatasetConfig::default() };

@@ -299,6 +299,13 @@ impl Simulator {
     /// Like [`Simulator::place_at`], `lateral` metres to the left of the centre
     /// and turned `heading_offset` radians (left positive) from the track direction.
     pub fn place(&mut self, progress: f64, lateral: f32, heading_offset: f32) {
+        self.place_with_attitude(progress, lateral, 0.0, heading_offset, 0.0, 0.0);
+    }
+
+    /// Like [`Simulator::place`], and for the UAV also `vertical` metres above
+    /// the racing line and tilted by `roll` and `pitch` radians (a car stays on
+    /// the ground and level).
+    pub fn place_with_attitude(&mut self, progress: f64, lateral: f32, vertical: f32, heading_offset: f32, roll: f32, pitch: f32) {
         let s = self.path().wrap(progress as f32);
         match self {
             Simulator::Car { track, state, .. } => {
@@ -313,8 +320,8 @@ impl Simulator {
             Simulator::Uav { track, state, .. } => {
                 let line = track.racing_line();
                 let t = line.tangent_at(s);
-                let p = line.point_at(s) + Vector3::new(-t.y, t.x, 0.0).normalize() * lateral;
-                let orientation = Orientation { roll: 0.0, pitch: 0.0, yaw: line.heading_at(s) + heading_offset };
+                let p = line.point_at(s) + Vector3::new(-t.y, t.x, 0.0).normalize() * lateral + Vector3::new(0.0, 0.0, vertical);
+                let orientation = Orientation { roll, pitch, yaw: line.heading_at(s) + heading_offset };
                 state.body.teleport(UavPose { position: [p.x, p.y, p.z], orientation });
                 state.pos = project(line, &p, None);
                 state.pos.progress = progress;
