@@ -151,6 +151,13 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert_eq!(v["views"], 12);
     assert_eq!(v["per_waypoint_m"].as_array().unwrap().len(), 5);
     assert!(v["mean_error_m"].as_f64().unwrap().is_finite());
+    // The model over the images of a bag, against the waypoints recorded with them.
+    let out = common::oil_ok(&["bag", "eval", &d("train.mcap"), "--perception", &d("model/perception.onnx")]);
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(v["pairs"], 36, "{out}");
+    let wrong = common::oil(&["bag", "eval", "bags/car_camera.mcap", "--perception", &d("model/perception.onnx")]);
+    let err = String::from_utf8_lossy(&wrong.stderr);
+    assert!(err.contains("refused all 119 images") && err.contains("320x180 image, expected 96x64"), "{err}");
     // The protocol driven from predicted waypoints (one test track; this tiny model drives badly).
     let out = common::oil_ok(&[
         "eval",

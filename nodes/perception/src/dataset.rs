@@ -101,7 +101,8 @@ fn path_msg(w: &Waypoints, stamp: Time) -> PathMsg {
     PathMsg { header, poses }
 }
 
-fn waypoints_of(p: &PathMsg) -> Option<Waypoints> {
+/// The waypoints of a Path of exactly five finite poses.
+pub fn waypoints_of(p: &PathMsg) -> Option<Waypoints> {
     if p.poses.len() != NUM_WAYPOINTS {
         return None;
     }

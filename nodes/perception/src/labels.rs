@@ -30,6 +30,18 @@ pub fn waypoints(vehicle: VehicleKind, out: &[f32]) -> Result<Waypoints, Percept
     Ok(w)
 }
 
+/// Distance between each predicted waypoint and the true one, metres: in
+/// (x, y) for the car, (x, y, z) for the UAV — the coordinates the network regresses.
+pub fn waypoint_errors(vehicle: VehicleKind, predicted: &Waypoints, truth: &Waypoints) -> [f64; NUM_WAYPOINTS] {
+    let three = coords(vehicle) == 3;
+    let mut e = [0.0; NUM_WAYPOINTS];
+    for (k, (p, g)) in predicted.0.iter().zip(&truth.0).enumerate() {
+        let dz = if three { p.z - g.z } else { 0.0 };
+        e[k] = (((p.x - g.x).powi(2) + (p.y - g.y).powi(2) + dz.powi(2)) as f64).sqrt();
+    }
+    e
+}
+
 /// An rgb8 image (row-major, 3 bytes per pixel) as the network's input.
 pub fn image_input(rgb: &[u8], height: usize, width: usize, out: &mut Vec<f32>) -> Result<(), PerceptionError> {
     if rgb.len() != height * width * 3 {
@@ -72,5 +84,11 @@ mod tests {
         image_input(&[255, 0, 51, 0, 255, 0], 1, 2, &mut x).unwrap();
         assert_eq!(x, vec![1.0, 0.0, 0.0, 1.0, 0.2, 0.0]);
         assert!(image_input(&[0; 5], 1, 2, &mut x).is_err());
+        let mut off = w;
+        off.0[1].y += 3.0;
+        off.0[1].x += 4.0;
+        off.0[2].z += 1.0;
+        assert_eq!(waypoint_errors(VehicleKind::Car, &off, &w), [0.0, 5.0, 0.0, 0.0, 0.0]);
+        assert_eq!(waypoint_errors(VehicleKind::Uav, &off, &w), [0.0, 5.0, 1.0, 0.0, 0.0]);
     }
 }

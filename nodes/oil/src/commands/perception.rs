@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::NUM_WAYPOINTS;
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{generate, track_samples};
+use oil_perception::labels::waypoint_errors;
 use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use rand::seq::SliceRandom;
 use std::io::Write;
@@ -216,9 +217,7 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
             let t = Instant::now();
             let w = model.predict_rgb(&s.rgb, cfg.input.width as u32, cfg.input.height as u32)?;
             latency.push(t.elapsed().as_secs_f64() * 1e3);
-            for ((acc, p), g) in per_index.iter_mut().zip(&w.0).zip(&s.waypoints.0) {
-                let dz = if oil_perception::architecture::coords(vehicle) == 3 { p.z - g.z } else { 0.0 };
-                let e = ((p.x - g.x).powi(2) + (p.y - g.y).powi(2) + dz.powi(2)).sqrt() as f64;
+            for (acc, e) in per_index.iter_mut().zip(waypoint_errors(vehicle, &w, &s.waypoints)) {
                 *acc += e;
                 sum += e;
             }

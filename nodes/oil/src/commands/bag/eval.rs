@@ -1,7 +1,8 @@
 //! `oil bag eval`: the paper's metrics for the drive recorded in a bag
 //! (mean centre error and lap time for the car; gates and time for the UAV),
 //! from its odometry and the track it names on `/track`, and the
-//! speed-coloured trajectory plot.
+//! speed-coloured trajectory plot; with `--perception MODEL`, the model's
+//! waypoint error on the bag's images instead.
 
 use crate::setup::{find_track, VehicleArgs};
 use anyhow::{bail, Context, Result};
@@ -35,9 +36,22 @@ pub struct EvalArgs {
     /// Write the speed-coloured trajectory plot here (PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Instead: run this perception model (perception.onnx) over the bag's
+    /// images and report its waypoint error against the recorded ground truth.
+    #[arg(long)]
+    perception: Option<PathBuf>,
+    /// Camera topic for --perception.
+    #[arg(long, default_value = "/camera/image_raw")]
+    image_topic: String,
+    /// Ground-truth waypoints topic for --perception.
+    #[arg(long, default_value = "/waypoints")]
+    waypoints_topic: String,
 }
 
 pub fn run(a: EvalArgs) -> Result<()> {
+    if let Some(model) = &a.perception {
+        return super::eval_perception::run(&a.file, model, &a.image_topic, &a.waypoints_topic);
+    }
     let reader = BagReader::open(&a.file)?;
     let (mut info, mut samples, mut skipped) = (None::<TrackInfo>, Vec::new(), 0u64);
     for item in reader.messages() {

@@ -3,6 +3,7 @@
 //! DDS (record, play) or on the terminal (info, recover, eval).
 
 pub mod eval;
+pub mod eval_perception;
 pub mod play;
 pub mod record;
 pub mod types;
