@@ -2,7 +2,9 @@
 //! in its own domain): a lockstep simulator driven by a PID teacher node
 //! drives exactly as the same teacher does in process; a Cyclone DDS peer
 //! (PyPI `cyclonedds`) receives our Odometry, Path and Image with the right
-//! fields; bad arguments are clear errors. The Python peer comes from
+//! fields; a Cyclone camera drives our perception node through a remap and
+//! the waypoints that come back equal our own inference; bad arguments are
+//! clear errors. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by tests/setup.sh); without
 //! it the test fails, it is never skipped.
 
@@ -350,4 +352,52 @@ fn a_teacher_drives_from_the_perception_node_over_dds() {
     assert!(out.status.success(), "{err}");
     assert!(err.contains("320x180 image, expected 160x90"), "{err}");
     std::fs::remove_file(&model).ok();
+}
+
+#[test]
+fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
+    use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    let domain = 79u16;
+    let input = InputSize { height: 64, width: 96 };
+    let t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
+    let bytes = t.to_onnx(VehicleKind::Car, "cyclone camera").unwrap();
+    let model_file = std::env::temp_dir().join(format!("oil-cyclone-camera-{}.onnx", std::process::id()));
+    std::fs::write(&model_file, &bytes).unwrap();
+    let m = format!("model:={}", model_file.display());
+    let node = oil_node(domain, &["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=6", "-r", "/camera/image_raw:=/real_cam/image"])
+        .spawn()
+        .unwrap();
+    let frames = 5;
+    let peer = Command::new(&py)
+        .arg(common::root().join("tests/interop/cyclone_camera.py"))
+        .args([domain.to_string(), frames.to_string(), input.width.to_string(), input.height.to_string()])
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let seen = finish(peer, Duration::from_secs(90), "cyclone camera");
+    let p = finish(node, Duration::from_secs(30), "perception");
+    let got = seen["frames"].as_object().unwrap();
+    assert!(got.len() >= frames - 1, "waypoints came back for {} of {frames} frames ({p})", got.len());
+    let model = PerceptionModel::from_bytes(&bytes).unwrap();
+    for (k, poses) in got {
+        let k: usize = k.parse().unwrap();
+        let rgb: Vec<u8> = (0..input.pixels()).map(|i| ((31 * i + 17 * k) % 251) as u8).collect();
+        let want = model.predict_rgb(&rgb, input.width as u32, input.height as u32).unwrap();
+        let poses = poses.as_array().unwrap();
+        assert_eq!(poses.len(), 5);
+        for (w, q) in want.0.iter().zip(poses) {
+            let (x, y) = (q[0].as_f64().unwrap(), q[1].as_f64().unwrap());
+            assert!(
+                (x - w.x as f64).abs() < 1e-4 && (y - w.y as f64).abs() < 1e-4,
+                "frame {k}: ({x}, {y}) over DDS, ({}, {}) here",
+                w.x,
+                w.y
+            );
+        }
+    }
+    std::fs::remove_file(&model_file).ok();
 }
