@@ -21,16 +21,21 @@ pub struct PerceptionNet {
     relu: Relu,
 }
 
-fn uniform(n: usize, fan_in: usize, rng: &mut ChaCha8Rng) -> Vec<f32> {
-    let bound = 1.0 / (fan_in as f32).sqrt();
+/// He (Kaiming) uniform: variance 2 / fan_in, which keeps the signal's
+/// size through ReLU layers. The +-1/sqrt(fan_in) of burn's default
+/// shrinks it threefold per layer: after eight layers the output is its bias
+/// and the network only learns the labels' mean (seen: test error equal to
+/// the labels' variance).
+fn he_uniform(n: usize, fan_in: usize, rng: &mut ChaCha8Rng) -> Vec<f32> {
+    let bound = (6.0 / fan_in as f32).sqrt();
     (0..n).map(|_| rng.random_range(-bound..bound)).collect()
 }
 
 fn conv(inputs: usize, outputs: usize, k: usize, stride: usize, rng: &mut ChaCha8Rng, device: &Device) -> Conv2d {
     let fan_in = inputs * k * k;
     Conv2d {
-        weight: Param::from_data(TensorData::new(uniform(outputs * fan_in, fan_in, rng), [outputs, inputs, k, k]), device),
-        bias: Some(Param::from_data(TensorData::new(uniform(outputs, fan_in, rng), [outputs]), device)),
+        weight: Param::from_data(TensorData::new(he_uniform(outputs * fan_in, fan_in, rng), [outputs, inputs, k, k]), device),
+        bias: Some(Param::from_data(TensorData::new(vec![0.0; outputs], [outputs]), device)),
         stride: [stride, stride],
         kernel_size: [k, k],
         dilation: [1, 1],
@@ -41,8 +46,8 @@ fn conv(inputs: usize, outputs: usize, k: usize, stride: usize, rng: &mut ChaCha
 
 fn linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Linear {
     Linear {
-        weight: Param::from_data(TensorData::new(uniform(inputs * outputs, inputs, rng), [inputs, outputs]), device),
-        bias: Some(Param::from_data(TensorData::new(uniform(outputs, inputs, rng), [outputs]), device)),
+        weight: Param::from_data(TensorData::new(he_uniform(inputs * outputs, inputs, rng), [inputs, outputs]), device),
+        bias: Some(Param::from_data(TensorData::new(vec![0.0; outputs], [outputs]), device)),
     }
 }
 

@@ -138,6 +138,22 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
 }
 
 #[test]
+fn a_fresh_network_passes_the_image_through_all_eight_layers() {
+    // Regression: with burn's default +-1/sqrt(fan_in) initialisation the
+    // signal shrank threefold per layer, the output was its bias whatever the
+    // image, and training only ever learned the labels' mean.
+    let t = PerceptionTrainer::new(InputSize::SMALL, 10, PerceptionTrainConfig::default()).unwrap();
+    let n = 6;
+    let x: Vec<f32> = (0..n * InputSize::SMALL.pixels()).map(|i| ((i * 7919) % 1000) as f32 / 1000.0).collect();
+    let out = t.predict(x, n);
+    let first: Vec<f32> = (0..n).map(|i| out[i * 10]).collect();
+    let mean = first.iter().sum::<f32>() / n as f32;
+    let sd = (first.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / n as f32).sqrt();
+    eprintln!("output sd over images: {sd} m");
+    assert!(sd > 0.05, "the output hardly depends on the image (sd {sd} m): the signal dies in the layers");
+}
+
+#[test]
 fn wrong_images_and_models_are_clear_errors() {
     let t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Uav), PerceptionTrainConfig::default()).unwrap();
     let model = PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Uav, "uav").unwrap()).unwrap();
