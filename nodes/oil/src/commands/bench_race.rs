@@ -12,7 +12,7 @@ use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::{BoxedPolicy, Policy};
-use oil_sim::protocol::{evaluate, mean_score, TrackScore};
+use oil_sim::protocol::{mean_score, TrackScore};
 use oil_sim::Track;
 use oil_train::OilRun;
 use rayon::prelude::*;
@@ -36,7 +36,7 @@ pub struct RaceBenchArgs {
 fn score(policy: &dyn Policy, tracks: &[Track], setup: &crate::setup::Setup) -> Option<TrackScore> {
     let copies: Vec<(&Track, BoxedPolicy)> = tracks.iter().map(|t| (t, policy.boxed_clone())).collect();
     let scores: Vec<TrackScore> =
-        copies.into_par_iter().map(|(t, mut p)| evaluate(t, &setup.sim, &setup.protocol, p.as_mut()).score).collect();
+        copies.into_par_iter().map(|(t, mut p)| super::eval::evaluate_policy(t, setup, p.as_mut(), None).score).collect();
     mean_score(&scores)
 }
 

@@ -13,7 +13,7 @@
 //! is not five finite poses, or non-finite odometry, gets the safe command
 //! (brake, or level hover) for its stamp, with a warning at most once a second.
 
-use super::simulator::CommandPub;
+use super::command_topics::CommandPub;
 use super::{shutdown_flag, stopping, NodeSetup};
 use crate::model_dir;
 use anyhow::Result;

@@ -8,6 +8,7 @@
 //! read from `-p`; any other `-p` is a parameter of the simulator
 //! configuration (`-p rate_hz:=30`).
 
+pub mod command_topics;
 pub mod control;
 pub mod perception;
 pub mod publish_model;

@@ -16,88 +16,25 @@
 //! On exit it prints one JSON line: steps, simulated time, distance along
 //! the track, mean centre error, resets, safe commands, rejected commands.
 
+use super::command_topics::CommandSub;
 use super::{shutdown_flag, stopping, NodeSetup};
 use crate::setup::find_track;
 use anyhow::{bail, Result};
-use oil_core::{Command, VehicleKind};
+use oil_core::Command;
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::{CarControl, TrackInfo, UavControl};
+use oil_msgs::oil_msgs::TrackInfo;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
-use oil_ros::convert::{self, ControlMsg};
+use oil_ros::convert;
 use oil_ros::{qos, RosNode};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{Simulator, Track};
-use ros2_client::{Publisher, Subscription};
+use ros2_client::Publisher;
 use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["mode", "track", "track_file", "max_steps", "camera", "watchdog_s"];
-
-/// The command subscription of either vehicle.
-pub enum CommandSub {
-    Car(Subscription<CarControl>),
-    Uav(Subscription<UavControl>),
-}
-
-impl CommandSub {
-    /// Subscribes to `topic` for `vehicle`'s command type.
-    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandSub> {
-        Ok(match vehicle {
-            VehicleKind::Car => CommandSub::Car(node.subscription(topic, qos::lockstep())?),
-            VehicleKind::Uav => CommandSub::Uav(node.subscription(topic, qos::lockstep())?),
-        })
-    }
-
-    /// Every command waiting, with its stamp; undecodable samples are logged and dropped.
-    pub fn drain(&self) -> Vec<(Command, Time)> {
-        let mut out = Vec::new();
-        loop {
-            let got = match self {
-                CommandSub::Car(s) => s.take().map(|m| m.map(|(c, _)| (convert::car_command(&c), c.header.stamp))),
-                CommandSub::Uav(s) => s.take().map(|m| m.map(|(c, _)| (convert::uav_command(&c), c.header.stamp))),
-            };
-            match got {
-                Ok(Some(c)) => out.push(c),
-                Ok(None) => break,
-                Err(e) => {
-                    tracing::warn!(error = %e, "command dropped: could not be read");
-                    break;
-                }
-            }
-        }
-        out
-    }
-}
-
-/// The command publisher of either vehicle.
-pub enum CommandPub {
-    Car(Publisher<CarControl>),
-    Uav(Publisher<UavControl>),
-}
-
-impl CommandPub {
-    /// Publishes on `topic` for `vehicle`.
-    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandPub> {
-        Ok(match vehicle {
-            VehicleKind::Car => CommandPub::Car(node.publisher(topic, qos::lockstep())?),
-            VehicleKind::Uav => CommandPub::Uav(node.publisher(topic, qos::lockstep())?),
-        })
-    }
-
-    /// Sends `cmd` stamped `stamp`.
-    pub fn send(&self, cmd: &Command, stamp: Time) {
-        let r = match (self, convert::control(cmd, stamp)) {
-            (CommandPub::Car(p), ControlMsg::Car(m)) => p.publish(m).map_err(|e| e.to_string()),
-            (CommandPub::Uav(p), ControlMsg::Uav(m)) => p.publish(m).map_err(|e| e.to_string()),
-            _ => Err("command for the other vehicle".to_string()),
-        };
-        if let Err(e) = r {
-            tracing::warn!(error = %e, "command not sent");
-        }
-    }
-}
 
 fn pick_track(ns: &NodeSetup) -> Result<Track> {
     find_track(ns.setup.vehicle, ns.own.get("track").map(String::as_str), ns.own.get("track_file").map(std::path::Path::new))

@@ -8,7 +8,7 @@
 //! finite poses is dropped with a warning (at most one a second) and the node
 //! keeps running.
 
-use super::simulator::CommandPub;
+use super::command_topics::CommandPub;
 use super::{shutdown_flag, stopping, NodeSetup};
 use anyhow::Result;
 use oil_msgs::nav_msgs::{Odometry, Path};

@@ -1,0 +1,75 @@
+//! The command topics of either vehicle (oil_msgs/CarControl or
+//! UavControl, chosen by `vehicle`), shared by the simulator (subscriber),
+//! the teachers and the control node (publishers).
+
+use anyhow::Result;
+use oil_core::{Command, VehicleKind};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::oil_msgs::{CarControl, UavControl};
+use oil_ros::convert::{self, ControlMsg};
+use oil_ros::{qos, RosNode};
+use ros2_client::{Publisher, Subscription};
+
+/// The command subscription of either vehicle.
+pub enum CommandSub {
+    Car(Subscription<CarControl>),
+    Uav(Subscription<UavControl>),
+}
+
+impl CommandSub {
+    /// Subscribes to `topic` for `vehicle`'s command type.
+    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandSub> {
+        Ok(match vehicle {
+            VehicleKind::Car => CommandSub::Car(node.subscription(topic, qos::lockstep())?),
+            VehicleKind::Uav => CommandSub::Uav(node.subscription(topic, qos::lockstep())?),
+        })
+    }
+
+    /// Every command waiting, with its stamp; undecodable samples are logged and dropped.
+    pub fn drain(&self) -> Vec<(Command, Time)> {
+        let mut out = Vec::new();
+        loop {
+            let got = match self {
+                CommandSub::Car(s) => s.take().map(|m| m.map(|(c, _)| (convert::car_command(&c), c.header.stamp))),
+                CommandSub::Uav(s) => s.take().map(|m| m.map(|(c, _)| (convert::uav_command(&c), c.header.stamp))),
+            };
+            match got {
+                Ok(Some(c)) => out.push(c),
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(error = %e, "command dropped: could not be read");
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The command publisher of either vehicle.
+pub enum CommandPub {
+    Car(Publisher<CarControl>),
+    Uav(Publisher<UavControl>),
+}
+
+impl CommandPub {
+    /// Publishes on `topic` for `vehicle`.
+    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandPub> {
+        Ok(match vehicle {
+            VehicleKind::Car => CommandPub::Car(node.publisher(topic, qos::lockstep())?),
+            VehicleKind::Uav => CommandPub::Uav(node.publisher(topic, qos::lockstep())?),
+        })
+    }
+
+    /// Sends `cmd` stamped `stamp`.
+    pub fn send(&self, cmd: &Command, stamp: Time) {
+        let r = match (self, convert::control(cmd, stamp)) {
+            (CommandPub::Car(p), ControlMsg::Car(m)) => p.publish(m).map_err(|e| e.to_string()),
+            (CommandPub::Uav(p), ControlMsg::Uav(m)) => p.publish(m).map_err(|e| e.to_string()),
+            _ => Err("command for the other vehicle".to_string()),
+        };
+        if let Err(e) = r {
+            tracing::warn!(error = %e, "command not sent");
+        }
+    }
+}
