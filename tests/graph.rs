@@ -59,10 +59,22 @@ const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfa
     <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
     <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
 
-#[test]
-fn a_cyclone_vehicle_drives_our_teacher_through_remapped_topics() {
+/// A Python Cyclone DDS peer `tests/interop/SCRIPT ARGS...` on loopback, output captured.
+fn cyclone_peer(script: &str, args: &[String]) -> std::process::Child {
     let py = python();
     assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    Command::new(&py)
+        .arg(common::root().join("tests/interop").join(script))
+        .args(args)
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_cyclone_vehicle_drives_our_teacher_through_remapped_topics() {
     let domain = 64u16;
     let teacher = oil_node(
         domain,
@@ -82,15 +94,7 @@ fn a_cyclone_vehicle_drives_our_teacher_through_remapped_topics() {
     .spawn()
     .unwrap();
     let frames = 20;
-    let peer = Command::new(&py)
-        .arg(common::root().join("tests/interop/cyclone_drive.py"))
-        .arg(domain.to_string())
-        .arg(frames.to_string())
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let peer = cyclone_peer("cyclone_drive.py", &[domain.to_string(), frames.to_string()]);
     let seen = finish(peer, Duration::from_secs(90), "cyclone vehicle");
     let t = finish(teacher, Duration::from_secs(30), "teacher");
     let stamps: Vec<u64> = seen["stamps"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
@@ -103,18 +107,8 @@ fn a_cyclone_vehicle_drives_our_teacher_through_remapped_topics() {
 
 #[test]
 fn a_cyclone_peer_receives_odometry_waypoints_and_images() {
-    let py = python();
-    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
     let domain = 62u16;
-    let listener = Command::new(&py)
-        .arg(common::root().join("tests/interop/cyclone_listen.py"))
-        .arg(domain.to_string())
-        .arg("8")
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let listener = cyclone_peer("cyclone_listen.py", &[domain.to_string(), "8".to_string()]);
     // Realtime with nobody driving: the watchdog holds the car braked at the start.
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "camera:=true", "-p", "max_steps:=300"])
         .spawn()
@@ -230,20 +224,10 @@ fn launch_runs_the_graph_as_processes_and_in_process_with_the_same_result() {
 
 #[test]
 fn our_nodes_follow_a_cyclone_published_clock() {
-    let py = python();
-    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
     let dir = std::env::temp_dir().join(format!("oil-graph-clock-{}", std::process::id()));
     common::oil_ok(&["train", "--vehicle", "car", "--algo", "bc", "--steps", "1000", "--out", dir.to_str().unwrap()]);
     let domain = 69u16;
-    let peer = Command::new(&py)
-        .arg(common::root().join("tests/interop/cyclone_clock.py"))
-        .arg(domain.to_string())
-        .arg("20")
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let peer = cyclone_peer("cyclone_clock.py", &[domain.to_string(), "20".to_string()]);
     let model = format!("model:={}", dir.display());
     let publisher =
         oil_node(domain, &["publish_model", "--ros-args", "-p", &model, "-p", "version:=7", "-p", "use_sim_time:=true", "-p", "hold_s:=3"])
@@ -357,8 +341,6 @@ fn a_teacher_drives_from_the_perception_node_over_dds() {
 #[test]
 fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
-    let py = python();
-    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
     let domain = 79u16;
     let input = InputSize { height: 64, width: 96 };
     let t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
@@ -370,14 +352,8 @@ fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
         .spawn()
         .unwrap();
     let frames = 5;
-    let peer = Command::new(&py)
-        .arg(common::root().join("tests/interop/cyclone_camera.py"))
-        .args([domain.to_string(), frames.to_string(), input.width.to_string(), input.height.to_string()])
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let peer =
+        cyclone_peer("cyclone_camera.py", &[domain.to_string(), frames.to_string(), input.width.to_string(), input.height.to_string()]);
     let seen = finish(peer, Duration::from_secs(90), "cyclone camera");
     let p = finish(node, Duration::from_secs(30), "perception");
     let got = seen["frames"].as_object().unwrap();
