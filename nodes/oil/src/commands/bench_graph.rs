@@ -26,7 +26,8 @@ pub struct GraphBenchArgs {
     rates: Vec<f64>,
 }
 
-fn percentile(v: &mut [f64], p: f64) -> f64 {
+/// The `p` quantile (0..=1) of `v`, nearest rank; NaN for no values.
+pub fn percentile(v: &mut [f64], p: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }

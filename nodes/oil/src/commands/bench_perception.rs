@@ -5,6 +5,7 @@
 //! interop Python (`OIL_PYTHON`, default `.venv/bin/python`); without it only
 //! tract is reported, and the bench says so.
 
+use super::bench_graph::percentile;
 use anyhow::Result;
 use clap::Args;
 use oil_core::VehicleKind;
@@ -29,11 +30,6 @@ pub struct PerceptionBenchArgs {
 
 /// The onnxruntime timing script (shipped in the binary, so the bench runs from any folder).
 const ORT_LATENCY: &str = include_str!("../../../../tests/interop/ort_latency.py");
-
-fn percentile(v: &mut [f64], p: f64) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN)
-}
 
 fn python() -> PathBuf {
     std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".venv/bin/python"))

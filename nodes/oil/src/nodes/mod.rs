@@ -81,6 +81,11 @@ impl NodeSetup {
     }
 }
 
+/// Wall-clock time in nanoseconds since the Unix epoch: a bag's log time.
+pub fn wall_clock_ns() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
 /// Set when SIGINT or SIGTERM arrives; nodes finish their loop and exit cleanly.
 pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));

@@ -47,10 +47,6 @@ impl History {
         let status = writer.add_topic::<OilStatus>("/oil/status", &QosDescription { reliable: true, transient_local: false, depth: 10 })?;
         Ok(History { writer, models, status })
     }
-
-    fn now_ns() -> u64 {
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
-    }
 }
 
 pub fn run(args: &[String]) -> Result<()> {
@@ -90,7 +86,7 @@ pub fn run(args: &[String]) -> Result<()> {
             data,
         };
         if let Some(h) = &mut history {
-            let t = History::now_ns();
+            let t = super::wall_clock_ns();
             h.writer.write(h.models, &model, t, t)?;
         }
         if let Err(e) = models.publish(model) {
@@ -110,7 +106,7 @@ pub fn run(args: &[String]) -> Result<()> {
                 env_steps: run.env_steps,
             };
             if let Some(h) = &mut history {
-                let t = History::now_ns();
+                let t = super::wall_clock_ns();
                 h.writer.write(h.status, &msg, t, t)?;
             }
             if let Err(e) = status.publish(msg) {

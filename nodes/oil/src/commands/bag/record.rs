@@ -4,14 +4,14 @@
 //! SIGTERM finish the file (summary, indexes, `rosbag2` metadata).
 
 use super::types::{offered_qos, profile, subscribe, RawSubscription};
-use crate::nodes::{shutdown_flag, stopping};
+use crate::nodes::{shutdown_flag, stopping, wall_clock_ns};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
 use oil_core::VehicleKind;
 use oil_ros::{RosArgs, RosNode};
 use std::path::PathBuf;
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 #[derive(Args)]
 pub struct RecordArgs {
@@ -90,10 +90,6 @@ fn parse_topic(spec: &str, graph: &[(String, String)]) -> Result<(String, String
     }
 }
 
-fn now_ns() -> u64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
-}
-
 /// Subscription depth of the recorder: room for bursts while a chunk is compressed.
 const RECORD_DEPTH: u32 = 200;
 
@@ -136,7 +132,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
                     Some(c) => c,
                     None => *channel.insert(bag.add_channel(spec.clone())?),
                 };
-                let log = now_ns();
+                let log = wall_clock_ns();
                 bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
                 n += 1;
             }
