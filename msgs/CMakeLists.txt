@@ -11,6 +11,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlModel.msg"
   "msg/OilStatus.msg"
   "msg/TrackInfo.msg"
+  "msg/SimControl.msg"
+  "msg/SimControlResult.msg"
+  "msg/SimStep.msg"
+  "msg/ModelStatus.msg"
   DEPENDENCIES std_msgs
 )
 

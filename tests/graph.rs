@@ -377,3 +377,112 @@ fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
     }
     std::fs::remove_file(&model_file).ok();
 }
+
+/// Every OilStatus and ControlModel in a supervisor's bag, in order.
+fn supervisor_history(bag: &std::path::Path) -> (Vec<oil_msgs::oil_msgs::OilStatus>, Vec<oil_msgs::oil_msgs::ControlModel>) {
+    let msgs = oil_bag::BagReader::open(bag).unwrap().read_all().unwrap();
+    let status = msgs.iter().filter(|m| m.topic == "/oil/status").map(|m| m.decode().unwrap()).collect();
+    let models = msgs.iter().filter(|m| m.topic == "/control_model").map(|m| m.decode().unwrap()).collect();
+    (status, models)
+}
+
+/// The paper's protocol on the car's first test track for a network the control node drove with.
+fn car_score(model: &oil_msgs::oil_msgs::ControlModel) -> oil_sim::protocol::TrackScore {
+    let mut policy =
+        oil_learn::OnnxPolicy::from_bytes("model", VehicleKind::Car, &model.data, oil_learn::feature_len(VehicleKind::Car)).unwrap();
+    let track = &common::tracks(VehicleKind::Car, "test")[0];
+    let protocol =
+        common::params(VehicleKind::Car).params_for("/evaluator").overlay_on(&oil_sim::protocol::ProtocolConfig::default()).unwrap();
+    oil_sim::protocol::evaluate(track, &common::sim_config(VehicleKind::Car), &protocol, &mut policy).score
+}
+
+#[test]
+fn launching_the_car_graph_trains_oil_over_topics_like_in_process() {
+    // The whole graph as processes: simulator (lockstep), five teachers, the
+    // control node and the supervisor choosing whose command reaches /cmd.
+    let budget = 24_000u64;
+    let history = std::env::temp_dir().join(format!("oil-graph-oil-{}.mcap", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_oil"))
+        .args(["launch", "--driver", "oil", "--steps", &budget.to_string(), "--domain", "81", "--history", history.to_str().unwrap()])
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .current_dir(common::root())
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let summary_of = |node: &str| -> Value {
+        let prefix = format!("[{node}] ");
+        let line =
+            text.lines().rev().find(|l| l.starts_with(&prefix) && l.contains('{')).unwrap_or_else(|| panic!("no {node} summary: {text}"));
+        serde_json::from_str(line.trim_start_matches(&prefix)).unwrap()
+    };
+    let (sup, sim, control) = (summary_of("supervisor"), summary_of("simulator"), summary_of("control"));
+    assert_eq!(sup["rollouts"], "graph");
+    let env_steps = sup["env_steps"].as_u64().unwrap();
+    assert!(env_steps >= budget, "{sup}");
+    // Every environment step was a simulator step over DDS, and the control node drove every model.
+    assert_eq!(sup["graph_steps"].as_u64(), Some(env_steps), "{sup}");
+    assert_eq!(sim["steps"].as_u64(), Some(env_steps), "{sim}");
+    assert_eq!(sim["rejected_commands"], 0);
+    let published = sup["models_published"].as_u64().unwrap();
+    assert!(published >= 5, "{sup}");
+    assert_eq!(control["models_loaded"].as_u64(), Some(published), "{control}");
+    assert_eq!(control["models_refused"], 0);
+
+    let (status, models) = supervisor_history(&history);
+    assert_eq!(models.iter().map(|m| m.version).collect::<Vec<_>>(), (1..=published as u32).collect::<Vec<_>>());
+    let rounds = sup["rounds"].as_u64().unwrap();
+    assert_eq!(status.iter().filter(|s| s.phase == "observe").count() as u64, rounds);
+    assert_eq!(status.iter().filter(|s| s.phase == "act").count() as u64, rounds);
+    assert_eq!(status.iter().filter(|s| s.phase == "rehearse").count() as u64, published - 1, "a new model after every rehearsal");
+
+    // The same algorithm in process, same seed and budget: the same choices and values
+    // (the graph's learner runs in tract, the in-process one in plain Rust: equal to ~1e-6,
+    // so the values agree closely, not bit for bit).
+    let dir = std::env::temp_dir().join(format!("oil-graph-oil-inproc-{}", std::process::id()));
+    common::oil_ok(&["train", "--vehicle", "car", "--algo", "oil", "--steps", &budget.to_string(), "--out", dir.to_str().unwrap()]);
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect()).collect();
+    // metrics.csv: a row per rehearsal (a finite loss), or one for a round that needed none.
+    let graph_rows: Vec<&oil_msgs::oil_msgs::OilStatus> = status
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| s.phase == "rehearse" || (s.phase == "observe" && status.get(i + 1).is_some_and(|n| n.phase == "act")))
+        .map(|(_, s)| s)
+        .collect();
+    assert_eq!(graph_rows.len(), rows.len(), "{csv}");
+    for (k, (g, r)) in graph_rows.iter().zip(&rows).take(12).enumerate() {
+        assert_eq!(g.env_steps as f64, r[0], "row {k}: env steps");
+        assert_eq!(g.selected_teacher as f64, r[7], "row {k}: t*");
+        assert!((g.teacher_values[g.selected_teacher as usize] - r[4]).abs() < 1e-3, "row {k}: V(t*) {} vs {}", g.teacher_values[0], r[4]);
+        assert!((g.learner_value - r[5]).abs() < 0.02 * r[5].abs().max(1.0), "row {k}: V(learner) {} vs {}", g.learner_value, r[5]);
+    }
+
+    // OilStatus shows the learner catching up: in most rounds that rehearsed,
+    // the advantage after rehearsing is above the one observed first.
+    let (mut rehearsed, mut rose) = (0, 0);
+    for round in 1..=rounds as u32 {
+        let of: Vec<&oil_msgs::oil_msgs::OilStatus> = status.iter().filter(|s| s.round == round).collect();
+        let observed = of.iter().find(|s| s.phase == "observe").unwrap().advantage;
+        let best = of.iter().filter(|s| s.phase == "rehearse").map(|s| s.advantage).fold(f64::NEG_INFINITY, f64::max);
+        if best.is_finite() {
+            rehearsed += 1;
+            rose += (best > observed) as u32;
+        }
+    }
+    assert!(rehearsed >= 3 && rose * 3 >= rehearsed * 2, "advantage rose in {rose} of {rehearsed} rehearsed rounds");
+
+    // And the control node's driving, scored by the paper's protocol on a test
+    // track, is better with the last network than with the first.
+    let (first, last) = (car_score(&models[0]), car_score(&models[models.len() - 1]));
+    let (
+        oil_sim::protocol::TrackScore::Car { time_s: t0, resets: r0, .. },
+        oil_sim::protocol::TrackScore::Car { time_s: t1, resets: r1, .. },
+    ) = (&first, &last)
+    else {
+        panic!("car scores");
+    };
+    assert!(t1 < t0 && r1 <= r0, "first network {first:?}, last {last:?}");
+    std::fs::remove_file(&history).ok();
+    std::fs::remove_dir_all(&dir).ok();
+}

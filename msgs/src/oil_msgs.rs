@@ -66,3 +66,54 @@ message!(UavControl, UAV_CONTROL, "oil_msgs/msg/UavControl", include_str!("../ms
 message!(ControlModel, CONTROL_MODEL, "oil_msgs/msg/ControlModel", include_str!("../msg/ControlModel.msg"), [HEADER]);
 message!(OilStatus, OIL_STATUS, "oil_msgs/msg/OilStatus", include_str!("../msg/OilStatus.msg"), [HEADER]);
 message!(TrackInfo, TRACK_INFO, "oil_msgs/msg/TrackInfo", include_str!("../msg/TrackInfo.msg"), [HEADER]);
+
+/// A request to the simulator (`oil_msgs/msg/SimControl`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimControl {
+    pub header: Header,
+    pub request_id: u32,
+    pub op: String,
+    pub snapshot_id: u32,
+    pub track: String,
+    pub progress_m: f64,
+}
+
+/// The simulator's answer to a [`SimControl`] (`oil_msgs/msg/SimControlResult`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimControlResult {
+    pub header: Header,
+    pub request_id: u32,
+    pub op: String,
+    pub snapshot_id: u32,
+    pub ok: bool,
+    pub message: String,
+    pub track: String,
+    pub progress_m: f64,
+    pub lap_length_m: f64,
+}
+
+/// What one simulator step did (`oil_msgs/msg/SimStep`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimStep {
+    pub header: Header,
+    pub progress_m: f32,
+    pub error_m: f32,
+    pub forward_speed: f32,
+    pub terminal: bool,
+    pub reason: String,
+    pub rejected: bool,
+}
+
+/// Which network the control node drives with (`oil_msgs/msg/ModelStatus`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ModelStatus {
+    pub header: Header,
+    pub version: u32,
+    pub active: bool,
+    pub message: String,
+}
+
+message!(SimControl, SIM_CONTROL, "oil_msgs/msg/SimControl", include_str!("../msg/SimControl.msg"), [HEADER]);
+message!(SimControlResult, SIM_CONTROL_RESULT, "oil_msgs/msg/SimControlResult", include_str!("../msg/SimControlResult.msg"), [HEADER]);
+message!(SimStep, SIM_STEP, "oil_msgs/msg/SimStep", include_str!("../msg/SimStep.msg"), [HEADER]);
+message!(ModelStatus, MODEL_STATUS, "oil_msgs/msg/ModelStatus", include_str!("../msg/ModelStatus.msg"), [HEADER]);

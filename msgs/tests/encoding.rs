@@ -6,7 +6,7 @@ use oil_msgs::cdr::{decode, encode, encode_body};
 use oil_msgs::covariance::Covariance;
 use oil_msgs::geometry_msgs::*;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, UavControl};
+use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
@@ -79,6 +79,36 @@ fn every_message_round_trips() {
         advantage: -0.5,
         env_steps: 123_456,
     });
+    round_trip(TrackInfo { header: header(), name: "test_1".into(), vehicle: "car".into(), lap_length_m: 812.5, width_m: 9.0, gates: 0 });
+    round_trip(SimControl {
+        header: header(),
+        request_id: 4,
+        op: "reset".into(),
+        snapshot_id: 0,
+        track: "car_train_2".into(),
+        progress_m: 12.5,
+    });
+    round_trip(SimControlResult {
+        header: header(),
+        request_id: 4,
+        op: "restore".into(),
+        snapshot_id: 1,
+        ok: true,
+        message: String::new(),
+        track: "car_train_2".into(),
+        progress_m: 101.25,
+        lap_length_m: 950.0,
+    });
+    round_trip(SimStep {
+        header: header(),
+        progress_m: 0.4,
+        error_m: 0.2,
+        forward_speed: 12.0,
+        terminal: true,
+        reason: "off road".into(),
+        rejected: false,
+    });
+    round_trip(ModelStatus { header: header(), version: 9, active: false, message: "a uav model, this node drives a car".into() });
 }
 
 #[test]

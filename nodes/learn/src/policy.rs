@@ -34,6 +34,11 @@ pub struct MlpPolicy {
 }
 
 impl MlpPolicy {
+    /// The network it runs.
+    pub fn weights(&self) -> &MlpWeights {
+        &self.weights
+    }
+
     /// A policy running `weights` for `vehicle`.
     pub fn new(name: impl Into<String>, vehicle: VehicleKind, weights: MlpWeights) -> MlpPolicy {
         MlpPolicy { name: name.into(), vehicle, weights: Arc::new(weights) }

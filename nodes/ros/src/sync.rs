@@ -3,7 +3,10 @@
 //! and only a stamp newer than the last one handed out is (older ones are
 //! dropped), so a controller answers each frame once, newest first. Time
 //! that goes back by more than [`JUMP_BACK_S`] (a restarted simulator, a
-//! replayed bag) starts over, and says so, so that a controller can reset.
+//! replayed bag) starts over, and time that skips ahead by more than
+//! [`SKIP_AHEAD_S`] (the simulator restored a snapshot or reset the lap, a
+//! long dropout) is a new episode: both say so, so that a controller can
+//! reset its state.
 
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
@@ -12,13 +15,17 @@ use std::collections::BTreeMap;
 /// A stamp this much older than the last one means the clock was reset.
 pub const JUMP_BACK_S: f64 = 1.0;
 
+/// A stamp this much newer than the last one starts a new episode (the
+/// simulator's `episode_gap_s` is larger).
+pub const SKIP_AHEAD_S: f64 = 0.5;
+
 /// Waypoints and odometry waiting for their partner.
 #[derive(Debug, Default)]
 pub struct ObservationSync {
     paths: BTreeMap<Time, Path>,
     odoms: BTreeMap<Time, Odometry>,
     last: Option<Time>,
-    jumped_back: bool,
+    restarted: bool,
 }
 
 impl ObservationSync {
@@ -37,9 +44,10 @@ impl ObservationSync {
         self.odoms.insert(o.header.stamp, o);
     }
 
-    /// True once after time went back (see [`JUMP_BACK_S`]); clears the flag.
-    pub fn take_jumped_back(&mut self) -> bool {
-        std::mem::take(&mut self.jumped_back)
+    /// True once after time went back or skipped ahead (see [`JUMP_BACK_S`],
+    /// [`SKIP_AHEAD_S`]); clears the flag.
+    pub fn take_restarted(&mut self) -> bool {
+        std::mem::take(&mut self.restarted)
     }
 
     /// The stamp handed out last.
@@ -56,7 +64,7 @@ impl ObservationSync {
             if jumped && !self.paths.keys().any(|t| complete(self, t) && *t > l) {
                 tracing::info!(last = l.as_secs_f64(), "time went back: starting over");
                 self.last = None;
-                self.jumped_back = true;
+                self.restarted = true;
             }
         }
         let last = self.last;
@@ -65,6 +73,9 @@ impl ObservationSync {
         let odom = self.odoms.remove(&stamp)?;
         self.paths.retain(|t, _| *t > stamp);
         self.odoms.retain(|t, _| *t > stamp);
+        if last.is_some_and(|l| stamp.as_secs_f64() - l.as_secs_f64() > SKIP_AHEAD_S) {
+            self.restarted = true;
+        }
         self.last = Some(stamp);
         Some((stamp, path, odom))
     }
@@ -102,12 +113,43 @@ mod tests {
         let (t, p, o) = s.take_ready().unwrap();
         assert_eq!((t.sec, p.header.stamp.sec, o.header.stamp.sec), (3, 3, 3));
         assert_eq!(s.last().map(|t| t.sec), Some(3));
-        assert!(!s.take_jumped_back());
+        assert!(!s.take_restarted());
         // A restarted clock: frame 0 after frame 3 starts over.
         s.push_path(path(0));
         s.push_odometry(odom(0));
         assert_eq!(s.take_ready().map(|(t, ..)| t.sec), Some(0));
-        assert!(s.take_jumped_back());
-        assert!(!s.take_jumped_back());
+        assert!(s.take_restarted());
+        assert!(!s.take_restarted());
+    }
+
+    fn at(t: f64) -> (Path, Odometry) {
+        let stamp = Time::from_secs_f64(t);
+        (
+            Path { header: Header::new(stamp, "base_link"), poses: Vec::new() },
+            Odometry { header: Header::new(stamp, "odom"), ..Odometry::default() },
+        )
+    }
+
+    #[test]
+    fn a_gap_in_time_starts_a_new_episode() {
+        let mut s = ObservationSync::new();
+        for t in [10.0, 10.05, 10.1] {
+            let (p, o) = at(t);
+            s.push_path(p);
+            s.push_odometry(o);
+            assert!(s.take_ready().is_some());
+            assert!(!s.take_restarted(), "consecutive frames at {t}");
+        }
+        // The simulator restored a snapshot: its clock skipped ahead by its episode gap.
+        let (p, o) = at(11.1);
+        s.push_path(p);
+        s.push_odometry(o);
+        assert!(s.take_ready().is_some());
+        assert!(s.take_restarted());
+        let (p, o) = at(11.15);
+        s.push_path(p);
+        s.push_odometry(o);
+        assert!(s.take_ready().is_some());
+        assert!(!s.take_restarted());
     }
 }

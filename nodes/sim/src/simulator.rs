@@ -165,6 +165,14 @@ impl Simulator {
         }
     }
 
+    /// The name of the track driven.
+    pub fn track_name(&self) -> &str {
+        match self {
+            Simulator::Car { track, .. } => &track.name,
+            Simulator::Uav { track, .. } => &track.name,
+        }
+    }
+
     /// The configuration in use.
     pub fn config(&self) -> &SimConfig {
         match self {

@@ -1,19 +1,24 @@
 //! Learning a controller from teachers: OIL (paper, Algorithm 1) and the
 //! baselines it is compared with: behaviour cloning and DAgger (imitation)
 //! and DDPG (reinforcement learning on the paper's dense reward).
-//! Everything runs in-process on the simulator library; the same code serves
-//! `oil train` and the online supervisor.
+//! Everything runs on the simulator library; OIL also runs over a ROS 2
+//! graph through [`OilWorld`], so the same code serves `oil train` and the
+//! online supervisor.
 
 pub mod baselines;
 pub mod config;
 pub mod ddpg;
+pub mod in_process;
 pub mod learner;
 pub mod oil;
 pub mod progress;
+pub mod world;
 
 pub use baselines::{behaviour_cloning, best_index, dagger, rank_teachers, BaselineRun};
 pub use config::{Algorithm, OilConfig, RunConfig};
 pub use ddpg::{ddpg, DdpgRun};
+pub use in_process::InProcessWorld;
 pub use learner::Learner;
-pub use oil::{epsilon, observe, shadow_labels, Observation as Observed, OilRun};
+pub use oil::{epsilon, observe, shadow_labels, Observation as Observed, OilRun, Phase, PhaseReport};
 pub use progress::{Metrics, MetricsRow};
+pub use world::{Drive, Driver, OilWorld, WorldError};

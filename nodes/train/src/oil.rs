@@ -10,6 +10,9 @@
 //!   and roll the updated learner out from s1 again to re-estimate A.
 //! * **Act**: the learner drives J steps; the state reached is the next s1.
 //!
+//! The algorithm is written once against [`OilWorld`]: it runs on in-process
+//! simulator copies ([`InProcessWorld`]) and over a ROS 2 graph alike.
+//!
 //! Choices where the pseudo-code leaves room, made here:
 //! * The outer loop runs lap after lap over the training tracks in turn until
 //!   the environment-step budget is spent; a lap ends at the finish line.
@@ -25,8 +28,10 @@
 
 use crate::baselines::best_index;
 use crate::config::RunConfig;
+use crate::in_process::InProcessWorld;
 use crate::learner::Learner;
 use crate::progress::{Metrics, MetricsRow};
+use crate::world::{Driver, OilWorld, WorldError};
 use oil_core::{BoxedPolicy, Observation as Obs, Policy, VehicleKind};
 use oil_sim::reward::{oil_return, RewardConfig};
 use oil_sim::rollout::{parallel_rollouts, rollout, Rollout};
@@ -87,12 +92,53 @@ pub fn shadow_labels(teacher: &mut dyn Policy, observations: &[Obs], dt: f32, le
     }
 }
 
-/// A running OIL training.
+/// The phase an [`OilRun`] just finished, for a progress display or a status topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Observe,
+    Rehearse,
+    Act,
+}
+
+impl Phase {
+    /// "observe", "rehearse" or "act".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Observe => "observe",
+            Phase::Rehearse => "rehearse",
+            Phase::Act => "act",
+        }
+    }
+}
+
+/// What a run reports after each phase.
+#[derive(Debug, Clone, Copy)]
+pub struct PhaseReport<'a> {
+    pub phase: Phase,
+    /// Environment steps used so far.
+    pub env_steps: u64,
+    /// Observation round, from 1.
+    pub round: u64,
+    /// V of each teacher from this round's s1.
+    pub teacher_values: &'a [f64],
+    /// Index of t*.
+    pub selected: usize,
+    /// V of the learner's latest rollout from s1.
+    pub learner_value: f64,
+    /// Version of the learner's network (1 = the initial one).
+    pub model_version: u32,
+}
+
+impl PhaseReport<'_> {
+    /// A = V(learner) - V(t*).
+    pub fn advantage(&self) -> f64 {
+        self.learner_value - self.teacher_values[self.selected]
+    }
+}
+
+/// A running OIL training, on any [`OilWorld`].
 pub struct OilRun {
     pub cfg: RunConfig,
-    pub sim_cfg: SimConfig,
-    pub tracks: Vec<Track>,
-    pub teachers: Vec<BoxedPolicy>,
     pub learner: Learner,
     pub env_steps: u64,
     pub metrics: Metrics,
@@ -102,114 +148,122 @@ pub struct OilRun {
     pub rounds: u64,
     /// V of each teacher in the latest observe phase.
     pub last_teacher_values: Vec<f64>,
-    /// The state s1 of the next observation round, on the current lap.
-    s1: Option<Simulator>,
-    /// Laps started so far (the next lap is on track `laps % tracks`).
-    laps: usize,
+    /// Networks handed to the world so far (the initial one is 1).
+    pub model_version: u32,
+    world: Box<dyn OilWorld>,
 }
 
 impl OilRun {
-    /// A run learning from `teachers` on `tracks`.
+    /// A run learning from `teachers` on in-process copies of the simulator, lap after lap over `tracks`.
     pub fn new(vehicle: VehicleKind, cfg: RunConfig, sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>) -> OilRun {
         let learner = Learner::new(vehicle, cfg.train.clone());
-        let chosen = vec![0; teachers.len()];
+        let world = InProcessWorld::new(sim_cfg, tracks, teachers, learner.policy());
+        OilRun::on(learner, cfg, Box::new(world))
+    }
+
+    /// A run in `world` (whose teachers it learns from).
+    pub fn with_world(vehicle: VehicleKind, cfg: RunConfig, world: Box<dyn OilWorld>) -> OilRun {
+        OilRun::on(Learner::new(vehicle, cfg.train.clone()), cfg, world)
+    }
+
+    fn on(learner: Learner, cfg: RunConfig, world: Box<dyn OilWorld>) -> OilRun {
+        let chosen = vec![0; world.teachers()];
         OilRun {
             cfg,
-            sim_cfg,
-            tracks,
-            teachers,
             learner,
             env_steps: 0,
             metrics: Metrics::default(),
             chosen,
             rounds: 0,
             last_teacher_values: Vec::new(),
-            s1: None,
-            laps: 0,
+            model_version: 0,
+            world,
         }
     }
 
-    /// Runs until the step budget is spent; `progress` is told the steps used after every phase.
-    pub fn run(&mut self, progress: &mut dyn FnMut(u64)) {
-        self.run_until(self.cfg.max_env_steps, progress);
+    /// Runs until the step budget is spent; `progress` hears of every phase.
+    pub fn run(&mut self, progress: &mut dyn FnMut(&PhaseReport)) -> Result<(), WorldError> {
+        self.run_until(self.cfg.max_env_steps, progress)
     }
 
     /// Runs observation rounds until `limit` environment steps (at most the
     /// budget) are used; a later call continues where this one stopped, so
     /// running in pieces gives the same training as running at once.
-    pub fn run_until(&mut self, limit: u64, progress: &mut dyn FnMut(u64)) {
+    pub fn run_until(&mut self, limit: u64, progress: &mut dyn FnMut(&PhaseReport)) -> Result<(), WorldError> {
         let limit = limit.min(self.cfg.max_env_steps);
-        while self.env_steps < limit && !self.tracks.is_empty() {
-            let mut s1 = match self.s1.take() {
-                Some(s) if s.track_position().progress < s.lap_length() as f64 => s,
-                _ => {
-                    let track = &self.tracks[self.laps % self.tracks.len()];
-                    self.laps += 1;
-                    Simulator::new(track, self.sim_cfg.clone())
-                }
-            };
-            self.round(&mut s1, progress);
-            self.s1 = Some(s1);
+        if self.model_version == 0 && self.env_steps < limit {
+            self.model_version = 1;
+            self.world.set_learner(&self.learner.policy(), 1)?;
         }
+        while self.env_steps < limit {
+            self.round(progress)?;
+        }
+        Ok(())
     }
 
-    /// One observation round from `s1`: observe, rehearse while needed, act J
-    /// steps (which moves `s1` on).
-    fn round(&mut self, s1: &mut Simulator, progress: &mut dyn FnMut(u64)) {
-        let dt = s1.dt();
+    /// One observation round from s1: observe, rehearse while needed, act J
+    /// steps (which moves s1 on).
+    fn round(&mut self, progress: &mut dyn FnMut(&PhaseReport)) -> Result<(), WorldError> {
         let c = self.cfg.oil.clone();
-        let learner_policy = self.learner.policy();
-        let mut obs = observe(s1, &mut self.teachers, &learner_policy, c.rollout_steps, &self.cfg.reward);
-        self.env_steps += obs.steps;
+        let vehicle = self.learner.vehicle;
+        let reward = self.cfg.reward.clone();
+        self.world.begin_round()?;
+        let teacher_stats = self.world.teacher_rollouts(c.rollout_steps)?;
+        let teacher_values: Vec<f64> = teacher_stats.iter().map(|s| oil_return(vehicle, s, &reward)).collect();
+        let best = best_index(&teacher_values);
+        // The learner's rollout measures A and, labelled by t*, is what a rehearsal trains on.
+        let mut drive = self.world.rollout(Driver::Learner, c.rollout_steps, Some(best))?;
+        self.env_steps += teacher_stats.iter().map(|s| s.steps as u64).sum::<u64>() + drive.stats.steps as u64;
+        let mut learner_value = oil_return(vehicle, &drive.stats, &reward);
         self.rounds += 1;
-        self.last_teacher_values = obs.teacher_values.clone();
-        let best = obs.best;
+        self.last_teacher_values = teacher_values.clone();
         self.chosen[best] += 1;
-        let v_star = obs.teacher_values[best];
-        let eps = epsilon(v_star, self.teachers.len(), c.eps_fraction);
+        let report = |run: &OilRun, phase: Phase, learner_value: f64| PhaseReport {
+            phase,
+            env_steps: run.env_steps,
+            round: run.rounds,
+            teacher_values: &[],
+            selected: best,
+            learner_value,
+            model_version: run.model_version,
+        };
+        progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Observe, learner_value) });
+        let v_star = teacher_values[best];
+        let eps = epsilon(v_star, teacher_values.len(), c.eps_fraction);
         let mut rehearsals = 0;
-        while obs.advantage() < eps && rehearsals < c.max_rehearsals && self.env_steps < self.cfg.max_env_steps {
-            let mut teacher = self.teachers[best].boxed_clone();
-            shadow_labels(teacher.as_mut(), &obs.learner_rollout.observations, dt, &mut self.learner);
+        while learner_value - v_star < eps && rehearsals < c.max_rehearsals && self.env_steps < self.cfg.max_env_steps {
+            for (o, a) in &drive.labels {
+                self.learner.label(o, a);
+            }
             let loss = self.learner.train(c.updates_per_rehearsal);
-            let mut policy = self.learner.policy();
-            let (r, _) = rollout(s1, &mut policy, c.rollout_steps, true);
-            self.env_steps += r.stats.steps as u64;
-            obs.learner_value = oil_return(s1.vehicle(), &r.stats, &self.cfg.reward);
-            obs.learner_rollout = r;
+            self.model_version += 1;
+            self.world.set_learner(&self.learner.policy(), self.model_version)?;
+            drive = self.world.rollout(Driver::Learner, c.rollout_steps, Some(best))?;
+            self.env_steps += drive.stats.steps as u64;
+            learner_value = oil_return(vehicle, &drive.stats, &reward);
             rehearsals += 1;
-            self.record(&obs, loss);
-            progress(self.env_steps);
+            self.record(v_star, learner_value, best, loss);
+            progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Rehearse, learner_value) });
         }
         if rehearsals == 0 {
-            self.record(&obs, f32::NAN);
+            self.record(v_star, learner_value, best, f32::NAN);
         }
         // Act: the learner drives J steps to the next s1.
-        let mut policy = self.learner.policy();
-        policy.reset();
-        for _ in 0..c.act_steps {
-            let o = s1.observe();
-            let a = policy.act(&o, dt);
-            let info = s1.step(a);
-            self.env_steps += 1;
-            if info.terminal {
-                s1.place_at(s1.track_position().progress);
-                break;
-            }
-        }
-        progress(self.env_steps);
+        self.env_steps += self.world.act(c.act_steps)?;
+        progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Act, learner_value) });
+        Ok(())
     }
 
-    fn record(&mut self, obs: &Observation, loss: f32) {
+    fn record(&mut self, teacher_value: f64, learner_value: f64, best: usize, loss: f32) {
         self.metrics.rows.push(MetricsRow {
             env_steps: self.env_steps,
             updates: self.learner.trainer.updates(),
             samples: self.learner.data.len(),
             loss,
-            teacher_value: obs.teacher_values[obs.best],
-            learner_value: obs.learner_value,
-            advantage: obs.advantage(),
-            teacher: obs.best as i32,
+            teacher_value,
+            learner_value,
+            advantage: learner_value - teacher_value,
+            teacher: best as i32,
         });
     }
 }

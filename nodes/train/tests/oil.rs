@@ -99,7 +99,7 @@ fn oil_with_one_good_teacher_converges_to_it() {
     };
     let teachers: Vec<BoxedPolicy> = vec![Box::new(good_teacher())];
     let mut run = OilRun::new(VehicleKind::Car, cfg, SimConfig::default(), vec![track()], teachers);
-    run.run(&mut |_| {});
+    run.run(&mut |_| {}).unwrap();
     assert!(run.env_steps >= 80_000);
     assert!(run.learner.data.len() > 1000);
     // On states the teacher visits, the learner now acts like it.
@@ -138,10 +138,10 @@ fn running_in_pieces_trains_exactly_like_running_at_once() {
         OilRun::new(VehicleKind::Car, cfg.clone(), SimConfig::default(), vec![track()], teachers)
     };
     let mut whole = make();
-    whole.run(&mut |_| {});
+    whole.run(&mut |_| {}).unwrap();
     let mut pieces = make();
     for limit in [2_000, 5_000, 9_000, 1_000_000] {
-        pieces.run_until(limit, &mut |_| {});
+        pieces.run_until(limit, &mut |_| {}).unwrap();
         assert!(pieces.env_steps >= limit.min(12_000) || pieces.env_steps >= 12_000);
     }
     assert_eq!(whole.env_steps, pieces.env_steps);

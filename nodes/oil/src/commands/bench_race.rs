@@ -79,7 +79,7 @@ pub fn run(a: RaceBenchArgs) -> Result<()> {
     while run.env_steps < cfg.max_env_steps {
         checkpoint += a.every.max(1);
         let t = Instant::now();
-        run.run_until(checkpoint, &mut |s| bar.set_position(s.min(cfg.max_env_steps)));
+        run.run_until(checkpoint, &mut |r| bar.set_position(r.env_steps.min(cfg.max_env_steps)))?;
         train_secs += t.elapsed().as_secs_f64();
         let Some(s) = score(&run.learner.policy(), &test_tracks, &setup) else { break };
         let beaten: Vec<usize> = teacher_scores.iter().enumerate().filter(|(_, (_, ts))| beats(&s, ts)).map(|(i, _)| i).collect();

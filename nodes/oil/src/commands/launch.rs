@@ -1,11 +1,16 @@
 //! `oil launch`: starts a whole graph — the simulator, the five PID teachers
-//! and, with `--driver model:DIR`, the learned controller — on a private DDS
+//! and, with `--driver model:DIR`, the learned controller, or with `--driver
+//! oil`, the control node and the OIL supervisor training it online over the
+//! graph (the supervisor picks whose command reaches `/cmd`) — on a private DDS
 //! domain (loopback only unless ROS_LOCALHOST_ONLY says otherwise), either as
 //! separate processes with their output prefixed by node name, or with
 //! `--in-process` as threads of this one. The driver's command topic is
 //! remapped onto the simulator's `/cmd`. It ends when the simulator has run
-//! `--steps` steps, or on Ctrl-C / SIGTERM, which is passed to every node so
-//! each finishes cleanly. `--record FILE` adds the bag recorder.
+//! `--steps` steps (with `--driver oil`: when the supervisor has spent
+//! `--steps` environment steps of OIL), or on Ctrl-C / SIGTERM, which is
+//! passed to every node so each finishes cleanly. `--record FILE` adds the
+//! bag recorder; `--history FILE` (with `--driver oil`) the supervisor's bag
+//! of models and status.
 
 use crate::nodes::{self, NodeArgs};
 use anyhow::{bail, Context, Result};
@@ -21,12 +26,20 @@ pub struct LaunchArgs {
     pub params: Option<PathBuf>,
     #[arg(long, default_value = "car")]
     pub vehicle: String,
-    /// Who drives the simulator: teacher:K or model:DIR.
+    /// Who drives the simulator: teacher:K, model:DIR, or oil (the
+    /// supervisor trains the control node online and chooses the driver).
     #[arg(long, default_value = "teacher:1")]
     pub driver: String,
-    /// Simulator steps (0 = until Ctrl-C).
+    /// Simulator steps (0 = until Ctrl-C); with `--driver oil`, OIL's
+    /// environment-step budget (0 = supervisor.max_env_steps).
     #[arg(long, default_value_t = 0)]
     pub steps: u64,
+    /// With `--driver oil`: the supervisor's random seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// With `--driver oil`: the supervisor's bag of every model and status.
+    #[arg(long)]
+    pub history: Option<PathBuf>,
     /// lockstep or realtime.
     #[arg(long, default_value = "lockstep")]
     pub mode: String,
@@ -66,17 +79,30 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
         Spec { name: node.to_string(), args }
     };
     let p = |s: String| ["-p".to_string(), s];
+    let oil = a.driver == "oil";
+    let sim_steps = if oil { 0 } else { a.steps };
     let mut specs = vec![ros(
         "simulator",
-        &[p(format!("mode:={}", a.mode)), p(format!("max_steps:={}", a.steps)), p(format!("camera:={}", a.camera))].concat(),
+        &[p(format!("mode:={}", a.mode)), p(format!("max_steps:={sim_steps}")), p(format!("camera:={}", a.camera))].concat(),
     )];
     let driver_teacher = match a.driver.split_once(':') {
         Some(("teacher", k)) => Some(k.parse::<usize>().with_context(|| format!("--driver {}: teacher number", a.driver))?),
         Some(("model", _)) => None,
-        _ => bail!("--driver {}: teacher:K or model:DIR", a.driver),
+        None if oil => {
+            if a.mode != "lockstep" {
+                bail!("--driver oil rolls its drivers out in lockstep: leave out --mode {}", a.mode);
+            }
+            None
+        }
+        _ => bail!("--driver {}: teacher:K, model:DIR or oil", a.driver),
     };
+    if a.history.is_some() && !oil {
+        bail!("--history is the OIL supervisor's bag: it needs --driver oil");
+    }
+    // Nodes wait this long without input before they leave (OIL pauses to train between rollouts).
+    let idle = if oil { "max_idle_s:=30" } else { "max_idle_s:=2" };
     for k in 1..=5 {
-        let mut extra = [p(format!("teacher_id:={k}")), p("max_idle_s:=2".into())].concat();
+        let mut extra = [p(format!("teacher_id:={k}")), p(idle.into())].concat();
         if driver_teacher == Some(k) {
             extra.extend(["-r".to_string(), format!("/teacher_{k}/cmd:=/cmd")]);
         }
@@ -87,6 +113,17 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
     if let Some(("model", dir)) = a.driver.split_once(':') {
         let extra = [p(format!("model:={dir}")), p("max_idle_s:=2".into()), ["-r".into(), "/control/cmd:=/cmd".into()]].concat();
         specs.push(ros("control", &extra));
+    }
+    if oil {
+        specs.push(ros("control", &p(idle.into())));
+        let mut extra = [p("rollouts:=graph".into()), p(format!("seed:={}", a.seed))].concat();
+        if a.steps > 0 {
+            extra.extend(p(format!("max_env_steps:={}", a.steps)));
+        }
+        if let Some(h) = &a.history {
+            extra.extend(p(format!("bag:={}", h.display())));
+        }
+        specs.push(ros("supervisor", &extra));
     }
     Ok(specs)
 }
@@ -142,6 +179,17 @@ pub fn run(a: LaunchArgs) -> Result<()> {
             let label = s.name.clone();
             handles.push((label, std::thread::spawn(move || nodes::run(args))));
         }
+        // An OIL run ends with its supervisor: then every other node gets the
+        // same SIGINT a Ctrl-C would send (each node's handler sets its flag).
+        if let Some((_, lead)) = handles.iter().find(|(l, _)| l == "supervisor") {
+            while !lead.is_finished() && !nodes::stopping(&stop) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            // SAFETY: raise(3) delivers SIGINT to this process, whose handlers only set flags.
+            unsafe {
+                libc::raise(libc::SIGINT);
+            }
+        }
         let mut failed = Vec::new();
         for (label, h) in handles {
             match h.join() {
@@ -184,14 +232,16 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         }
         children.push((s.name, child));
     }
-    // Until the simulator ends or we are told to stop. A reaped child's pid is
-    // never signalled again (it could belong to another process by then).
+    // Until the simulator (or the supervisor, which ends an OIL run) ends or
+    // we are told to stop. A reaped child's pid is never signalled again (it
+    // could belong to another process by then).
+    let lead = if children.iter().any(|(n, _)| n == "supervisor") { "supervisor" } else { "simulator" };
     let mut statuses: Vec<Option<std::process::ExitStatus>> = vec![None; children.len()];
     loop {
         if nodes::stopping(&stop) {
             break;
         }
-        if let Some(i) = children.iter().position(|(n, _)| n == "simulator") {
+        if let Some(i) = children.iter().position(|(n, _)| n == lead) {
             if let Some(st) = children[i].1.try_wait()? {
                 statuses[i] = Some(st);
                 break;

@@ -125,7 +125,7 @@ pub fn train(
     let (weights, metrics, env_steps, updates, samples, chosen) = match algo {
         Algorithm::Oil => {
             let mut run = OilRun::new(setup.vehicle, cfg.clone(), setup.sim.clone(), tracks.to_vec(), teachers);
-            run.run(tick);
+            run.run(&mut |r| tick(r.env_steps)).context("OIL training")?;
             tracing::info!(chosen = ?run.chosen, "times each teacher was t*");
             let l = &run.learner;
             (l.trainer.weights(), run.metrics, run.env_steps, l.trainer.updates(), l.data.len(), run.chosen)

@@ -5,7 +5,10 @@
 //! when a new one arrives — the ONNX is loaded on a worker thread and swapped
 //! in between two cycles, so no cycle is missed; a model of the wrong format,
 //! vehicle or feature version, or one that does not load, is refused with a
-//! warning and the running one stays.
+//! warning and the running one stays. Every model received is answered on
+//! `/control/model_status` (oil_msgs/ModelStatus, latched): swapped in and
+//! driving, or refused and why — the OIL supervisor waits for it before it
+//! lets the new network drive.
 //!
 //! Own parameters: `vehicle`, `model` (a model directory from `oil train`;
 //! without one the node sends the safe command until a ControlModel comes),
@@ -20,7 +23,8 @@ use anyhow::Result;
 use oil_core::{BoxedPolicy, Command, Observation, VehicleKind};
 use oil_learn::{OnnxPolicy, FEATURE_VERSION};
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::ControlModel;
+use oil_msgs::oil_msgs::{ControlModel, ModelStatus};
+use oil_msgs::std_msgs::Header;
 use oil_ros::{convert, qos, ObservationSync, RosNode};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -55,6 +59,14 @@ pub fn run(args: &[String]) -> Result<()> {
     let odoms = node.subscription::<Odometry>("/odom", qos::lockstep())?;
     let models = node.subscription::<ControlModel>("/control_model", qos::latched())?;
     let out = CommandPub::new(&mut node, vehicle, "/control/cmd")?;
+    let model_status = node.publisher::<ModelStatus>("/control/model_status", qos::latched())?;
+    let answer = |version: u32, active: bool, message: String| {
+        let now = oil_msgs::builtin_interfaces::Time::from_secs_f64(super::wall_clock_ns() as f64 * 1e-9);
+        let status = ModelStatus { header: Header::new(now, ""), version, active, message };
+        if let Err(e) = model_status.publish(status) {
+            tracing::warn!(error = %e, "model status not published");
+        }
+    };
     // Models load on a worker thread; the loop picks the result up between cycles.
     let (to_loader, loader_in) = mpsc::channel::<ControlModel>();
     let (loaded_tx, loaded) = mpsc::channel::<(u32, Result<OnnxPolicy, String>)>();
@@ -88,10 +100,12 @@ pub fn run(args: &[String]) -> Result<()> {
                     version = Some(v);
                     loaded_count += 1;
                     tracing::info!(version = v, "control model swapped in");
+                    answer(v, true, String::new());
                 }
                 Err(e) => {
                     refused += 1;
                     tracing::warn!(version = v, error = %e, "control model refused; the running one stays");
+                    answer(v, false, e);
                 }
             }
         }
@@ -104,7 +118,7 @@ pub fn run(args: &[String]) -> Result<()> {
             std::thread::sleep(Duration::from_micros(50));
             continue;
         };
-        if sync.take_jumped_back() {
+        if sync.take_restarted() {
             if let Some(p) = policy.as_mut() {
                 p.reset();
             }

@@ -10,6 +10,7 @@
 
 pub mod command_topics;
 pub mod control;
+pub mod graph_world;
 pub mod perception;
 pub mod publish_model;
 pub mod simulator;

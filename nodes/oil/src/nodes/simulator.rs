@@ -1,8 +1,17 @@
 //! `oil node simulator`: the vehicle simulator as a ROS 2 node. Publishes
-//! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry), `/waypoints` (nav_msgs/Path, ground truth in
-//! the heading frame), `/clock` (rosgraph_msgs/Clock) and, with
-//! `-p camera:=true`, `/camera/image_raw` (rgb8) and `/camera/camera_info`;
-//! subscribes to `/cmd` (oil_msgs/CarControl or UavControl).
+//! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry),
+//! `/waypoints` (nav_msgs/Path, ground truth in the heading frame), `/clock`
+//! (rosgraph_msgs/Clock), `/sim/step` (oil_msgs/SimStep: what each step did,
+//! for scoring over the graph) and, with `-p camera:=true`,
+//! `/camera/image_raw` (rgb8) and `/camera/camera_info`; subscribes to
+//! `/cmd` (oil_msgs/CarControl or UavControl) and `/sim/control`
+//! (oil_msgs/SimControl: snapshot, restore, reset, forget — what OIL's
+//! supervisor rolls its drivers out with), answered on `/sim/control_result`.
+//!
+//! Time: the published stamps never repeat. After a restore or a reset the
+//! clock skips ahead by `episode_gap_s` (the simulated state's own time, which
+//! the scoring protocol uses, is restored with it), so every frame has its
+//! own stamp and controllers see a new episode by the gap.
 //!
 //! Own parameters: `vehicle` (car|uav), `mode` (`lockstep`: a step as soon
 //! as the command stamped with the current frame's time arrives — faster
@@ -11,19 +20,22 @@
 //! test track) or `track_file`, `max_steps` (0 = until SIGINT/SIGTERM),
 //! `camera`, `watchdog_s` (realtime: the safe command — brake, or level
 //! hover — once commands are older than this; lockstep: the frame is sent
-//! again after this long without its command).
+//! again after this long without its command), `episode_gap_s` (default 1;
+//! more than oil_ros's SKIP_AHEAD_S).
 //!
 //! On exit it prints one JSON line: steps, simulated time, distance along
-//! the track, mean centre error, resets, safe commands, rejected commands.
+//! the track, mean centre error, resets, safe commands, rejected commands,
+//! control requests.
 
 use super::command_topics::CommandSub;
 use super::{shutdown_flag, stopping, NodeSetup};
-use crate::setup::find_track;
+use crate::defaults::Split;
+use crate::setup::{find_track, load_tracks};
 use anyhow::{bail, Result};
 use oil_core::Command;
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::TrackInfo;
+use oil_msgs::oil_msgs::{SimControl, SimControlResult, SimStep, TrackInfo};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
@@ -31,10 +43,11 @@ use oil_ros::convert;
 use oil_ros::{qos, RosNode};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{Simulator, Track};
-use ros2_client::Publisher;
+use ros2_client::{Publisher, Subscription};
+use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["mode", "track", "track_file", "max_steps", "camera", "watchdog_s"];
+const OWN: &[&str] = &["mode", "track", "track_file", "max_steps", "camera", "watchdog_s", "episode_gap_s"];
 
 fn pick_track(ns: &NodeSetup) -> Result<Track> {
     find_track(ns.setup.vehicle, ns.own.get("track").map(String::as_str), ns.own.get("track_file").map(std::path::Path::new))
@@ -104,6 +117,130 @@ pub fn track_info(track: &Track, stamp: Time) -> TrackInfo {
     }
 }
 
+/// What the simulator node keeps between steps: the simulation, the states
+/// kept for `/sim/control`, and the offset of its published clock.
+struct World {
+    sim: Simulator,
+    track: Track,
+    /// The committed tracks a reset may name.
+    tracks: Vec<Track>,
+    snapshots: BTreeMap<u32, Simulator>,
+    /// Published stamp = simulated time + offset (0 until the first restore or reset).
+    clock_offset: f64,
+    episode_gap: f64,
+    /// The latest answers, so that a repeated request is answered, not redone.
+    answered: VecDeque<SimControlResult>,
+    requests: u64,
+}
+
+impl World {
+    fn stamp(&self) -> Time {
+        Time::from_secs_f64(self.sim.time() + self.clock_offset)
+    }
+
+    /// Carries out `req`; true when the state changed (a new episode starts).
+    fn handle(&mut self, req: &SimControl, cfg: &oil_sim::SimConfig) -> (SimControlResult, bool) {
+        let before = self.stamp();
+        let (ok, message, changed) = match req.op.as_str() {
+            "snapshot" => {
+                self.snapshots.insert(req.snapshot_id, self.sim.clone());
+                (true, String::new(), false)
+            }
+            "forget" => match self.snapshots.remove(&req.snapshot_id) {
+                Some(_) => (true, String::new(), false),
+                None => (false, format!("no snapshot {}", req.snapshot_id), false),
+            },
+            "restore" => match self.snapshots.get(&req.snapshot_id) {
+                Some(s) => {
+                    self.sim = s.clone();
+                    if let Some(t) = self.tracks.iter().find(|t| t.name() == self.sim.track_name()) {
+                        self.track = t.clone();
+                    }
+                    (true, String::new(), true)
+                }
+                None => (false, format!("no snapshot {}", req.snapshot_id), false),
+            },
+            "reset" => {
+                let name = if req.track.is_empty() { self.track.name().to_string() } else { req.track.clone() };
+                match self.tracks.iter().find(|t| t.name() == name) {
+                    Some(t) => {
+                        self.track = t.clone();
+                        self.sim = Simulator::new(t, cfg.clone());
+                        if req.progress_m > 0.0 && req.progress_m.is_finite() {
+                            self.sim.place_at(req.progress_m);
+                        }
+                        (true, String::new(), true)
+                    }
+                    None => {
+                        let names: Vec<&str> = self.tracks.iter().map(|t| t.name()).collect();
+                        (false, format!("no {} track `{name}`: one of {}", self.sim.vehicle(), names.join(", ")), false)
+                    }
+                }
+            }
+            other => (false, format!("unknown op `{other}`: snapshot, restore, reset or forget"), false),
+        };
+        if changed {
+            // The new episode starts episode_gap after the frame it replaces.
+            self.clock_offset = before.as_secs_f64() + self.episode_gap - self.sim.time();
+        }
+        let result = SimControlResult {
+            header: Header::new(self.stamp(), "map"),
+            request_id: req.request_id,
+            op: req.op.clone(),
+            snapshot_id: req.snapshot_id,
+            ok,
+            message,
+            track: self.track.name().to_string(),
+            progress_m: self.sim.track_position().progress,
+            lap_length_m: self.sim.lap_length() as f64,
+        };
+        (result, changed)
+    }
+}
+
+/// The `/sim/control` side of the node.
+struct Control {
+    requests: Subscription<SimControl>,
+    results: Publisher<SimControlResult>,
+}
+
+impl Control {
+    /// Answers every waiting request; true when the state changed.
+    fn serve(&self, world: &mut World, cfg: &oil_sim::SimConfig) -> bool {
+        let mut changed = false;
+        loop {
+            let req = match self.requests.take() {
+                Ok(Some((r, _))) => r,
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!(error = %e, "control request dropped: could not be read");
+                    break;
+                }
+            };
+            let result = match world.answered.iter().find(|a| a.request_id == req.request_id && a.op == req.op) {
+                Some(a) => a.clone(),
+                None => {
+                    world.requests += 1;
+                    let (result, c) = world.handle(&req, cfg);
+                    changed |= c;
+                    if !result.ok {
+                        tracing::warn!(op = %req.op, reason = %result.message, "control request refused");
+                    }
+                    world.answered.push_back(result.clone());
+                    if world.answered.len() > 64 {
+                        world.answered.pop_front();
+                    }
+                    result
+                }
+            };
+            if let Err(e) = self.results.publish(result) {
+                tracing::warn!(error = %e, "control result not published");
+            }
+        }
+        changed
+    }
+}
+
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
     let vehicle = ns.setup.vehicle;
@@ -113,12 +250,27 @@ pub fn run(args: &[String]) -> Result<()> {
     }
     let max_steps: u64 = ns.get("max_steps", 0)?;
     let watchdog = Duration::from_secs_f64(ns.get("watchdog_s", 0.5f64)?.max(1e-3));
+    let episode_gap: f64 = ns.get("episode_gap_s", 1.0f64)?;
+    if episode_gap.is_nan() || episode_gap <= oil_ros::sync::SKIP_AHEAD_S {
+        bail!(
+            "parameter episode_gap_s:=`{episode_gap}`: more than {} s, so that controllers see the new episode",
+            oil_ros::sync::SKIP_AHEAD_S
+        );
+    }
     let track = pick_track(&ns)?;
-    let mut sim = Simulator::new(&track, ns.setup.sim.clone());
+    let mut tracks = load_tracks(vehicle, &[], Split::Test)?;
+    tracks.extend(load_tracks(vehicle, &[], Split::Train)?);
+    if !tracks.iter().any(|t| t.name() == track.name()) {
+        tracks.push(track.clone());
+    }
+    let sim_cfg = ns.setup.sim.clone();
+    let sim = Simulator::new(&track, sim_cfg.clone());
+    let mut world =
+        World { sim, track, tracks, snapshots: BTreeMap::new(), clock_offset: 0.0, episode_gap, answered: VecDeque::new(), requests: 0 };
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("simulator", ns.ros.clone())?;
     let camera = if ns.get("camera", false)? {
-        let renderer = SceneRenderer::for_simulator(&sim, ns.setup.sim.camera.clone());
+        let renderer = SceneRenderer::for_simulator(&world.sim, sim_cfg.camera.clone());
         Some((
             node.publisher("/camera/image_raw", qos::sensor_data())?,
             node.publisher("/camera/camera_info", qos::sensor_data())?,
@@ -127,26 +279,42 @@ pub fn run(args: &[String]) -> Result<()> {
     } else {
         None
     };
-    let out = Outputs {
+    let mut out = Outputs {
         odom: node.publisher("/odom", qos::lockstep())?,
         path: node.publisher("/waypoints", qos::lockstep())?,
         clock: node.publisher("/clock", qos::clock())?,
         camera,
     };
     let commands = CommandSub::new(&mut node, vehicle, "/cmd")?;
+    let step_pub: Publisher<SimStep> = node.publisher("/sim/step", qos::lockstep())?;
+    let control = Control {
+        requests: node.subscription("/sim/control", qos::commands())?,
+        results: node.publisher("/sim/control_result", qos::commands())?,
+    };
     // Latched, so that a recorder started later still learns what the run was driven on.
     let track_pub: Publisher<TrackInfo> = node.publisher("/track", qos::latched())?;
-    if let Err(e) = track_pub.publish(track_info(&track, Time::from_secs_f64(sim.time()))) {
-        tracing::warn!(error = %e, "could not publish /track");
-    }
-    tracing::info!(track = track.name(), %mode, "simulator running");
-    let dt = Duration::from_secs_f64(sim.dt() as f64);
+    let publish_track = |world: &World| {
+        if let Err(e) = track_pub.publish(track_info(&world.track, world.stamp())) {
+            tracing::warn!(error = %e, "could not publish /track");
+        }
+    };
+    publish_track(&world);
+    tracing::info!(track = world.track.name(), %mode, "simulator running");
+    let dt = Duration::from_secs_f64(world.sim.dt() as f64);
     let (mut steps, mut progress, mut error_sum, mut resets, mut safe, mut rejected) = (0u64, 0.0f64, 0.0f64, 0u64, 0u64, 0u64);
     let mut latest: Option<(Command, Instant)> = None;
     let mut next_tick = Instant::now();
-    while !stopping(&stop) && (max_steps == 0 || steps < max_steps) {
-        let stamp = Time::from_secs_f64(sim.time());
-        out.publish(&sim, stamp);
+    let mut shown_track = world.track.name().to_string();
+    'frames: while !stopping(&stop) && (max_steps == 0 || steps < max_steps) {
+        if world.track.name() != shown_track {
+            shown_track = world.track.name().to_string();
+            publish_track(&world);
+            if let Some((_, _, renderer)) = &mut out.camera {
+                *renderer = SceneRenderer::for_simulator(&world.sim, sim_cfg.camera.clone());
+            }
+        }
+        let stamp = world.stamp();
+        out.publish(&world.sim, stamp);
         let cmd = if mode == "lockstep" {
             // Wait for the command answering this frame; send the frame again if it is slow.
             let mut sent = Instant::now();
@@ -154,12 +322,15 @@ pub fn run(args: &[String]) -> Result<()> {
                 if stopping(&stop) {
                     break None;
                 }
+                if control.serve(&mut world, &sim_cfg) {
+                    continue 'frames;
+                }
                 if let Some((c, _)) = commands.drain().into_iter().rev().find(|(_, t)| *t == stamp) {
                     break Some(c);
                 }
                 if sent.elapsed() > watchdog {
                     tracing::debug!(?stamp, "no command for this frame yet; sending it again");
-                    out.publish(&sim, stamp);
+                    out.publish(&world.sim, stamp);
                     sent = Instant::now();
                 }
                 std::thread::sleep(Duration::from_micros(50));
@@ -169,6 +340,9 @@ pub fn run(args: &[String]) -> Result<()> {
             if let Some(wait) = next_tick.checked_duration_since(Instant::now()) {
                 std::thread::sleep(wait);
             }
+            if control.serve(&mut world, &sim_cfg) {
+                continue 'frames;
+            }
             for (c, _) in commands.drain() {
                 latest = Some((c, Instant::now()));
             }
@@ -176,11 +350,12 @@ pub fn run(args: &[String]) -> Result<()> {
                 Some((c, at)) if at.elapsed() <= watchdog => Some(c),
                 _ => {
                     safe += 1;
-                    Some(sim.safe_command())
+                    Some(world.sim.safe_command())
                 }
             }
         };
         let Some(cmd) = cmd else { break };
+        let sim = &mut world.sim;
         let info = sim.step(cmd);
         steps += 1;
         progress += info.progress_m as f64;
@@ -189,23 +364,37 @@ pub fn run(args: &[String]) -> Result<()> {
             rejected += 1;
             tracing::warn!(error = %e, "command rejected; safe command applied");
         }
+        let reason = info.reason.map(|r| format!("{r:?}")).unwrap_or_default();
         if info.terminal {
             resets += 1;
-            tracing::info!(reason = ?info.reason, "vehicle reset onto the track");
+            tracing::info!(reason = %reason, "vehicle reset onto the track");
             sim.place_at(sim.track_position().progress);
+        }
+        let step = SimStep {
+            header: Header::new(stamp, "map"),
+            progress_m: info.progress_m,
+            error_m: info.error_m,
+            forward_speed: info.forward_speed,
+            terminal: info.terminal,
+            reason,
+            rejected: info.rejected.is_some(),
+        };
+        if let Err(e) = step_pub.publish(step) {
+            tracing::warn!(error = %e, "could not publish /sim/step");
         }
     }
     let summary = serde_json::json!({
         "node": node.name(),
-        "track": track.name(),
+        "track": world.track.name(),
         "mode": mode,
         "steps": steps,
-        "sim_time_s": sim.time(),
+        "sim_time_s": world.sim.time(),
         "progress_m": progress,
         "mean_error_m": error_sum / steps.max(1) as f64,
         "resets": resets,
         "safe_commands": safe,
         "rejected_commands": rejected,
+        "control_requests": world.requests,
     });
     println!("{summary}");
     Ok(())

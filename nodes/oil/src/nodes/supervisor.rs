@@ -1,36 +1,47 @@
 //! `oil node supervisor`: online OIL. Trains the controller with OIL
-//! (Algorithm 1, `oil-train`) from the PID teachers on the training tracks
-//! and, every `publish_every` environment steps, publishes the network as an
-//! oil_msgs/ControlModel on `/control_model` (latched; the control node swaps
-//! it in while it drives) and the latest observation round as
-//! oil_msgs/OilStatus on `/oil/status`.
+//! (Algorithm 1, `oil-train`) from the PID teachers on the training tracks,
+//! publishes its networks as oil_msgs/ControlModel on `/control_model`
+//! (latched; the control node swaps them in while it drives) and its
+//! progress as oil_msgs/OilStatus on `/oil/status`. Two ways to roll out:
 //!
-//! This first version runs the observe and rehearse rollouts on its own
-//! in-process copies of the simulator (snapshots are in-memory clones), not
-//! through the graph's simulator node; the models and the status go over DDS.
+//! * `-p rollouts:=graph`: OIL over the graph. The simulator node keeps s1
+//!   (`/sim/control`), the teacher nodes and the control node answer every
+//!   frame, and the supervisor decides whose command reaches `/cmd` (see
+//!   `graph_world`); a status per phase (observe, rehearse, act), a model
+//!   after every rehearsal. `oil launch --driver oil` starts this graph.
+//! * `-p rollouts:=in_process` (default): the rollouts run on the
+//!   supervisor's own in-process simulator copies (fast); every
+//!   `publish_every` environment steps the network and the latest round's
+//!   status go out.
 //!
 //! Own parameters: `vehicle`, `teachers` (all, best or a list like 1,3,4),
-//! `max_env_steps` (default: the `supervisor` section), `publish_every`
-//! (default 50000), `seed`, `bag` (a ROS 2 MCAP file that gets every model
-//! and status it publishes, a chunk per publication, finished on exit: the
-//! training's history, which `oil bag play` can push to a controller again).
+//! `max_env_steps` (default: the `supervisor` section), `rollouts`,
+//! `publish_every` (default 50000, in_process), `timeout_s` (graph: how long
+//! to wait for a node's answer, default 30), `seed`, `bag` (a ROS 2 MCAP file
+//! that gets every model and status it publishes, flushed as it goes,
+//! finished on exit: the training's history, which `oil bag play` can push to
+//! a controller again).
 
+use super::graph_world::{GraphCounts, GraphPlan, GraphWorld};
 use super::{shutdown_flag, stopping, NodeSetup};
 use crate::commands::train::{resolve_teachers, run_config};
 use crate::defaults::Split;
 use crate::setup::load_tracks;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use oil_bag::{BagOptions, BagWriter, QosDescription};
 use oil_core::BoxedPolicy;
 use oil_msgs::oil_msgs::{ControlModel, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_ros::{qos, NodeClock, RosNode};
-use oil_train::OilRun;
+use oil_train::{OilRun, Phase, PhaseReport, WorldError};
+use std::cell::RefCell;
 use std::fs::File;
 use std::io::BufWriter;
-use std::time::Duration;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag"];
+const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag", "rollouts", "timeout_s"];
 
 /// The supervisor's own bag: its two topics.
 struct History {
@@ -55,77 +66,154 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut cfg = run_config(&ns.setup)?;
     cfg.train.seed = ns.get("seed", 0u64)?;
     cfg.max_env_steps = ns.get("max_env_steps", cfg.max_env_steps)?;
-    let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
+    let rollouts = ns.get("rollouts", "in_process".to_string())?;
+    if rollouts != "in_process" && rollouts != "graph" {
+        bail!("parameter rollouts:=`{rollouts}`: in_process or graph");
+    }
     let tracks = load_tracks(vehicle, &[], Split::Train)?;
     let numbers = resolve_teachers(&ns.setup, &ns.get("teachers", "all".to_string())?, &cfg, &tracks)?;
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| ns.setup.teacher(*k)).collect::<Result<_>>()?;
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("supervisor", ns.ros.clone())?;
-    let models = node.publisher::<ControlModel>("/control_model", qos::latched())?;
     let status = node.publisher::<OilStatus>("/oil/status", qos::commands())?;
     let mut clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
-    let mut history = match ns.own.get("bag") {
+    let history = Rc::new(RefCell::new(match ns.own.get("bag") {
         Some(p) => Some(History::create(std::path::Path::new(p)).with_context(|| format!("bag:={p}"))?),
         None => None,
+    }));
+    let record = |h: &Rc<RefCell<Option<History>>>, write: &mut dyn FnMut(&mut History) -> Result<()>| -> Result<()> {
+        match h.borrow_mut().as_mut() {
+            Some(h) => write(h),
+            None => Ok(()),
+        }
     };
-    let mut run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
-    let (mut version, mut advantages) = (0u32, Vec::new());
-    while !stopping(&stop) && run.env_steps < cfg.max_env_steps {
-        run.run_until(run.env_steps + every, &mut |_| {});
-        let stamp = clock.wait_now(Duration::from_secs(10))?;
-        let weights = run.learner.trainer.weights();
-        version += 1;
-        let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {vehicle} v{version}")).context("exporting the model")?;
-        let model = ControlModel {
-            header: Header::new(stamp, ""),
-            format: "onnx".into(),
-            version,
-            vehicle: vehicle.as_str().into(),
-            feature_version: oil_learn::FEATURE_VERSION,
-            data,
-        };
-        if let Some(h) = &mut history {
+    let started = Instant::now();
+    let mut advantages = Vec::new();
+    let summary = if rollouts == "graph" {
+        // OIL over the graph: the simulator, teachers and control node are other nodes.
+        let timeout = Duration::from_secs_f64(ns.get("timeout_s", 30.0f64)?.max(0.1));
+        let track_names: Vec<String> = tracks.iter().map(|t| t.name().to_string()).collect();
+        let counts = Rc::new(RefCell::new(GraphCounts::default()));
+        let h = Rc::clone(&history);
+        let on_model = Box::new(move |m: &ControlModel| {
             let t = super::wall_clock_ns();
-            h.writer.write(h.models, &model, t, t)?;
-        }
-        if let Err(e) = models.publish(model) {
-            tracing::warn!(error = %e, "model not published");
-        }
-        if let Some(row) = run.metrics.rows.last() {
-            advantages.push(row.advantage);
-            let msg = OilStatus {
-                header: Header::new(stamp, ""),
-                round: run.rounds as u32,
-                phase: "act".into(),
-                teacher_names: names.clone(),
-                teacher_values: run.last_teacher_values.clone(),
-                selected_teacher: row.teacher,
-                learner_value: row.learner_value,
-                advantage: row.advantage,
-                env_steps: run.env_steps,
+            if let Err(e) = record(&h, &mut |h| Ok(h.writer.write(h.models, m, t, t)?)) {
+                tracing::warn!(error = %e, "model not recorded");
+            }
+        });
+        let plan = GraphPlan { teacher_ids: numbers.clone(), tracks: track_names, timeout };
+        let world = GraphWorld::new(&mut node, vehicle, plan, Arc::clone(&stop), on_model, Rc::clone(&counts))?;
+        let mut run = OilRun::with_world(vehicle, cfg.clone(), Box::new(world));
+        let mut on_phase = |r: &PhaseReport| {
+            if r.phase == Phase::Observe {
+                advantages.push(r.advantage());
+            }
+            let stamp = match clock.wait_now(Duration::from_secs(10)) {
+                Ok(s) => s,
+                Err(e) => {
+                    tracing::warn!(error = %e, "no clock: status not published");
+                    return;
+                }
             };
-            if let Some(h) = &mut history {
+            let msg = status_message(r, &names, stamp);
+            if let Err(e) = record(&history, &mut |h| {
                 let t = super::wall_clock_ns();
                 h.writer.write(h.status, &msg, t, t)?;
+                Ok(h.writer.flush()?)
+            }) {
+                tracing::warn!(error = %e, "status not recorded");
             }
             if let Err(e) = status.publish(msg) {
                 tracing::warn!(error = %e, "status not published");
             }
+            if r.phase == Phase::Act {
+                tracing::info!(round = r.round, env_steps = r.env_steps, advantage = r.advantage(), model = r.model_version, "round done");
+            }
+        };
+        match run.run(&mut on_phase) {
+            Ok(()) | Err(WorldError::Stopped) => {}
+            Err(WorldError::Failed(e)) => bail!("OIL over the graph: {e}"),
         }
-        if let Some(h) = &mut history {
-            h.writer.flush()?;
+        let counts = counts.borrow().clone();
+        let seconds = started.elapsed().as_secs_f64();
+        serde_json::json!({
+            "node": node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
+            "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "graph_steps": counts.steps,
+            "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests, "seconds": seconds,
+        })
+    } else {
+        let models = node.publisher::<ControlModel>("/control_model", qos::latched())?;
+        let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
+        let mut run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
+        let mut version = 0u32;
+        while !stopping(&stop) && run.env_steps < cfg.max_env_steps {
+            run.run_until(run.env_steps + every, &mut |_| {})?;
+            let stamp = clock.wait_now(Duration::from_secs(10))?;
+            let weights = run.learner.trainer.weights();
+            version += 1;
+            let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {vehicle} v{version}")).context("exporting the model")?;
+            let model = ControlModel {
+                header: Header::new(stamp, ""),
+                format: "onnx".into(),
+                version,
+                vehicle: vehicle.as_str().into(),
+                feature_version: oil_learn::FEATURE_VERSION,
+                data,
+            };
+            record(&history, &mut |h| {
+                let t = super::wall_clock_ns();
+                Ok(h.writer.write(h.models, &model, t, t)?)
+            })?;
+            if let Err(e) = models.publish(model) {
+                tracing::warn!(error = %e, "model not published");
+            }
+            if let Some(row) = run.metrics.rows.last() {
+                advantages.push(row.advantage);
+                let msg = OilStatus {
+                    header: Header::new(stamp, ""),
+                    round: run.rounds as u32,
+                    phase: "act".into(),
+                    teacher_names: names.clone(),
+                    teacher_values: run.last_teacher_values.clone(),
+                    selected_teacher: row.teacher,
+                    learner_value: row.learner_value,
+                    advantage: row.advantage,
+                    env_steps: run.env_steps,
+                };
+                record(&history, &mut |h| {
+                    let t = super::wall_clock_ns();
+                    Ok(h.writer.write(h.status, &msg, t, t)?)
+                })?;
+                if let Err(e) = status.publish(msg) {
+                    tracing::warn!(error = %e, "status not published");
+                }
+            }
+            record(&history, &mut |h| Ok(h.writer.flush()?))?;
+            tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
         }
-        tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
-    }
-    if let Some(h) = history {
+        serde_json::json!({ "node": node.name(), "rollouts": "in_process", "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen })
+    };
+    if let Some(h) = history.borrow_mut().take() {
         h.writer.finish()?;
     }
     // Give late subscribers of the latched model a moment before leaving.
     std::thread::sleep(Duration::from_millis(500));
-    println!(
-        "{}",
-        serde_json::json!({ "node": node.name(), "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen })
-    );
+    println!("{summary}");
     Ok(())
+}
+
+/// The OilStatus message of one phase.
+fn status_message(r: &PhaseReport, names: &[String], stamp: oil_msgs::builtin_interfaces::Time) -> OilStatus {
+    OilStatus {
+        header: Header::new(stamp, ""),
+        round: r.round as u32,
+        phase: r.phase.as_str().into(),
+        teacher_names: names.to_vec(),
+        teacher_values: r.teacher_values.to_vec(),
+        selected_teacher: r.selected as i32,
+        learner_value: r.learner_value,
+        advantage: r.advantage(),
+        env_steps: r.env_steps,
+    }
 }

@@ -44,7 +44,7 @@ pub fn run(args: &[String]) -> Result<()> {
             std::thread::sleep(Duration::from_micros(50));
             continue;
         };
-        if sync.take_jumped_back() {
+        if sync.take_restarted() {
             teacher.reset();
             previous = None;
         }

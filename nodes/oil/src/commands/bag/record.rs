@@ -65,6 +65,10 @@ pub fn graph_topics(vehicle: VehicleKind) -> Vec<(String, String)> {
         ("/control/cmd", cmd),
         ("/control_model", "oil_msgs/msg/ControlModel"),
         ("/oil/status", "oil_msgs/msg/OilStatus"),
+        ("/sim/step", "oil_msgs/msg/SimStep"),
+        ("/sim/control", "oil_msgs/msg/SimControl"),
+        ("/sim/control_result", "oil_msgs/msg/SimControlResult"),
+        ("/control/model_status", "oil_msgs/msg/ModelStatus"),
     ]
     .iter()
     .map(|(a, b)| (a.to_string(), b.to_string()))

@@ -57,7 +57,7 @@ impl<M: Message + serde::Serialize + 'static> RawPublisher for TypedPublisher<M>
 macro_rules! with_known_types {
     ($name:expr, $f:ident, $($arg:expr),*) => {{
         use oil_msgs::nav_msgs::{Odometry, Path};
-        use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavControl};
+        use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl};
         use oil_msgs::rosgraph_msgs::Clock;
         use oil_msgs::sensor_msgs::{CameraInfo, Image};
         match $name {
@@ -71,6 +71,10 @@ macro_rules! with_known_types {
             n if n == ControlModel::SCHEMA.name => $f::<ControlModel>($($arg),*),
             n if n == OilStatus::SCHEMA.name => $f::<OilStatus>($($arg),*),
             n if n == TrackInfo::SCHEMA.name => $f::<TrackInfo>($($arg),*),
+            n if n == SimControl::SCHEMA.name => $f::<SimControl>($($arg),*),
+            n if n == SimControlResult::SCHEMA.name => $f::<SimControlResult>($($arg),*),
+            n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
+            n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
             other => bail!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")),
         }
     }};
@@ -88,6 +92,10 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/ControlModel",
     "oil_msgs/msg/OilStatus",
     "oil_msgs/msg/TrackInfo",
+    "oil_msgs/msg/SimControl",
+    "oil_msgs/msg/SimControlResult",
+    "oil_msgs/msg/SimStep",
+    "oil_msgs/msg/ModelStatus",
 ];
 
 /// The QoS our nodes offer for a type: camera and clock best effort,
@@ -96,7 +104,9 @@ pub fn offered_qos(type_name: &str) -> QosDescription {
     match type_name {
         "sensor_msgs/msg/Image" | "sensor_msgs/msg/CameraInfo" => QosDescription { reliable: false, transient_local: false, depth: 5 },
         "rosgraph_msgs/msg/Clock" => QosDescription { reliable: false, transient_local: false, depth: 1 },
-        "oil_msgs/msg/ControlModel" | "oil_msgs/msg/TrackInfo" => QosDescription { reliable: true, transient_local: true, depth: 1 },
+        "oil_msgs/msg/ControlModel" | "oil_msgs/msg/TrackInfo" | "oil_msgs/msg/ModelStatus" => {
+            QosDescription { reliable: true, transient_local: true, depth: 1 }
+        }
         _ => QosDescription { reliable: true, transient_local: false, depth: 10 },
     }
 }

@@ -1,0 +1,360 @@
+//! OIL's world over a ROS 2 graph: what the supervisor node trains in when
+//! `-p rollouts:=graph`. The simulator, the PID teachers and the control node
+//! are other nodes; this world
+//!
+//! * keeps s1 in the simulator (`/sim/control` snapshot / restore / reset,
+//!   answered on `/sim/control_result`);
+//! * lets one driver at a time reach the simulator: every teacher
+//!   (`/teacher_K/cmd`) and the control node (`/control/cmd`) answer every
+//!   frame, and the world forwards the driver's command for that frame to
+//!   `/cmd` (lockstep: the simulator steps on it);
+//! * scores the trajectory from `/sim/step`;
+//! * labels the learner's states with t*'s own commands on them: after a
+//!   restore the clock skips ahead, every teacher restarts its PID state on
+//!   the gap and sees the learner's frames in order — the same shadowing the
+//!   in-process world does;
+//! * hands each new network to the control node as an oil_msgs/ControlModel
+//!   and waits until `/control/model_status` says it drives.
+//!
+//! Everything is matched by stamp, and stamps never repeat (the simulator's
+//! clock skips ahead on a restore), so a late message of an earlier rollout
+//! can never be taken for one of this rollout.
+
+use super::command_topics::{CommandPub, CommandSub};
+use oil_core::{Command, Observation, VehicleKind};
+use oil_learn::MlpPolicy;
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::nav_msgs::{Odometry, Path};
+use oil_msgs::oil_msgs::{ControlModel, ModelStatus, SimControl, SimControlResult, SimStep};
+use oil_msgs::std_msgs::Header;
+use oil_ros::{convert, qos, RosNode};
+use oil_sim::StepInfo;
+use oil_train::{Drive, Driver, OilWorld, WorldError};
+use ros2_client::{Publisher, Subscription};
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The simulator's slot for s1.
+const S1: u32 = 1;
+/// A request not answered within this long is sent again (the simulator answers a repeat without redoing it).
+const RESEND: Duration = Duration::from_millis(500);
+
+/// The graph's topics, as this world uses them.
+struct Topics {
+    requests: Publisher<SimControl>,
+    results: Subscription<SimControlResult>,
+    paths: Subscription<Path>,
+    odoms: Subscription<Odometry>,
+    steps: Subscription<SimStep>,
+    teachers: Vec<CommandSub>,
+    learner: CommandSub,
+    drive: CommandPub,
+    models: Publisher<ControlModel>,
+    model_status: Subscription<ModelStatus>,
+}
+
+/// Messages received, by stamp, until they are used or too old.
+#[derive(Default)]
+struct Inbox {
+    paths: BTreeMap<Time, Path>,
+    odoms: BTreeMap<Time, Odometry>,
+    steps: BTreeMap<Time, SimStep>,
+    /// Per teacher, then the learner last.
+    commands: Vec<BTreeMap<Time, Command>>,
+    results: BTreeMap<u32, SimControlResult>,
+    model_status: BTreeMap<u32, ModelStatus>,
+    /// Nothing older than this is kept.
+    floor: Time,
+}
+
+/// Counts for the supervisor's summary.
+#[derive(Debug, Default, Clone, serde::Serialize)]
+pub struct GraphCounts {
+    /// Steps driven over the graph.
+    pub steps: u64,
+    /// Requests to the simulator.
+    pub requests: u64,
+    /// Networks the control node swapped in.
+    pub models: u64,
+    /// Seconds spent waiting for the graph.
+    pub wait_s: f64,
+}
+
+/// Who takes part and how long to wait for them.
+pub struct GraphPlan {
+    /// The teachers' node numbers (`/teacher_K/cmd`), in the run's teacher order.
+    pub teacher_ids: Vec<usize>,
+    /// The training tracks (committed names), driven lap after lap in turn.
+    pub tracks: Vec<String>,
+    /// How long to wait for any node's answer.
+    pub timeout: Duration,
+}
+
+/// OIL's world over DDS.
+pub struct GraphWorld {
+    vehicle: VehicleKind,
+    topics: Topics,
+    inbox: Inbox,
+    /// The training tracks, laps in turn.
+    tracks: Vec<String>,
+    laps: usize,
+    /// Where s1 is along its lap, and the lap's length (none before the first round).
+    s1: Option<(f64, f64)>,
+    next_request: u32,
+    timeout: Duration,
+    stop: Arc<AtomicBool>,
+    on_model: Box<dyn FnMut(&ControlModel)>,
+    counts: Rc<RefCell<GraphCounts>>,
+}
+
+impl GraphWorld {
+    /// Joins the graph through `node` as `plan` says. `on_model` sees every
+    /// network before it is published.
+    pub fn new(
+        node: &mut RosNode,
+        vehicle: VehicleKind,
+        plan: GraphPlan,
+        stop: Arc<AtomicBool>,
+        on_model: Box<dyn FnMut(&ControlModel)>,
+        counts: Rc<RefCell<GraphCounts>>,
+    ) -> anyhow::Result<GraphWorld> {
+        let GraphPlan { teacher_ids, tracks, timeout } = plan;
+        let teachers =
+            teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &format!("/teacher_{k}/cmd"))).collect::<anyhow::Result<Vec<_>>>()?;
+        let topics = Topics {
+            requests: node.publisher("/sim/control", qos::commands())?,
+            results: node.subscription("/sim/control_result", qos::commands())?,
+            paths: node.subscription("/waypoints", qos::lockstep())?,
+            odoms: node.subscription("/odom", qos::lockstep())?,
+            steps: node.subscription("/sim/step", qos::lockstep())?,
+            learner: CommandSub::new(node, vehicle, "/control/cmd")?,
+            drive: CommandPub::new(node, vehicle, "/cmd")?,
+            models: node.publisher("/control_model", qos::latched())?,
+            model_status: node.subscription("/control/model_status", qos::latched())?,
+            teachers,
+        };
+        let inbox = Inbox { commands: vec![BTreeMap::new(); teacher_ids.len() + 1], ..Inbox::default() };
+        Ok(GraphWorld { vehicle, topics, inbox, tracks, laps: 0, s1: None, next_request: 1, timeout, stop, on_model, counts })
+    }
+
+    /// Moves everything waiting into the inbox.
+    fn pump(&mut self) {
+        let (t, inbox) = (&self.topics, &mut self.inbox);
+        let floor = inbox.floor;
+        while let Ok(Some((p, _))) = t.paths.take() {
+            if p.header.stamp >= floor {
+                inbox.paths.insert(p.header.stamp, p);
+            }
+        }
+        while let Ok(Some((o, _))) = t.odoms.take() {
+            if o.header.stamp >= floor {
+                inbox.odoms.insert(o.header.stamp, o);
+            }
+        }
+        while let Ok(Some((s, _))) = t.steps.take() {
+            if s.header.stamp >= floor {
+                inbox.steps.insert(s.header.stamp, s);
+            }
+        }
+        for (k, sub) in t.teachers.iter().chain(std::iter::once(&t.learner)).enumerate() {
+            for (c, stamp) in sub.drain() {
+                if stamp >= floor {
+                    inbox.commands[k].insert(stamp, c);
+                }
+            }
+        }
+        while let Ok(Some((r, _))) = t.results.take() {
+            inbox.results.insert(r.request_id, r);
+        }
+        while let Ok(Some((m, _))) = t.model_status.take() {
+            inbox.model_status.insert(m.version, m);
+        }
+    }
+
+    /// Forgets everything stamped before `floor`.
+    fn raise_floor(&mut self, floor: Time) {
+        let i = &mut self.inbox;
+        i.floor = floor;
+        i.paths = i.paths.split_off(&floor);
+        i.odoms = i.odoms.split_off(&floor);
+        i.steps = i.steps.split_off(&floor);
+        for c in &mut i.commands {
+            *c = c.split_off(&floor);
+        }
+    }
+
+    /// Polls the graph until `ready` gives a value; `what` names it in the timeout error.
+    fn wait<T>(&mut self, what: &str, timeout: Duration, mut ready: impl FnMut(&mut GraphWorld) -> Option<T>) -> Result<T, WorldError> {
+        let start = Instant::now();
+        loop {
+            self.pump();
+            if let Some(v) = ready(self) {
+                self.counts.borrow_mut().wait_s += start.elapsed().as_secs_f64();
+                return Ok(v);
+            }
+            if super::stopping(&self.stop) {
+                return Err(WorldError::Stopped);
+            }
+            if start.elapsed() > timeout {
+                return Err(WorldError::Failed(format!("no {what} within {:.1} s", timeout.as_secs_f64())));
+            }
+            std::thread::sleep(Duration::from_micros(20));
+        }
+    }
+
+    /// Sends a request to the simulator and waits for its answer.
+    fn request(&mut self, op: &str, track: &str) -> Result<SimControlResult, WorldError> {
+        let id = self.next_request;
+        self.next_request += 1;
+        self.counts.borrow_mut().requests += 1;
+        let req =
+            SimControl { header: Header::default(), request_id: id, op: op.into(), snapshot_id: S1, track: track.into(), progress_m: 0.0 };
+        let start = Instant::now();
+        let timeout = self.timeout;
+        loop {
+            if let Err(e) = self.topics.requests.publish(req.clone()) {
+                tracing::warn!(error = %e, "simulator request not sent");
+            }
+            match self.wait(&format!("answer to `{op}` from the simulator"), RESEND, |w| w.inbox.results.remove(&id)) {
+                Ok(r) if r.ok => return Ok(r),
+                Ok(r) => return Err(WorldError::Failed(format!("the simulator refused `{op}`: {}", r.message))),
+                Err(WorldError::Failed(_)) if start.elapsed() < timeout => continue,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// Restores s1; returns the stamp of its first frame.
+    fn restore(&mut self) -> Result<Time, WorldError> {
+        let r = self.request("restore", "")?;
+        self.raise_floor(r.header.stamp);
+        Ok(r.header.stamp)
+    }
+
+    /// The source index of `driver` in the inbox.
+    fn source(&self, driver: Driver) -> usize {
+        match driver {
+            Driver::Teacher(k) => k,
+            Driver::Learner => self.topics.teachers.len(),
+        }
+    }
+
+    /// `driver` drives from the frame stamped `first` for up to `steps`
+    /// steps (to a terminal state at most), optionally labelled.
+    fn drive_from(&mut self, first: Time, driver: Driver, steps: usize, label_with: Option<usize>) -> Result<Drive, WorldError> {
+        let by = self.source(driver);
+        let timeout = self.timeout;
+        let mut drive = Drive::default();
+        let mut stamp = first;
+        for i in 0..steps {
+            let (path, odom, cmd, label) = self.wait("frame and commands", timeout, |w| {
+                let i = &w.inbox;
+                let ready = i.paths.contains_key(&stamp)
+                    && i.odoms.contains_key(&stamp)
+                    && i.commands[by].contains_key(&stamp)
+                    && label_with.is_none_or(|k| i.commands[k].contains_key(&stamp));
+                if !ready {
+                    return None;
+                }
+                let label = label_with.and_then(|k| w.inbox.commands[k].get(&stamp).copied());
+                Some((w.inbox.paths.remove(&stamp)?, w.inbox.odoms.remove(&stamp)?, w.inbox.commands[by].remove(&stamp)?, label))
+            })?;
+            self.topics.drive.send(&cmd, stamp);
+            if let Some(a) = label {
+                let obs: Observation =
+                    convert::observation(&path, &odom).map_err(|e| WorldError::Failed(format!("the simulator's own waypoints: {e}")))?;
+                drive.labels.push((obs, a));
+            }
+            let step = self.wait("step result", timeout, |w| w.inbox.steps.remove(&stamp))?;
+            drive.stats.push(&step_info(&step));
+            self.counts.borrow_mut().steps += 1;
+            if step.terminal || i + 1 == steps {
+                break;
+            }
+            // The next frame is the first one after this stamp.
+            let after = stamp;
+            stamp = self.wait("next frame", timeout, |w| {
+                let next = w.inbox.paths.range(after..).map(|(t, _)| *t).find(|t| *t > after)?;
+                Some(next)
+            })?;
+            self.raise_floor(stamp);
+        }
+        Ok(drive)
+    }
+}
+
+impl OilWorld for GraphWorld {
+    fn teachers(&self) -> usize {
+        self.topics.teachers.len()
+    }
+
+    fn begin_round(&mut self) -> Result<(), WorldError> {
+        if self.tracks.is_empty() {
+            return Err(WorldError::Failed("no training tracks".into()));
+        }
+        let lap_over = self.s1.is_none_or(|(progress, lap)| progress >= lap);
+        if lap_over {
+            let track = self.tracks[self.laps % self.tracks.len()].clone();
+            self.laps += 1;
+            self.request("reset", &track)?;
+            let r = self.request("snapshot", "")?;
+            self.s1 = Some((r.progress_m, r.lap_length_m));
+            tracing::info!(track = %track, "lap started");
+        }
+        Ok(())
+    }
+
+    fn set_learner(&mut self, policy: &MlpPolicy, version: u32) -> Result<(), WorldError> {
+        let data = oil_learn::onnx::to_onnx(policy.weights(), &format!("OIL {} v{version}", self.vehicle))
+            .map_err(|e| WorldError::Failed(format!("exporting the network: {e}")))?;
+        let model = ControlModel {
+            header: Header::default(),
+            format: "onnx".into(),
+            version,
+            vehicle: self.vehicle.as_str().into(),
+            feature_version: oil_learn::FEATURE_VERSION,
+            data,
+        };
+        (self.on_model)(&model);
+        if let Err(e) = self.topics.models.publish(model) {
+            return Err(WorldError::Failed(format!("publishing the model: {e}")));
+        }
+        let status = self
+            .wait(&format!("model status for v{version} from the control node"), self.timeout, |w| w.inbox.model_status.remove(&version))?;
+        if !status.active {
+            return Err(WorldError::Failed(format!("the control node refused model v{version}: {}", status.message)));
+        }
+        self.inbox.model_status.retain(|v, _| *v > version);
+        self.counts.borrow_mut().models += 1;
+        Ok(())
+    }
+
+    fn rollout(&mut self, driver: Driver, steps: usize, label_with: Option<usize>) -> Result<Drive, WorldError> {
+        let first = self.restore()?;
+        self.drive_from(first, driver, steps, label_with)
+    }
+
+    fn act(&mut self, steps: usize) -> Result<u64, WorldError> {
+        let first = self.restore()?;
+        let d = self.drive_from(first, Driver::Learner, steps, None)?;
+        let r = self.request("snapshot", "")?;
+        self.s1 = Some((r.progress_m, r.lap_length_m));
+        Ok(d.stats.steps as u64)
+    }
+}
+
+/// A `/sim/step` message as the simulator library's step record.
+fn step_info(step: &SimStep) -> StepInfo {
+    StepInfo {
+        terminal: step.terminal,
+        reason: None,
+        error_m: step.error_m,
+        progress_m: step.progress_m,
+        forward_speed: step.forward_speed,
+        rejected: None,
+    }
+}

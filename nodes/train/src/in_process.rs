@@ -1,0 +1,109 @@
+//! OIL's world on in-process simulator copies: s1 is a [`Simulator`] value,
+//! a rollout runs on a clone of it (the observe phase's teacher rollouts in
+//! parallel, one rayon task each), and a teacher labels the learner's states
+//! by shadowing them: reset at s1, fed the learner's observations in order.
+//! Laps run over the training tracks in turn.
+
+use crate::world::{Drive, Driver, OilWorld, WorldError};
+use oil_core::{BoxedPolicy, Policy};
+use oil_learn::MlpPolicy;
+use oil_sim::reward::TrajectoryStats;
+use oil_sim::rollout::{parallel_rollouts, rollout};
+use oil_sim::{SimConfig, Simulator, Track};
+
+/// Simulator copies in this process.
+pub struct InProcessWorld {
+    sim_cfg: SimConfig,
+    tracks: Vec<Track>,
+    teachers: Vec<BoxedPolicy>,
+    learner: MlpPolicy,
+    /// The state s1 of the current round.
+    s1: Option<Simulator>,
+    /// Laps started so far (the next lap is on track `laps % tracks`).
+    laps: usize,
+}
+
+impl InProcessWorld {
+    /// A world of laps over `tracks` with these `teachers`; `learner` drives
+    /// until [`OilWorld::set_learner`] gives another network.
+    pub fn new(sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>, learner: MlpPolicy) -> InProcessWorld {
+        InProcessWorld { sim_cfg, tracks, teachers, learner, s1: None, laps: 0 }
+    }
+
+    fn s1(&self) -> Result<&Simulator, WorldError> {
+        self.s1.as_ref().ok_or_else(|| WorldError::Failed("no round begun".into()))
+    }
+}
+
+impl OilWorld for InProcessWorld {
+    fn teachers(&self) -> usize {
+        self.teachers.len()
+    }
+
+    fn begin_round(&mut self) -> Result<(), WorldError> {
+        if self.tracks.is_empty() {
+            return Err(WorldError::Failed("no training tracks".into()));
+        }
+        let lap_over = self.s1.as_ref().is_none_or(|s| s.track_position().progress >= s.lap_length() as f64);
+        if lap_over {
+            let track = &self.tracks[self.laps % self.tracks.len()];
+            self.laps += 1;
+            self.s1 = Some(Simulator::new(track, self.sim_cfg.clone()));
+        }
+        Ok(())
+    }
+
+    fn set_learner(&mut self, policy: &MlpPolicy, _version: u32) -> Result<(), WorldError> {
+        self.learner = policy.clone();
+        Ok(())
+    }
+
+    fn rollout(&mut self, driver: Driver, steps: usize, label_with: Option<usize>) -> Result<Drive, WorldError> {
+        let s1 = self.s1()?;
+        let mut policy: BoxedPolicy = match driver {
+            Driver::Teacher(k) => self.teachers.get(k).ok_or_else(|| WorldError::Failed(format!("no teacher {k}")))?.boxed_clone(),
+            Driver::Learner => Box::new(self.learner.clone()),
+        };
+        let (r, _) = rollout(s1, policy.as_mut(), steps, label_with.is_some());
+        let mut labels = Vec::new();
+        if let Some(k) = label_with {
+            let mut teacher = self.teachers.get(k).ok_or_else(|| WorldError::Failed(format!("no teacher {k}")))?.boxed_clone();
+            teacher.reset();
+            let dt = s1.dt();
+            labels = r
+                .observations
+                .into_iter()
+                .map(|o| {
+                    let a = teacher.act(&o, dt);
+                    (o, a)
+                })
+                .collect();
+        }
+        Ok(Drive { stats: r.stats, labels })
+    }
+
+    fn teacher_rollouts(&mut self, steps: usize) -> Result<Vec<TrajectoryStats>, WorldError> {
+        let s1 = self.s1()?;
+        let mut all: Vec<BoxedPolicy> = self.teachers.iter().map(|t| t.boxed_clone()).collect();
+        Ok(parallel_rollouts(s1, &mut all, steps, false).into_iter().map(|r| r.stats).collect())
+    }
+
+    fn act(&mut self, steps: usize) -> Result<u64, WorldError> {
+        let s1 = self.s1.as_mut().ok_or_else(|| WorldError::Failed("no round begun".into()))?;
+        let dt = s1.dt();
+        let mut policy = self.learner.clone();
+        policy.reset();
+        let mut driven = 0;
+        for _ in 0..steps {
+            let o = s1.observe();
+            let a = policy.act(&o, dt);
+            let info = s1.step(a);
+            driven += 1;
+            if info.terminal {
+                s1.place_at(s1.track_position().progress);
+                break;
+            }
+        }
+        Ok(driven)
+    }
+}
