@@ -260,7 +260,10 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     let published = s["models_published"].as_u64().unwrap();
     assert!(published >= 2 && s["env_steps"].as_u64().unwrap() >= 40_000, "{s}");
     assert_eq!(s["advantages"].as_array().unwrap().len() as u64, published, "one OilStatus per model: {s}");
-    assert_eq!(c["models_loaded"].as_u64(), Some(published), "the control node swapped in every model: {c}");
+    // Models are latched with depth 1: a model superseded before the control
+    // node took it is skipped (only the newest matters); it ends on the last.
+    let loaded = c["models_loaded"].as_u64().unwrap();
+    assert!(loaded >= 2 && loaded <= published, "the control node swapped in new models while it drove: {c}");
     assert_eq!(c["model_version"].as_u64(), Some(published), "{c}");
     assert_eq!(summary["steps"], 600);
     assert!(summary["progress_m"].as_f64().unwrap() > 1.0, "the learned controller drove: {summary}");
@@ -485,4 +488,112 @@ fn launching_the_car_graph_trains_oil_over_topics_like_in_process() {
     assert!(t1 < t0 && r1 <= r0, "first network {first:?}, last {last:?}");
     std::fs::remove_file(&history).ok();
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_cyclone_peer_reads_our_logs_on_rosout() {
+    let domain = 82u16;
+    let listener = cyclone_peer("cyclone_rosout.py", &[domain.to_string(), "8".to_string()]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=40"]).spawn().unwrap();
+    let summary = finish(sim, Duration::from_secs(30), "simulator");
+    assert_eq!(summary["steps"], 40);
+    let seen = finish(listener, Duration::from_secs(30), "cyclone rosout");
+    let logs = seen["logs"].as_array().unwrap();
+    let ours: Vec<&Value> = logs.iter().filter(|l| l["name"] == "simulator").collect();
+    let find = |text: &str| ours.iter().find(|l| l["msg"].as_str().unwrap().contains(text)).copied();
+    let running = find("simulator running").unwrap_or_else(|| panic!("no start record: {seen}"));
+    assert_eq!(running["level"], 20, "INFO: {running}");
+    assert!(running["msg"].as_str().unwrap().contains("mode=realtime"), "the fields come along: {running}");
+    assert!(running["file"].as_str().unwrap().ends_with("simulator.rs"), "{running}");
+    let stopped = find("simulator stopped").unwrap_or_else(|| panic!("no stop record: {seen}"));
+    assert!(stopped["msg"].as_str().unwrap().contains("steps=40"), "{stopped}");
+    assert!(stopped["stamp"].as_f64().unwrap() >= running["stamp"].as_f64().unwrap());
+}
+
+#[test]
+fn a_cyclone_car_with_a_camera_drives_our_perception_and_control_nodes() {
+    use oil_core::{Observation, Policy};
+    use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+    let domain = 83u16;
+    let input = InputSize { height: 64, width: 96 };
+    let t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 4, ..Default::default() }).unwrap();
+    let bytes = t.to_onnx(VehicleKind::Car, "cyclone car").unwrap();
+    let model_file = std::env::temp_dir().join(format!("oil-cyclone-car-{}.onnx", std::process::id()));
+    std::fs::write(&model_file, &bytes).unwrap();
+    let control_dir = std::env::temp_dir().join(format!("oil-cyclone-car-control-{}", std::process::id()));
+    common::oil_ok(&["train", "--vehicle", "car", "--algo", "bc", "--steps", "2000", "--out", control_dir.to_str().unwrap()]);
+    // The real car's topics, remapped onto ours.
+    let m = format!("model:={}", model_file.display());
+    let perception =
+        oil_node(domain, &["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=8", "-r", "/camera/image_raw:=/real_cam/image"])
+            .spawn()
+            .unwrap();
+    let c = format!("model:={}", control_dir.display());
+    let control = oil_node(
+        domain,
+        &[
+            "control",
+            "--ros-args",
+            "-p",
+            &c,
+            "-p",
+            "max_idle_s:=8",
+            "-r",
+            "/waypoints:=/perception/waypoints",
+            "-r",
+            "/odom:=/real_vehicle/odom",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let frames = 5;
+    let peer = cyclone_peer(
+        "cyclone_vehicle_camera.py",
+        &[domain.to_string(), frames.to_string(), input.width.to_string(), input.height.to_string()],
+    );
+    let seen = finish(peer, Duration::from_secs(90), "cyclone car");
+    let p = finish(perception, Duration::from_secs(30), "perception");
+    let ctl = finish(control, Duration::from_secs(30), "control");
+    let got = seen["frames"].as_object().unwrap();
+    assert!(got.len() >= frames - 1, "commands came back for {} of {frames} frames (perception {p}, control {ctl})", got.len());
+    // What the two nodes must have computed from the peer's pixels and odometry.
+    let model = PerceptionModel::from_bytes(&bytes).unwrap();
+    let onnx = std::fs::read(control_dir.join("model.onnx")).unwrap();
+    let mut policy =
+        oil_learn::OnnxPolicy::from_bytes("control", VehicleKind::Car, &onnx, oil_learn::feature_len(VehicleKind::Car)).unwrap();
+    let dt = common::sim_config(VehicleKind::Car).dt();
+    for (k, cmd) in got {
+        let k: usize = k.parse().unwrap();
+        let rgb: Vec<u8> = (0..input.pixels()).map(|i| ((13 * i + 29 * k) % 241) as u8).collect();
+        let waypoints = model.predict_rgb(&rgb, input.width as u32, input.height as u32).unwrap();
+        let yaw = 0.05 * k as f64;
+        let odom = oil_msgs::nav_msgs::Odometry {
+            pose: oil_msgs::geometry_msgs::PoseWithCovariance {
+                pose: oil_msgs::geometry_msgs::Pose {
+                    position: oil_msgs::geometry_msgs::Point { x: k as f64, y: 0.5 * k as f64, z: 0.0 },
+                    orientation: oil_msgs::geometry_msgs::Quaternion { x: 0.0, y: 0.0, z: (yaw / 2.0).sin(), w: (yaw / 2.0).cos() },
+                },
+                ..Default::default()
+            },
+            twist: oil_msgs::geometry_msgs::TwistWithCovariance {
+                twist: oil_msgs::geometry_msgs::Twist {
+                    linear: oil_msgs::geometry_msgs::Vector3 { x: 6.0 + 0.5 * k as f64, y: 0.0, z: 0.0 },
+                    angular: oil_msgs::geometry_msgs::Vector3 { x: 0.0, y: 0.0, z: 0.02 * k as f64 },
+                },
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let obs = Observation { waypoints, state: oil_ros::convert::vehicle_state(&odom) };
+        let want = policy.act(&obs, dt).to_vec();
+        let cmd: Vec<f64> = cmd.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!(
+            (cmd[0] - want[0] as f64).abs() < 1e-4 && (cmd[1] - want[1] as f64).abs() < 1e-4,
+            "frame {k}: throttle/steering {cmd:?} over DDS, {want:?} here"
+        );
+    }
+    assert_eq!(ctl["safe_commands"], 0, "every frame had a usable observation: {ctl}");
+    std::fs::remove_file(&model_file).ok();
+    std::fs::remove_dir_all(&control_dir).ok();
 }

@@ -115,3 +115,14 @@ class ControlModel(IdlStruct, typename="oil_msgs::msg::dds_::ControlModel_"):
     vehicle: str
     feature_version: uint32
     data: sequence[uint8]
+
+
+@dataclass
+class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+    stamp: Time
+    level: uint8
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: uint32

@@ -59,7 +59,15 @@ enum Command {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cli.log));
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    // stderr as the filter says; /rosout gets our nodes' INFO and above (oil_ros::rosout).
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::Layer;
+    let filter = filter.add_directive("ros2_client::rosout=off".parse()?);
+    tracing_subscriber::registry()
+        .with(tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_filter(filter))
+        .with(oil_ros::rosout::layer())
+        .init();
     match cli.command {
         Command::Track(c) => commands::track::run(c),
         Command::Render(a) => commands::render::run(a),

@@ -3,8 +3,8 @@
 //! ROS 2's environment switches ([`env`]), explicit QoS presets ([`qos`]),
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
-//! stamp-matched pairing of waypoints and odometry ([`sync`]), and a node
-//! with typed, remapped topics ([`node`]). The nodes themselves
+//! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
+//! `/rosout` ([`rosout`]), and a node with typed, remapped topics ([`node`]). The nodes themselves
 //! are thin shells in the `oil` binary.
 
 pub mod args;
@@ -13,6 +13,7 @@ pub mod convert;
 pub mod env;
 pub mod node;
 pub mod qos;
+pub mod rosout;
 pub mod sync;
 
 pub use args::RosArgs;

@@ -38,6 +38,7 @@ impl RosNode {
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let node_name = NodeName::new(args.namespace_or_root(), &name).map_err(|e| RosError::Args(format!("node name `{name}`: {e}")))?;
         let node = context.new_node(node_name, NodeOptions::new().enable_rosout(true)).map_err(|e| dds("creating the node", e))?;
+        crate::rosout::attach(node.logging_handle(), &name);
         tracing::info!(node = %name, namespace = args.namespace_or_root(), domain = env.domain_id, localhost_only = env.localhost_only, "ROS 2 node up");
         Ok(RosNode { node, args, name, env })
     }

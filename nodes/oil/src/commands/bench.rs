@@ -27,6 +27,8 @@ pub enum BenchCommand {
     Bag(super::bench_bag::BagBenchArgs),
     /// Perception CNN: training images/s, inference p50/p99 with tract against onnxruntime.
     Perception(super::bench_perception::PerceptionBenchArgs),
+    /// Lockstep steps/s over DDS (teacher; camera; camera + perception; OIL) against the same loops in process.
+    Lockstep(super::bench_lockstep::LockstepBenchArgs),
 }
 
 #[derive(Args)]
@@ -64,6 +66,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Graph(g) => return super::bench_graph::run(g),
         BenchCommand::Bag(b) => return super::bench_bag::run(b),
         BenchCommand::Perception(p) => return super::bench_perception::run(p),
+        BenchCommand::Lockstep(l) => return super::bench_lockstep::run(l),
     };
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {

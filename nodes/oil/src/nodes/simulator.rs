@@ -25,7 +25,7 @@
 //!
 //! On exit it prints one JSON line: steps, simulated time, distance along
 //! the track, mean centre error, resets, safe commands, rejected commands,
-//! control requests.
+//! control requests, and steps per second from the first step to the last.
 
 use super::command_topics::CommandSub;
 use super::{shutdown_flag, stopping, NodeSetup};
@@ -138,6 +138,25 @@ impl World {
         Time::from_secs_f64(self.sim.time() + self.clock_offset)
     }
 
+    /// Answers `req`: a request seen before gets its first answer again
+    /// (nothing is redone); a new one is carried out. True when the state
+    /// changed (a new episode starts).
+    fn answer(&mut self, req: &SimControl, cfg: &oil_sim::SimConfig) -> (SimControlResult, bool) {
+        if let Some(a) = self.answered.iter().find(|a| a.request_id == req.request_id && a.op == req.op) {
+            return (a.clone(), false);
+        }
+        self.requests += 1;
+        let (result, changed) = self.handle(req, cfg);
+        if !result.ok {
+            tracing::warn!(op = %req.op, reason = %result.message, "control request refused");
+        }
+        self.answered.push_back(result.clone());
+        if self.answered.len() > 64 {
+            self.answered.pop_front();
+        }
+        (result, changed)
+    }
+
     /// Carries out `req`; true when the state changed (a new episode starts).
     fn handle(&mut self, req: &SimControl, cfg: &oil_sim::SimConfig) -> (SimControlResult, bool) {
         let before = self.stamp();
@@ -217,22 +236,8 @@ impl Control {
                     break;
                 }
             };
-            let result = match world.answered.iter().find(|a| a.request_id == req.request_id && a.op == req.op) {
-                Some(a) => a.clone(),
-                None => {
-                    world.requests += 1;
-                    let (result, c) = world.handle(&req, cfg);
-                    changed |= c;
-                    if !result.ok {
-                        tracing::warn!(op = %req.op, reason = %result.message, "control request refused");
-                    }
-                    world.answered.push_back(result.clone());
-                    if world.answered.len() > 64 {
-                        world.answered.pop_front();
-                    }
-                    result
-                }
-            };
+            let (result, c) = world.answer(&req, cfg);
+            changed |= c;
             if let Err(e) = self.results.publish(result) {
                 tracing::warn!(error = %e, "control result not published");
             }
@@ -305,6 +310,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut latest: Option<(Command, Instant)> = None;
     let mut next_tick = Instant::now();
     let mut shown_track = world.track.name().to_string();
+    // From the first step to the last: the stepping rate, discovery left out.
+    let (mut first_step, mut stepping) = (None::<Instant>, Duration::ZERO);
     'frames: while !stopping(&stop) && (max_steps == 0 || steps < max_steps) {
         if world.track.name() != shown_track {
             shown_track = world.track.name().to_string();
@@ -355,6 +362,8 @@ pub fn run(args: &[String]) -> Result<()> {
             }
         };
         let Some(cmd) = cmd else { break };
+        let started = *first_step.get_or_insert_with(Instant::now);
+        stepping = started.elapsed();
         let sim = &mut world.sim;
         let info = sim.step(cmd);
         steps += 1;
@@ -383,6 +392,7 @@ pub fn run(args: &[String]) -> Result<()> {
             tracing::warn!(error = %e, "could not publish /sim/step");
         }
     }
+    tracing::info!(steps, resets, "simulator stopped");
     let summary = serde_json::json!({
         "node": node.name(),
         "track": world.track.name(),
@@ -395,7 +405,84 @@ pub fn run(args: &[String]) -> Result<()> {
         "safe_commands": safe,
         "rejected_commands": rejected,
         "control_requests": world.requests,
+        "steps_per_s": if steps > 1 { (steps - 1) as f64 / stepping.as_secs_f64().max(1e-9) } else { 0.0 },
     });
     println!("{summary}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_core::{CarCommand, Command, VehicleKind};
+
+    fn world() -> (World, oil_sim::SimConfig) {
+        let mut tracks = load_tracks(VehicleKind::Car, &[], Split::Train).unwrap();
+        let cfg = oil_sim::SimConfig::for_vehicle(VehicleKind::Car);
+        let track = tracks.remove(0);
+        let sim = Simulator::new(&track, cfg.clone());
+        let w = World {
+            sim,
+            track: track.clone(),
+            tracks: vec![track],
+            snapshots: BTreeMap::new(),
+            clock_offset: 0.0,
+            episode_gap: 1.0,
+            answered: VecDeque::new(),
+            requests: 0,
+        };
+        (w, cfg)
+    }
+
+    fn req(id: u32, op: &str) -> SimControl {
+        SimControl { request_id: id, op: op.into(), snapshot_id: 1, ..SimControl::default() }
+    }
+
+    fn drive(w: &mut World, steps: usize) {
+        for _ in 0..steps {
+            w.sim.step(Command::Car(CarCommand { throttle: 0.6, steering: 0.05 }));
+        }
+    }
+
+    #[test]
+    fn restore_brings_the_state_back_and_the_clock_skips_ahead() {
+        let (mut w, cfg) = world();
+        drive(&mut w, 40);
+        let (r, changed) = w.answer(&req(1, "snapshot"), &cfg);
+        assert!(r.ok && !changed, "{r:?}");
+        let kept = (w.sim.observe(), w.stamp());
+        drive(&mut w, 60);
+        let before = w.stamp();
+        let (r, changed) = w.answer(&req(2, "restore"), &cfg);
+        assert!(r.ok && changed, "{r:?}");
+        assert_eq!(w.sim.observe(), kept.0, "the kept state, exactly");
+        assert_eq!(r.header.stamp, w.stamp());
+        assert!((w.stamp().as_secs_f64() - before.as_secs_f64() - 1.0).abs() < 1e-6, "one episode gap after the abandoned frame");
+        assert!(w.stamp() > kept.1, "stamps never repeat");
+        // The same request again is answered again, not redone.
+        drive(&mut w, 10);
+        let again = w.answer(&req(2, "restore"), &cfg);
+        assert_eq!(again, (r, false));
+        assert_ne!(w.sim.observe(), kept.0);
+        assert_eq!(w.requests, 2);
+    }
+
+    #[test]
+    fn bad_requests_are_refused_with_the_reason_and_change_nothing() {
+        let (mut w, cfg) = world();
+        drive(&mut w, 20);
+        let state = w.sim.observe();
+        let (r, changed) = w.answer(&req(1, "restore"), &cfg);
+        assert!(!r.ok && !changed && r.message.contains("no snapshot 1"), "{r:?}");
+        let (r, _) = w.answer(&req(2, "teleport"), &cfg);
+        assert!(!r.ok && r.message.contains("unknown op `teleport`"), "{r:?}");
+        let (r, _) = w.answer(&SimControl { track: "nowhere".into(), ..req(3, "reset") }, &cfg);
+        assert!(!r.ok && r.message.contains("no car track `nowhere`") && r.message.contains(w.track.name()), "{r:?}");
+        let (r, _) = w.answer(&req(4, "forget"), &cfg);
+        assert!(!r.ok, "{r:?}");
+        assert_eq!(w.sim.observe(), state);
+        // A reset to the current track starts the lap over, at the given place.
+        let (r, changed) = w.answer(&SimControl { progress_m: 100.0, ..req(5, "reset") }, &cfg);
+        assert!(r.ok && changed && (r.progress_m - 100.0).abs() < 1.0, "{r:?}");
+    }
 }
