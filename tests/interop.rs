@@ -119,7 +119,9 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
     use oil_msgs::covariance::Covariance;
     use oil_msgs::geometry_msgs::*;
     use oil_msgs::nav_msgs::{Odometry, Path};
-    use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavControl};
+    use oil_msgs::oil_msgs::{
+        CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl,
+    };
     use oil_msgs::rosgraph_msgs::Clock;
     use oil_msgs::sensor_msgs::{CameraInfo, Image};
     use oil_msgs::std_msgs::Header;
@@ -177,6 +179,43 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
         },
         &mut index,
     );
+    write_case(
+        &dir,
+        "sim_control",
+        &SimControl { header: h.clone(), request_id: 7, op: "reset".into(), snapshot_id: 1, track: "car_train_3".into(), progress_m: 42.5 },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "sim_control_result",
+        &SimControlResult {
+            header: h.clone(),
+            request_id: 7,
+            op: "restore".into(),
+            snapshot_id: 1,
+            ok: false,
+            message: "no snapshot 1".into(),
+            track: "car_train_3".into(),
+            progress_m: 101.25,
+            lap_length_m: 950.5,
+        },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "sim_step",
+        &SimStep {
+            header: h.clone(),
+            progress_m: 0.25,
+            error_m: 0.5,
+            forward_speed: 14.75,
+            terminal: true,
+            reason: "OffRoad".into(),
+            rejected: false,
+        },
+        &mut index,
+    );
+    write_case(&dir, "model_status", &ModelStatus { header: h.clone(), version: 9, active: true, message: String::new() }, &mut index);
     write_case(
         &dir,
         "oil_status",

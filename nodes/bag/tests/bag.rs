@@ -10,11 +10,27 @@ use oil_msgs::std_msgs::Header;
 use std::path::PathBuf;
 use std::time::Duration;
 
-fn dir(name: &str) -> PathBuf {
+/// A fresh scratch folder, removed again when dropped.
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn dir(name: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("oil-bag-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
-    d
+    Scratch(d)
 }
 
 const RELIABLE: QosDescription = QosDescription { reliable: true, transient_local: false, depth: 10 };
@@ -35,7 +51,8 @@ fn image(i: u32) -> Image {
 #[test]
 fn written_messages_read_back_with_their_times_for_every_compression() {
     for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
-        let path = dir("round").join(format!("{compression:?}.mcap"));
+        let scratch = dir("round");
+        let path = scratch.join(format!("{compression:?}.mcap"));
         let mut w = BagWriter::create(&path, &BagOptions { compression, ..BagOptions::default() }).expect("create");
         let cmd = w.add_topic::<CarControl>("/cmd", &RELIABLE).expect("channel");
         let cam = w
@@ -76,7 +93,8 @@ fn written_messages_read_back_with_their_times_for_every_compression() {
 
 #[test]
 fn writing_the_wrong_type_on_a_channel_is_refused() {
-    let path = dir("wrongtype").join("b.mcap");
+    let scratch = dir("wrongtype");
+    let path = scratch.join("b.mcap");
     let mut w = BagWriter::create(&path, &BagOptions::default()).expect("create");
     let cmd = w.add_topic::<CarControl>("/cmd", &RELIABLE).expect("channel");
     let err = w.write(cmd, &Odometry::default(), 1, 1).expect_err("wrong type");

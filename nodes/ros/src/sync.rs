@@ -86,12 +86,21 @@ mod tests {
     use super::*;
     use oil_msgs::std_msgs::Header;
 
-    fn path(sec: i32) -> Path {
-        Path { header: Header::new(Time { sec, nanosec: 0 }, "base_link"), poses: Vec::new() }
+    /// Frame `k` of a stream at 10 Hz (stamps 20.k s); frame 0 is a clock restarted at 0.
+    fn stamp(k: u32) -> Time {
+        if k == 0 {
+            Time { sec: 0, nanosec: 0 }
+        } else {
+            Time { sec: 20, nanosec: k * 100_000_000 }
+        }
     }
 
-    fn odom(sec: i32) -> Odometry {
-        Odometry { header: Header::new(Time { sec, nanosec: 0 }, "odom"), ..Odometry::default() }
+    fn path(k: u32) -> Path {
+        Path { header: Header::new(stamp(k), "base_link"), poses: Vec::new() }
+    }
+
+    fn odom(k: u32) -> Odometry {
+        Odometry { header: Header::new(stamp(k), "odom"), ..Odometry::default() }
     }
 
     #[test]
@@ -102,7 +111,7 @@ mod tests {
         s.push_path(path(2));
         s.push_odometry(odom(2));
         s.push_odometry(odom(1));
-        assert_eq!(s.take_ready().map(|(t, ..)| t.sec), Some(2));
+        assert_eq!(s.take_ready().map(|(t, ..)| t), Some(stamp(2)));
         // Frame 1 is older than 2: dropped, never handed out.
         assert!(s.take_ready().is_none());
         s.push_odometry(odom(1));
@@ -111,13 +120,13 @@ mod tests {
         s.push_odometry(odom(3));
         s.push_path(path(3));
         let (t, p, o) = s.take_ready().unwrap();
-        assert_eq!((t.sec, p.header.stamp.sec, o.header.stamp.sec), (3, 3, 3));
-        assert_eq!(s.last().map(|t| t.sec), Some(3));
+        assert_eq!((t, p.header.stamp, o.header.stamp), (stamp(3), stamp(3), stamp(3)));
+        assert_eq!(s.last(), Some(stamp(3)));
         assert!(!s.take_restarted());
         // A restarted clock: frame 0 after frame 3 starts over.
         s.push_path(path(0));
         s.push_odometry(odom(0));
-        assert_eq!(s.take_ready().map(|(t, ..)| t.sec), Some(0));
+        assert_eq!(s.take_ready().map(|(t, ..)| t), Some(stamp(0)));
         assert!(s.take_restarted());
         assert!(!s.take_restarted());
     }

@@ -4,8 +4,10 @@
 //! with a CarControl carrying the image's stamp (reliable); the camera side
 //! measures image publish -> command received, and the controller side the
 //! first hop (publish -> image received). Percentiles over all frames.
+//! With `--ddsperf`, Cyclone DDS's own ping/pong tool measures the round
+//! trip of the same payload on the same loopback, as the reference.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::CarControl;
@@ -24,6 +26,53 @@ pub struct GraphBenchArgs {
     /// Image rates to measure, Hz.
     #[arg(long, value_delimiter = ',', default_value = "30,60")]
     rates: Vec<f64>,
+    /// Also run Cyclone DDS's own `ddsperf` (Debian cyclonedds-tools) ping/pong
+    /// with the same 172,800-byte payload on loopback and print our round trip
+    /// against its round trip.
+    #[arg(long)]
+    ddsperf: bool,
+}
+
+/// Cyclone on loopback only (the same configuration the tests give their peers).
+const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\
+    <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
+    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
+
+/// `ddsperf` ping at `rate` Hz with `size`-byte samples against a pong in
+/// another process, for `seconds`: the p50 and p99 round trip in ms (the
+/// median over its per-second reports).
+pub fn ddsperf_round_trip(rate: f64, size: usize, seconds: u32, domain: u16) -> Result<(f64, f64)> {
+    use std::process::{Command, Stdio};
+    let run = |args: &[String]| {
+        Command::new("ddsperf")
+            .args(["-D", &(seconds + 3).to_string(), "-i", &domain.to_string()])
+            .args(args)
+            .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+    };
+    let pong = run(&["pong".to_string()]).context("running ddsperf (Debian package cyclonedds-tools)")?;
+    let ping = run(&["ping".to_string(), format!("{rate}Hz"), "size".to_string(), size.to_string()]).context("running ddsperf")?;
+    let out = ping.wait_with_output()?;
+    let _ = pong.wait_with_output();
+    let text = String::from_utf8_lossy(&out.stdout);
+    // Lines like "... size 172800 mean 575.520us min 212.173us 50% 302.218us 90% ... 99% 2279.153us ...".
+    let field = |line: &str, key: &str| -> Option<f64> {
+        let mut it = line.split_whitespace();
+        while let Some(w) = it.next() {
+            if w == key {
+                return it.next()?.strip_suffix("us")?.parse::<f64>().ok().map(|us| us * 1e-3);
+            }
+        }
+        None
+    };
+    let (mut p50s, mut p99s): (Vec<f64>, Vec<f64>) =
+        text.lines().filter(|l| l.contains(&format!("size {size}"))).filter_map(|l| Some((field(l, "50%")?, field(l, "99%")?))).unzip();
+    if p50s.is_empty() {
+        anyhow::bail!("ddsperf reported no round trips: {text}{}", String::from_utf8_lossy(&out.stderr));
+    }
+    Ok((percentile(&mut p50s, 0.5), percentile(&mut p99s, 0.5)))
 }
 
 /// The `p` quantile (0..=1) of `v`, nearest rank; NaN for no values.
@@ -100,6 +149,14 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
             "  {rate:>4.0} Hz  {n:>4}/{frames} answered  image -> command p50 {p50:.3} ms  p99 {p99:.3} ms   (image hop p50 {h50:.3} ms  p99 {h99:.3} ms; command hop p50 {:.3} ms)",
             p50 - h50
         );
+        if a.ddsperf {
+            let (d50, d99) = ddsperf_round_trip(rate, 320 * 180 * 3, a.seconds.ceil() as u32, env.domain_id.wrapping_add(1))?;
+            println!(
+                "        ddsperf ping/pong of the same payload: round trip p50 {d50:.3} ms  p99 {d99:.3} ms   ours / ddsperf: p50 {:.2}x  p99 {:.2}x",
+                p50 / d50,
+                p99 / d99
+            );
+        }
     }
     stop.store(true, Ordering::Relaxed);
     let _ = controller.join();
