@@ -597,3 +597,27 @@ fn a_cyclone_car_with_a_camera_drives_our_perception_and_control_nodes() {
     std::fs::remove_file(&model_file).ok();
     std::fs::remove_dir_all(&control_dir).ok();
 }
+
+#[test]
+fn the_graph_supervisor_names_the_node_that_does_not_answer() {
+    // Teachers 1 and 2 are asked for; only teacher 1 runs.
+    let domain = 84u16;
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "max_steps:=0"]).spawn().unwrap();
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=20"]).spawn().unwrap();
+    let teacher = oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=20"]).spawn().unwrap();
+    let out = oil_node(
+        domain,
+        &["supervisor", "--ros-args", "-p", "rollouts:=graph", "-p", "teachers:=1,2", "-p", "timeout_s:=4", "-p", "max_env_steps:=2000"],
+    )
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the supervisor cannot run without teacher 2");
+    assert!(err.contains("nothing from teacher_2 (/teacher_2/cmd) within 4.0 s"), "{err}");
+    for c in [&sim, &control, &teacher] {
+        common::interrupt(c);
+    }
+    for (c, what) in [(sim, "simulator"), (control, "control"), (teacher, "teacher")] {
+        finish(c, Duration::from_secs(20), what);
+    }
+}

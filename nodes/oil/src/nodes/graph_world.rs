@@ -98,6 +98,8 @@ pub struct GraphPlan {
 pub struct GraphWorld {
     vehicle: VehicleKind,
     topics: Topics,
+    /// The teachers' node numbers, for messages.
+    teacher_ids: Vec<usize>,
     inbox: Inbox,
     /// The training tracks, laps in turn.
     tracks: Vec<String>,
@@ -138,7 +140,7 @@ impl GraphWorld {
             teachers,
         };
         let inbox = Inbox { commands: vec![BTreeMap::new(); teacher_ids.len() + 1], ..Inbox::default() };
-        Ok(GraphWorld { vehicle, topics, inbox, tracks, laps: 0, s1: None, next_request: 1, timeout, stop, on_model, counts })
+        Ok(GraphWorld { vehicle, topics, teacher_ids, inbox, tracks, laps: 0, s1: None, next_request: 1, timeout, stop, on_model, counts })
     }
 
     /// Moves everything waiting into the inbox.
@@ -235,6 +237,31 @@ impl GraphWorld {
         Ok(r.header.stamp)
     }
 
+    /// What did not arrive for the frame stamped `stamp`, for a timeout error.
+    fn missing(&self, stamp: Time, by: usize, label_with: Option<usize>, timeout: Duration) -> String {
+        let i = &self.inbox;
+        let name = |k: usize| {
+            if k == self.topics.teachers.len() {
+                "the control node (/control/cmd)".to_string()
+            } else {
+                format!("teacher_{0} (/teacher_{0}/cmd)", self.teacher_ids[k])
+            }
+        };
+        let mut gone = Vec::new();
+        if !i.paths.contains_key(&stamp) {
+            gone.push("the simulator (/waypoints)".to_string());
+        }
+        if !i.odoms.contains_key(&stamp) {
+            gone.push("the simulator (/odom)".to_string());
+        }
+        for k in std::iter::once(by).chain(label_with) {
+            if !i.commands[k].contains_key(&stamp) {
+                gone.push(name(k));
+            }
+        }
+        format!("frame at {:.3} s: nothing from {} within {:.1} s", stamp.as_secs_f64(), gone.join(", "), timeout.as_secs_f64())
+    }
+
     /// The source index of `driver` in the inbox.
     fn source(&self, driver: Driver) -> usize {
         match driver {
@@ -251,7 +278,7 @@ impl GraphWorld {
         let mut drive = Drive::default();
         let mut stamp = first;
         for i in 0..steps {
-            let (path, odom, cmd, label) = self.wait("frame and commands", timeout, |w| {
+            let (path, odom, cmd, label) = match self.wait("frame and commands", timeout, |w| {
                 let i = &w.inbox;
                 let ready = i.paths.contains_key(&stamp)
                     && i.odoms.contains_key(&stamp)
@@ -262,7 +289,10 @@ impl GraphWorld {
                 }
                 let label = label_with.and_then(|k| w.inbox.commands[k].get(&stamp).copied());
                 Some((w.inbox.paths.remove(&stamp)?, w.inbox.odoms.remove(&stamp)?, w.inbox.commands[by].remove(&stamp)?, label))
-            })?;
+            }) {
+                Err(WorldError::Failed(_)) => return Err(WorldError::Failed(self.missing(stamp, by, label_with, timeout))),
+                other => other?,
+            };
             self.topics.drive.send(&cmd, stamp);
             if let Some(a) = label {
                 let obs: Observation =
