@@ -140,7 +140,7 @@ pub fn run(args: &[String]) -> Result<()> {
         serde_json::json!({
             "node": node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
             "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "graph_steps": counts.steps,
-            "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests, "seconds": seconds,
+            "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests, "graph_wait_s": counts.wait_s, "models_swapped": counts.models, "seconds": seconds,
         })
     } else {
         let models = node.publisher::<ControlModel>("/control_model", qos::latched())?;
