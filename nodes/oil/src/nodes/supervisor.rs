@@ -29,15 +29,17 @@ use crate::defaults::Split;
 use crate::setup::load_tracks;
 use anyhow::{bail, Context, Result};
 use oil_bag::{BagOptions, BagWriter, QosDescription};
-use oil_core::BoxedPolicy;
+use oil_core::{BoxedPolicy, VehicleKind};
 use oil_msgs::oil_msgs::{ControlModel, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_ros::{qos, NodeClock, RosNode};
-use oil_train::{OilRun, Phase, PhaseReport, WorldError};
+use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
+use ros2_client::Publisher;
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::BufWriter;
 use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -60,6 +62,41 @@ impl History {
     }
 }
 
+/// Writes into the supervisor's bag, when it keeps one.
+fn record(history: &Rc<RefCell<Option<History>>>, write: &mut dyn FnMut(&mut History) -> Result<()>) -> Result<()> {
+    match history.borrow_mut().as_mut() {
+        Some(h) => write(h),
+        None => Ok(()),
+    }
+}
+
+/// What both ways of rolling out share.
+struct Shell {
+    node: RosNode,
+    status: Publisher<OilStatus>,
+    clock: NodeClock,
+    history: Rc<RefCell<Option<History>>>,
+    stop: Arc<AtomicBool>,
+    /// The teachers' names, in the run's order.
+    names: Vec<String>,
+}
+
+impl Shell {
+    /// Publishes `msg` on `/oil/status` and records it.
+    fn publish_status(&self, msg: OilStatus) {
+        if let Err(e) = record(&self.history, &mut |h| {
+            let t = super::wall_clock_ns();
+            h.writer.write(h.status, &msg, t, t)?;
+            Ok(h.writer.flush()?)
+        }) {
+            tracing::warn!(error = %e, "status not recorded");
+        }
+        if let Err(e) = self.status.publish(msg) {
+            tracing::warn!(error = %e, "status not published");
+        }
+    }
+}
+
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
     let vehicle = ns.setup.vehicle;
@@ -77,130 +114,117 @@ pub fn run(args: &[String]) -> Result<()> {
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("supervisor", ns.ros.clone())?;
     let status = node.publisher::<OilStatus>("/oil/status", qos::commands())?;
-    let mut clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
+    let clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
     let history = Rc::new(RefCell::new(match ns.own.get("bag") {
         Some(p) => Some(History::create(std::path::Path::new(p)).with_context(|| format!("bag:={p}"))?),
         None => None,
     }));
-    let record = |h: &Rc<RefCell<Option<History>>>, write: &mut dyn FnMut(&mut History) -> Result<()>| -> Result<()> {
-        match h.borrow_mut().as_mut() {
-            Some(h) => write(h),
-            None => Ok(()),
-        }
-    };
-    let started = Instant::now();
-    let mut advantages = Vec::new();
+    let mut shell = Shell { node, status, clock, history, stop, names };
     let summary = if rollouts == "graph" {
-        // OIL over the graph: the simulator, teachers and control node are other nodes.
         let timeout = Duration::from_secs_f64(ns.get("timeout_s", 30.0f64)?.max(0.1));
-        let track_names: Vec<String> = tracks.iter().map(|t| t.name().to_string()).collect();
-        let counts = Rc::new(RefCell::new(GraphCounts::default()));
-        let h = Rc::clone(&history);
-        let on_model = Box::new(move |m: &ControlModel| {
-            let t = super::wall_clock_ns();
-            if let Err(e) = record(&h, &mut |h| Ok(h.writer.write(h.models, m, t, t)?)) {
-                tracing::warn!(error = %e, "model not recorded");
-            }
-        });
-        let plan = GraphPlan { teacher_ids: numbers.clone(), tracks: track_names, timeout };
-        let world = GraphWorld::new(&mut node, vehicle, plan, Arc::clone(&stop), on_model, Rc::clone(&counts))?;
-        let mut run = OilRun::with_world(vehicle, cfg.clone(), Box::new(world));
-        let mut on_phase = |r: &PhaseReport| {
-            if r.phase == Phase::Observe {
-                advantages.push(r.advantage());
-            }
-            let stamp = match clock.wait_now(Duration::from_secs(10)) {
-                Ok(s) => s,
-                Err(e) => {
-                    tracing::warn!(error = %e, "no clock: status not published");
-                    return;
-                }
-            };
-            let msg = status_message(r, &names, stamp);
-            if let Err(e) = record(&history, &mut |h| {
-                let t = super::wall_clock_ns();
-                h.writer.write(h.status, &msg, t, t)?;
-                Ok(h.writer.flush()?)
-            }) {
-                tracing::warn!(error = %e, "status not recorded");
-            }
-            if let Err(e) = status.publish(msg) {
-                tracing::warn!(error = %e, "status not published");
-            }
-            if r.phase == Phase::Act {
-                tracing::info!(round = r.round, env_steps = r.env_steps, advantage = r.advantage(), model = r.model_version, "round done");
-            }
-        };
-        match run.run(&mut on_phase) {
-            Ok(()) | Err(WorldError::Stopped) => {}
-            Err(WorldError::Failed(e)) => bail!("OIL over the graph: {e}"),
-        }
-        let counts = counts.borrow().clone();
-        let seconds = started.elapsed().as_secs_f64();
-        serde_json::json!({
-            "node": node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
-            "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "graph_steps": counts.steps,
-            "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests, "graph_wait_s": counts.wait_s, "models_swapped": counts.models, "seconds": seconds,
-        })
+        let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
+        over_graph(&mut shell, vehicle, cfg, plan)
     } else {
-        let models = node.publisher::<ControlModel>("/control_model", qos::latched())?;
         let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
-        let mut run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
-        let mut version = 0u32;
-        while !stopping(&stop) && run.env_steps < cfg.max_env_steps {
-            run.run_until(run.env_steps + every, &mut |_| {})?;
-            let stamp = clock.wait_now(Duration::from_secs(10))?;
-            let weights = run.learner.trainer.weights();
-            version += 1;
-            let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {vehicle} v{version}")).context("exporting the model")?;
-            let model = ControlModel {
-                header: Header::new(stamp, ""),
-                format: "onnx".into(),
-                version,
-                vehicle: vehicle.as_str().into(),
-                feature_version: oil_learn::FEATURE_VERSION,
-                data,
-            };
-            record(&history, &mut |h| {
-                let t = super::wall_clock_ns();
-                Ok(h.writer.write(h.models, &model, t, t)?)
-            })?;
-            if let Err(e) = models.publish(model) {
-                tracing::warn!(error = %e, "model not published");
-            }
-            if let Some(row) = run.metrics.rows.last() {
-                advantages.push(row.advantage);
-                let msg = OilStatus {
-                    header: Header::new(stamp, ""),
-                    round: run.rounds as u32,
-                    phase: "act".into(),
-                    teacher_names: names.clone(),
-                    teacher_values: run.last_teacher_values.clone(),
-                    selected_teacher: row.teacher,
-                    learner_value: row.learner_value,
-                    advantage: row.advantage,
-                    env_steps: run.env_steps,
-                };
-                record(&history, &mut |h| {
-                    let t = super::wall_clock_ns();
-                    Ok(h.writer.write(h.status, &msg, t, t)?)
-                })?;
-                if let Err(e) = status.publish(msg) {
-                    tracing::warn!(error = %e, "status not published");
-                }
-            }
-            record(&history, &mut |h| Ok(h.writer.flush()?))?;
-            tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
-        }
-        serde_json::json!({ "node": node.name(), "rollouts": "in_process", "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen })
+        let run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
+        in_process(&mut shell, vehicle, cfg, run, every)
     };
-    if let Some(h) = history.borrow_mut().take() {
+    // The bag is finished whether the run succeeded or not: what it holds stays readable.
+    if let Some(h) = shell.history.borrow_mut().take() {
         h.writer.finish()?;
     }
+    let summary = summary?;
     // Give late subscribers of the latched model a moment before leaving.
     std::thread::sleep(Duration::from_millis(500));
     println!("{summary}");
     Ok(())
+}
+
+/// OIL over the graph: the simulator, the teachers and the control node are other nodes.
+fn over_graph(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, plan: GraphPlan) -> Result<serde_json::Value> {
+    let started = Instant::now();
+    let counts = Rc::new(RefCell::new(GraphCounts::default()));
+    let h = Rc::clone(&shell.history);
+    let on_model = Box::new(move |m: &ControlModel| {
+        let t = super::wall_clock_ns();
+        if let Err(e) = record(&h, &mut |h| Ok(h.writer.write(h.models, m, t, t)?)) {
+            tracing::warn!(error = %e, "model not recorded");
+        }
+    });
+    let world = GraphWorld::new(&mut shell.node, vehicle, plan, Arc::clone(&shell.stop), on_model, Rc::clone(&counts))?;
+    let mut run = OilRun::with_world(vehicle, cfg, Box::new(world));
+    let mut advantages = Vec::new();
+    let mut on_phase = |r: &PhaseReport| {
+        if r.phase == Phase::Observe {
+            advantages.push(r.advantage());
+        }
+        match shell.clock.wait_now(Duration::from_secs(10)) {
+            Ok(stamp) => shell.publish_status(status_message(r, &shell.names, stamp)),
+            Err(e) => tracing::warn!(error = %e, "no clock: status not published"),
+        }
+        if r.phase == Phase::Act {
+            tracing::info!(round = r.round, env_steps = r.env_steps, advantage = r.advantage(), model = r.model_version, "round done");
+        }
+    };
+    match run.run(&mut on_phase) {
+        Ok(()) | Err(WorldError::Stopped) => {}
+        Err(WorldError::Failed(e)) => bail!("OIL over the graph: {e}"),
+    }
+    let counts = counts.borrow().clone();
+    let seconds = started.elapsed().as_secs_f64();
+    Ok(serde_json::json!({
+        "node": shell.node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
+        "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "graph_steps": counts.steps,
+        "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests,
+        "graph_wait_s": counts.wait_s, "models_swapped": counts.models, "seconds": seconds,
+    }))
+}
+
+/// OIL on the supervisor's own simulator copies; the network and the latest
+/// round's status go out every `every` environment steps.
+fn in_process(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, mut run: OilRun, every: u64) -> Result<serde_json::Value> {
+    let models = shell.node.publisher::<ControlModel>("/control_model", qos::latched())?;
+    let (mut version, mut advantages) = (0u32, Vec::new());
+    while !stopping(&shell.stop) && run.env_steps < cfg.max_env_steps {
+        run.run_until(run.env_steps + every, &mut |_| {})?;
+        let stamp = shell.clock.wait_now(Duration::from_secs(10))?;
+        let weights = run.learner.trainer.weights();
+        version += 1;
+        let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {vehicle} v{version}")).context("exporting the model")?;
+        let model = ControlModel {
+            header: Header::new(stamp, ""),
+            format: "onnx".into(),
+            version,
+            vehicle: vehicle.as_str().into(),
+            feature_version: oil_learn::FEATURE_VERSION,
+            data,
+        };
+        record(&shell.history, &mut |h| {
+            let t = super::wall_clock_ns();
+            Ok(h.writer.write(h.models, &model, t, t)?)
+        })?;
+        if let Err(e) = models.publish(model) {
+            tracing::warn!(error = %e, "model not published");
+        }
+        if let Some(row) = run.metrics.rows.last() {
+            advantages.push(row.advantage);
+            shell.publish_status(OilStatus {
+                header: Header::new(stamp, ""),
+                round: run.rounds as u32,
+                phase: "act".into(),
+                teacher_names: shell.names.clone(),
+                teacher_values: run.last_teacher_values.clone(),
+                selected_teacher: row.teacher,
+                learner_value: row.learner_value,
+                advantage: row.advantage,
+                env_steps: run.env_steps,
+            });
+        }
+        tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
+    }
+    Ok(
+        serde_json::json!({ "node": shell.node.name(), "rollouts": "in_process", "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen }),
+    )
 }
 
 /// The OilStatus message of one phase.
