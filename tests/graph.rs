@@ -605,15 +605,36 @@ fn the_graph_supervisor_names_the_node_that_does_not_answer() {
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "max_steps:=0"]).spawn().unwrap();
     let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=20"]).spawn().unwrap();
     let teacher = oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=20"]).spawn().unwrap();
+    let history = std::env::temp_dir().join(format!("oil-graph-silent-{}.mcap", std::process::id()));
+    let bag = format!("bag:={}", history.display());
     let out = oil_node(
         domain,
-        &["supervisor", "--ros-args", "-p", "rollouts:=graph", "-p", "teachers:=1,2", "-p", "timeout_s:=4", "-p", "max_env_steps:=2000"],
+        &[
+            "supervisor",
+            "--ros-args",
+            "-p",
+            "rollouts:=graph",
+            "-p",
+            "teachers:=1,2",
+            "-p",
+            "timeout_s:=4",
+            "-p",
+            "max_env_steps:=2000",
+            "-p",
+            &bag,
+        ],
     )
     .output()
     .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the supervisor cannot run without teacher 2");
     assert!(err.contains("nothing from teacher_2 (/teacher_2/cmd) within 4.0 s"), "{err}");
+    // Its bag is finished all the same, with the first model in it.
+    let info = common::oil_ok(&["bag", "info", history.to_str().unwrap()]);
+    assert!(info.contains("/control_model") && !info.contains("recover"), "{info}");
+    let (_, models) = supervisor_history(&history);
+    assert_eq!(models.iter().map(|m| m.version).collect::<Vec<_>>(), vec![1]);
+    std::fs::remove_file(&history).ok();
     for c in [&sim, &control, &teacher] {
         common::interrupt(c);
     }
