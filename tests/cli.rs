@@ -140,7 +140,21 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     let out = common::oil_ok(&["dataset", "--vehicle", "car", "--out", &d("train.mcap"), "--samples-per-track", "6", "--input", "64x96"]);
     let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     assert_eq!(v["samples"], 36, "6 views on each of the 6 training tracks: {out}");
-    common::oil_ok(&["train-perception", "--data", &d("train.mcap"), "--out", &d("model"), "--epochs", "2", "--batch-size", "12"]);
+    common::oil_ok(&[
+        "train-perception",
+        "--data",
+        &d("train.mcap"),
+        "--out",
+        &d("model"),
+        "--epochs",
+        "2",
+        "--batch-size",
+        "12",
+        "--lr-schedule",
+        "cosine",
+    ]);
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("model/perception.json")).unwrap()).unwrap();
+    assert_eq!(summary["config"]["cosine_updates"], 6, "2 epochs of 3 batches: {summary}");
     for f in ["perception.onnx", "metrics.csv", "loss_curve.png", "perception.json"] {
         assert!(dir.join("model").join(f).exists(), "{f} missing");
     }
@@ -180,5 +194,7 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     );
     let missing = common::oil(&["train-perception", "--data", &d("nope.mcap"), "--out", &d("m2")]);
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
+    let schedule = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m3"), "--lr-schedule", "step"]);
+    assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
     std::fs::remove_dir_all(&dir).ok();
 }

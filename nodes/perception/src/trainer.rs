@@ -1,7 +1,8 @@
 //! Training the perception CNN with burn on the CPU (`flex` backend with
 //! autodiff): L2 loss on the waypoint labels, Adam, dropout 0.5 in the fully
-//! connected layers. Initial weights, dropout masks and minibatch order come
-//! from the trainer's own seeded generator.
+//! connected layers, a constant or cosine-decayed learning rate. Initial
+//! weights, dropout masks and minibatch order come from the trainer's own
+//! seeded generator.
 
 use crate::architecture::{InputSize, FC, LABEL_SCALE_M};
 use crate::net::PerceptionNet;
@@ -17,15 +18,31 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PerceptionTrainConfig {
+    /// Adam's step size (the peak of a cosine schedule).
     pub learning_rate: f64,
     pub batch_size: usize,
     pub dropout: f64,
     pub seed: u64,
+    /// 0: a constant learning rate. N > 0: a half cosine from
+    /// `learning_rate` down to 1% of it over N updates (then 1%).
+    pub cosine_updates: u64,
 }
 
 impl Default for PerceptionTrainConfig {
     fn default() -> Self {
-        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0 }
+        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0, cosine_updates: 0 }
+    }
+}
+
+impl PerceptionTrainConfig {
+    /// The learning rate of update number `update` (from 0).
+    pub fn learning_rate_at(&self, update: u64) -> f64 {
+        if self.cosine_updates == 0 {
+            return self.learning_rate;
+        }
+        let floor = 0.01 * self.learning_rate;
+        let t = (update as f64 / self.cosine_updates as f64).min(1.0);
+        floor + (self.learning_rate - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t).cos())
     }
 }
 
@@ -112,7 +129,7 @@ impl PerceptionTrainer {
         let loss = (diff.clone() * diff).mean();
         let value = loss.clone().into_scalar::<f32>() * LABEL_SCALE_M * LABEL_SCALE_M;
         let grads = GradientsParams::from_grads(loss.backward(), &model);
-        self.model = Some(self.optim.step(self.cfg.learning_rate, model, grads));
+        self.model = Some(self.optim.step(self.cfg.learning_rate_at(self.updates), model, grads));
         self.updates += 1;
         Ok(value)
     }
@@ -130,5 +147,24 @@ impl PerceptionTrainer {
     pub fn to_onnx(&self, vehicle: oil_core::VehicleKind, doc: &str) -> Result<Vec<u8>, PerceptionError> {
         let Some(model) = &self.model else { return Err(PerceptionError::Onnx("no model".into())) };
         crate::onnx::to_onnx(&model.valid(), self.input, vehicle, doc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cosine_schedule_falls_from_the_peak_to_one_percent() {
+        let constant = PerceptionTrainConfig { learning_rate: 3e-4, ..Default::default() };
+        assert_eq!(constant.learning_rate_at(0), 3e-4);
+        assert_eq!(constant.learning_rate_at(1_000_000), 3e-4);
+        let cosine = PerceptionTrainConfig { cosine_updates: 1000, ..constant };
+        assert!((cosine.learning_rate_at(0) - 3e-4).abs() < 1e-12);
+        assert!((cosine.learning_rate_at(500) - (3e-6 + (3e-4 - 3e-6) * 0.5)).abs() < 1e-12, "half way: the mean");
+        assert!((cosine.learning_rate_at(1000) - 3e-6).abs() < 1e-12);
+        assert!((cosine.learning_rate_at(5000) - 3e-6).abs() < 1e-12, "stays at the floor");
+        let falling: Vec<f64> = (0..=10).map(|k| cosine.learning_rate_at(k * 100)).collect();
+        assert!(falling.windows(2).all(|w| w[1] < w[0]), "{falling:?}");
     }
 }

@@ -127,7 +127,7 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
     let data = DatasetReader::open(&path).unwrap();
     let all: Vec<usize> = (0..data.len()).collect();
     let (x, y) = data.batch(&all).unwrap();
-    let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5 };
+    let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5, cosine_updates: 0 };
     let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train).unwrap();
     let first = t.step(x.clone(), y.clone(), data.len()).unwrap();
     let mut last = first;

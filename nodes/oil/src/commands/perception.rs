@@ -91,8 +91,13 @@ pub struct TrainPerceptionArgs {
     epochs: usize,
     #[arg(long, default_value_t = 16)]
     batch_size: usize,
+    /// Adam's learning rate (with `--lr-schedule cosine`, its peak).
     #[arg(long, default_value_t = 1e-4)]
     learning_rate: f64,
+    /// constant, or cosine: a half cosine from the learning rate down to 1%
+    /// of it over the whole run (usually a lower final loss than constant).
+    #[arg(long, default_value = "constant")]
+    lr_schedule: String,
     #[arg(long, default_value_t = 0.5)]
     dropout: f64,
     #[arg(long, default_value_t = 0)]
@@ -123,7 +128,13 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         }
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size: a.batch_size.max(1), dropout: a.dropout, seed: a.seed };
+    let batch_size = a.batch_size.max(1);
+    let cosine_updates = match a.lr_schedule.as_str() {
+        "constant" => 0,
+        "cosine" => (a.epochs * data.len().div_ceil(batch_size)) as u64,
+        other => bail!("--lr-schedule {other}: constant or cosine"),
+    };
+    let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size, dropout: a.dropout, seed: a.seed, cosine_updates };
     let mut trainer = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
     let mut csv = std::fs::File::create(a.out.join("metrics.csv"))?;
     writeln!(csv, "epoch,updates,images,seconds,train_loss,test_loss")?;
