@@ -7,30 +7,11 @@ use oil_msgs::nav_msgs::Odometry;
 use oil_msgs::oil_msgs::CarControl;
 use oil_msgs::sensor_msgs::Image;
 use oil_msgs::std_msgs::Header;
-use std::path::PathBuf;
 use std::time::Duration;
 
 /// A fresh scratch folder, removed again when dropped.
-struct Scratch(PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = std::path::Path;
-    fn deref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn dir(name: &str) -> Scratch {
-    let d = std::env::temp_dir().join(format!("oil-bag-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    Scratch(d)
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("oil-bag-test-{name}-")).tempdir().expect("scratch folder")
 }
 
 const RELIABLE: QosDescription = QosDescription { reliable: true, transient_local: false, depth: 10 };
@@ -52,7 +33,7 @@ fn image(i: u32) -> Image {
 fn written_messages_read_back_with_their_times_for_every_compression() {
     for compression in [Compression::Zstd, Compression::Lz4, Compression::None] {
         let scratch = dir("round");
-        let path = scratch.join(format!("{compression:?}.mcap"));
+        let path = scratch.path().join(format!("{compression:?}.mcap"));
         let mut w = BagWriter::create(&path, &BagOptions { compression, ..BagOptions::default() }).expect("create");
         let cmd = w.add_topic::<CarControl>("/cmd", &RELIABLE).expect("channel");
         let cam = w
@@ -94,7 +75,7 @@ fn written_messages_read_back_with_their_times_for_every_compression() {
 #[test]
 fn writing_the_wrong_type_on_a_channel_is_refused() {
     let scratch = dir("wrongtype");
-    let path = scratch.join("b.mcap");
+    let path = scratch.path().join("b.mcap");
     let mut w = BagWriter::create(&path, &BagOptions::default()).expect("create");
     let cmd = w.add_topic::<CarControl>("/cmd", &RELIABLE).expect("channel");
     let err = w.write(cmd, &Odometry::default(), 1, 1).expect_err("wrong type");
@@ -105,7 +86,7 @@ fn writing_the_wrong_type_on_a_channel_is_refused() {
 #[test]
 fn a_truncated_bag_gives_back_every_finished_chunk() {
     let d = dir("recover");
-    let path = d.join("killed.mcap");
+    let path = d.path().join("killed.mcap");
     // A chunk per 10 messages, as the recorder's flush timer would make them.
     let mut w = BagWriter::create(&path, &BagOptions { flush_every: Duration::from_secs(3600), ..BagOptions::default() }).expect("create");
     let cmd = w.add_topic::<CarControl>("/cmd", &RELIABLE).expect("channel");
@@ -127,7 +108,7 @@ fn a_truncated_bag_gives_back_every_finished_chunk() {
     let stream: Vec<_> = r.messages().collect();
     assert!(stream.last().is_some_and(|m| m.is_err()), "the stream must end with the damage");
 
-    let out = d.join("recovered.mcap");
+    let out = d.path().join("recovered.mcap");
     let report = recover(&path, &out, &BagOptions::default()).expect("recover");
     assert!(report.stopped.is_some());
     assert!(report.messages >= 40 && report.messages % 10 == 0, "{} messages", report.messages);
@@ -140,7 +121,7 @@ fn a_truncated_bag_gives_back_every_finished_chunk() {
 #[test]
 fn a_split_recording_makes_complete_files_that_together_hold_everything() {
     let d = dir("split");
-    let base = d.join("run.mcap");
+    let base = d.path().join("run.mcap");
     let policy = SplitPolicy { max_bytes: None, max_duration_ns: Some(1_000) };
     let mut r = SplitRecorder::create(&base, BagOptions::default(), policy).expect("create");
     let spec = ChannelSpec::of::<CarControl>("/cmd", &RELIABLE);
@@ -165,7 +146,7 @@ fn a_split_recording_makes_complete_files_that_together_hold_everything() {
 #[test]
 fn a_size_limit_splits_into_files_near_that_size() {
     let d = dir("split_size");
-    let base = d.join("big.mcap");
+    let base = d.path().join("big.mcap");
     let max = 50_000u64;
     let opts = BagOptions { compression: Compression::None, ..BagOptions::default() };
     let mut r = SplitRecorder::create(&base, opts, SplitPolicy { max_bytes: Some(max), max_duration_ns: None }).expect("create");
@@ -189,18 +170,18 @@ fn a_size_limit_splits_into_files_near_that_size() {
 #[test]
 fn what_is_not_a_bag_is_a_clear_error() {
     let d = dir("bad");
-    let missing = BagReader::open(&d.join("nope.mcap")).err().expect("missing");
+    let missing = BagReader::open(&d.path().join("nope.mcap")).err().expect("missing");
     assert!(missing.to_string().contains("nope.mcap"), "{missing}");
-    let text = d.join("notes.mcap");
+    let text = d.path().join("notes.mcap");
     std::fs::write(&text, "this is a text file, not a bag").expect("write");
     let err = BagReader::open(&text).err().expect("not mcap");
     assert!(err.to_string().contains("not an MCAP file"), "{err}");
     assert!(BagInfo::read(&text).is_err());
-    assert!(recover(&text, &d.join("out.mcap"), &BagOptions::default()).is_err());
+    assert!(recover(&text, &d.path().join("out.mcap"), &BagOptions::default()).is_err());
     // The magic and then garbage: the stream reports the damage instead of panicking.
     let mut junk = b"\x89MCAP0\r\n".to_vec();
     junk.extend((0..200u32).map(|i| (i * 37 % 251) as u8));
-    let bad = d.join("junk.mcap");
+    let bad = d.path().join("junk.mcap");
     std::fs::write(&bad, &junk).expect("write");
     let r = BagReader::open(&bad).expect("magic is fine");
     assert!(r.messages().any(|m| m.is_err()));

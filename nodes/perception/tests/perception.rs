@@ -9,7 +9,6 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
 use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use oil_sim::{SimConfig, Track};
-use std::path::PathBuf;
 
 /// The smallest input the five convolutions take, near it: quick to train.
 const TINY: InputSize = InputSize { height: 64, width: 96 };
@@ -19,26 +18,8 @@ fn car_track() -> Track {
 }
 
 /// A fresh scratch folder, removed again when dropped.
-struct Scratch(PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = std::path::Path;
-    fn deref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn dir(name: &str) -> Scratch {
-    let d = std::env::temp_dir().join(format!("oil-perception-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("dir");
-    Scratch(d)
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("oil-perception-{name}-")).tempdir().expect("scratch folder")
 }
 
 #[test]
@@ -71,7 +52,7 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
     let cfg = DatasetConfig { input: TINY, samples_per_track: 6, seed: 3, ..DatasetConfig::default() };
     let sim = SimConfig::for_vehicle(VehicleKind::Car);
     let tracks = [car_track()];
-    let (a, b) = (d.join("a.mcap"), d.join("b.mcap"));
+    let (a, b) = (d.path().join("a.mcap"), d.path().join("b.mcap"));
     assert_eq!(generate(VehicleKind::Car, &tracks, &sim, &cfg, &a, &mut |_| {}).unwrap(), 6);
     generate(VehicleKind::Car, &tracks, &sim, &cfg, &b, &mut |_| {}).unwrap();
     // Every message and the dataset record are the same (the files differ only in their own names).
@@ -80,7 +61,7 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
         (r.read_all().unwrap(), r.metadata("oil_dataset").unwrap())
     };
     assert!(content(&a) == content(&b), "the same seed gives the same dataset");
-    let other = d.join("c.mcap");
+    let other = d.path().join("c.mcap");
     generate(VehicleKind::Car, &tracks, &sim, &DatasetConfig { seed: 4, ..cfg.clone() }, &other, &mut |_| {}).unwrap();
     assert!(content(&a).0 != content(&other).0, "another seed, other samples");
 
@@ -94,8 +75,8 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
     }
     // A UAV track in a car dataset is refused; so is a file that is no dataset.
     let uav = Track::Uav(oil_sim::track::generate::uav_track("perception_uav", 2).unwrap());
-    assert!(generate(VehicleKind::Car, &[uav], &sim, &cfg, &d.join("bad.mcap"), &mut |_| {}).is_err());
-    let plain = d.join("plain.mcap");
+    assert!(generate(VehicleKind::Car, &[uav], &sim, &cfg, &d.path().join("bad.mcap"), &mut |_| {}).is_err());
+    let plain = d.path().join("plain.mcap");
     let w = oil_bag::BagWriter::create(&plain, &oil_bag::BagOptions::default()).unwrap();
     w.finish().unwrap();
     let err = DatasetReader::open(&plain).err().expect("no metadata");
@@ -122,7 +103,7 @@ fn uav_views_are_shifted_up_and_down_and_tilted() {
 fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() {
     let d = dir("overfit");
     let cfg = DatasetConfig { input: TINY, samples_per_track: 8, seed: 1, ..DatasetConfig::default() };
-    let path = d.join("tiny.mcap");
+    let path = d.path().join("tiny.mcap");
     generate(VehicleKind::Car, &[car_track()], &SimConfig::for_vehicle(VehicleKind::Car), &cfg, &path, &mut |_| {}).unwrap();
     let data = DatasetReader::open(&path).unwrap();
     let all: Vec<usize> = (0..data.len()).collect();
@@ -150,7 +131,7 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
         let w = model.predict_rgb(rgb, TINY.width as u32, TINY.height as u32).unwrap();
         assert!((w.0[2].x - tract[4]).abs() < 1e-6 && w.0[2].z == 0.0);
     }
-    std::fs::write(d.join("tiny.onnx"), &bytes).unwrap();
+    std::fs::write(d.path().join("tiny.onnx"), &bytes).unwrap();
 }
 
 #[test]
