@@ -194,6 +194,26 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     );
     let missing = common::oil(&["train-perception", "--data", &d("nope.mcap"), "--out", &d("m2")]);
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
+    // Training goes on from the exported network; one of another size is refused.
+    common::oil_ok(&[
+        "train-perception",
+        "--data",
+        &d("train.mcap"),
+        "--out",
+        &d("m4"),
+        "--epochs",
+        "1",
+        "--init",
+        &d("model/perception.onnx"),
+    ]);
+    assert!(dir.join("m4/perception.onnx").exists());
+    common::oil_ok(&["dataset", "--vehicle", "car", "--out", &d("small.mcap"), "--samples-per-track", "1", "--input", "61x61"]);
+    let other = common::oil(&["train-perception", "--data", &d("small.mcap"), "--out", &d("m5"), "--init", &d("model/perception.onnx")]);
+    assert!(
+        String::from_utf8_lossy(&other.stderr).contains("takes 64x96 images with 10 outputs, the data is car 61x61"),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
     let schedule = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m3"), "--lr-schedule", "step"]);
     assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
     std::fs::remove_dir_all(&dir).ok();

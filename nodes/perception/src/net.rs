@@ -21,6 +21,17 @@ pub struct PerceptionNet {
     relu: Relu,
 }
 
+/// Checks one tensor read back from a file against the shape the network needs.
+fn check(v: &[f32], dims: &[usize], want: &[usize], what: &str) -> Result<(), PerceptionError> {
+    if dims != want || v.len() != want.iter().product::<usize>() {
+        return Err(PerceptionError::Onnx(format!("{what}: shape {dims:?} with {} values, the network needs {want:?}", v.len())));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(PerceptionError::Onnx(format!("{what}: non-finite weights")));
+    }
+    Ok(())
+}
+
 /// He (Kaiming) uniform: variance 2 / fan_in, which keeps the signal's
 /// size through ReLU layers. The +-1/sqrt(fan_in) of burn's default
 /// shrinks it threefold per layer: after eight layers the output is its bias
@@ -51,7 +62,64 @@ fn linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) 
     }
 }
 
+/// One layer's weights as read back from a file: values and dims.
+pub type LayerValues = (Vec<f32>, Vec<usize>);
+
 impl PerceptionNet {
+    /// The network with the given weights: per layer (five convolutions,
+    /// three fully connected, the output) its weight `[out, in, k, k]` or
+    /// `[in, out]` and bias `[out]`, checked against the architecture.
+    pub fn from_weights(
+        input: InputSize,
+        outputs: usize,
+        layers: &[(LayerValues, LayerValues)],
+        device: &Device,
+    ) -> Result<PerceptionNet, PerceptionError> {
+        let flat = input.flat_len()?;
+        let want = FILTERS.len() + FC.len() + 1;
+        if layers.len() != want {
+            return Err(PerceptionError::Onnx(format!("{} layers, the network has {want}", layers.len())));
+        }
+        let param = |(v, d): &LayerValues, dims: &[usize], what: &str| -> Result<Param<Tensor<2>>, PerceptionError> {
+            check(v, d, dims, what)?;
+            Ok(Param::from_data(TensorData::new(v.clone(), [dims[0], dims[1]]), device))
+        };
+        let bias = |(v, d): &LayerValues, n: usize, what: &str| -> Result<Param<Tensor<1>>, PerceptionError> {
+            check(v, d, &[n], what)?;
+            Ok(Param::from_data(TensorData::new(v.clone(), [n]), device))
+        };
+        let mut convs = Vec::new();
+        let mut channels = 3;
+        for i in 0..FILTERS.len() {
+            let (w, b) = &layers[i];
+            let (o, k) = (FILTERS[i], KERNELS[i]);
+            check(&w.0, &w.1, &[o, channels, k, k], &format!("conv{i}.weight"))?;
+            convs.push(Conv2d {
+                weight: Param::from_data(TensorData::new(w.0.clone(), [o, channels, k, k]), device),
+                bias: Some(bias(b, o, &format!("conv{i}.bias"))?),
+                stride: [STRIDES[i], STRIDES[i]],
+                kernel_size: [k, k],
+                dilation: [1, 1],
+                groups: 1,
+                padding: PaddingConfig2d::Valid,
+            });
+            channels = o;
+        }
+        let mut fcs = Vec::new();
+        let mut width = flat;
+        for (j, units) in FC.iter().enumerate() {
+            let (w, b) = &layers[FILTERS.len() + j];
+            fcs.push(Linear {
+                weight: param(w, &[width, *units], &format!("fc{j}.weight"))?,
+                bias: Some(bias(b, *units, &format!("fc{j}.bias"))?),
+            });
+            width = *units;
+        }
+        let (w, b) = &layers[want - 1];
+        let out = Linear { weight: param(w, &[width, outputs], "out.weight")?, bias: Some(bias(b, outputs, "out.bias")?) };
+        Ok(PerceptionNet { convs, fcs, out, relu: Relu::new() })
+    }
+
     /// A freshly initialised network for `input` images and `outputs` values.
     pub fn new(input: InputSize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Result<PerceptionNet, PerceptionError> {
         let flat = input.flat_len()?;

@@ -99,3 +99,37 @@ pub fn to_onnx(net: &PerceptionNet, input: InputSize, vehicle: VehicleKind, doc:
     };
     Ok(model_bytes(graph, doc))
 }
+
+/// The weights of a network this module exported, read back for training on:
+/// per layer (weight, bias), the output layer scaled back to units of
+/// LABEL_SCALE_M. Errors name the missing or malformed tensor.
+pub fn weights_of(bytes: &[u8]) -> Result<Vec<(crate::net::LayerValues, crate::net::LayerValues)>, PerceptionError> {
+    use prost::Message;
+    let proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
+    let graph = proto.graph.ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
+    let find = |name: &str| -> Result<crate::net::LayerValues, PerceptionError> {
+        let t = graph
+            .initializer
+            .iter()
+            .find(|t| t.name == name)
+            .ok_or_else(|| PerceptionError::Onnx(format!("no tensor `{name}`: not a network `oil train-perception` wrote")))?;
+        let values = if !t.float_data.is_empty() {
+            t.float_data.clone()
+        } else {
+            t.raw_data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+        };
+        let dims = t.dims.iter().map(|d| usize::try_from(*d).unwrap_or(0)).collect();
+        Ok((values, dims))
+    };
+    let mut layers = Vec::new();
+    for i in 0..KERNELS.len() {
+        layers.push((find(&format!("conv{i}.weight"))?, find(&format!("conv{i}.bias"))?));
+    }
+    for j in 0..crate::architecture::FC.len() {
+        layers.push((find(&format!("fc{j}.weight"))?, find(&format!("fc{j}.bias"))?));
+    }
+    let (mut w, mut b) = (find("out.weight")?, find("out.bias")?);
+    w.0.iter_mut().chain(b.0.iter_mut()).for_each(|v| *v /= LABEL_SCALE_M);
+    layers.push((w, b));
+    Ok(layers)
+}

@@ -67,6 +67,19 @@ impl PerceptionTrainer {
         Ok(PerceptionTrainer { model: Some(model), optim: AdamConfig::new().init(), cfg, input, outputs, device, rng, updates: 0 })
     }
 
+    /// Training that goes on from a network `oil train-perception` exported
+    /// (its input size and vehicle read from the file); the optimiser's
+    /// moments start afresh, the seed draws dropout masks and batch order.
+    pub fn from_onnx(bytes: &[u8], cfg: PerceptionTrainConfig) -> Result<PerceptionTrainer, PerceptionError> {
+        let info = crate::runtime::PerceptionModel::from_bytes(bytes)?;
+        let (input, outputs) = (info.input(), crate::architecture::outputs(info.vehicle()));
+        let layers = crate::onnx::weights_of(bytes)?;
+        let device = Device::flex().autodiff();
+        let model = PerceptionNet::from_weights(input, outputs, &layers, &device)?;
+        let rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
+        Ok(PerceptionTrainer { model: Some(model), optim: AdamConfig::new().init(), cfg, input, outputs, device, rng, updates: 0 })
+    }
+
     /// Gradient updates made so far.
     pub fn updates(&self) -> u64 {
         self.updates

@@ -109,7 +109,7 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
     let all: Vec<usize> = (0..data.len()).collect();
     let (x, y) = data.batch(&all).unwrap();
     let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5, cosine_updates: 0 };
-    let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train).unwrap();
+    let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train.clone()).unwrap();
     let first = t.step(x.clone(), y.clone(), data.len()).unwrap();
     let mut last = first;
     for _ in 0..150 {
@@ -132,6 +132,25 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
         assert!((w.0[2].x - tract[4]).abs() < 1e-6 && w.0[2].z == 0.0);
     }
     std::fs::write(d.path().join("tiny.onnx"), &bytes).unwrap();
+
+    // Training goes on from the exported file: the same network (burn on the
+    // read-back weights predicts what the original did), and it keeps learning.
+    let mut resumed = PerceptionTrainer::from_onnx(&bytes, PerceptionTrainConfig { dropout: 0.0, ..train.clone() }).unwrap();
+    assert_eq!((resumed.input(), resumed.outputs()), (TINY, 10));
+    for (a, b) in resumed.predict(x.clone(), data.len()).iter().zip(&burn) {
+        assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "resumed {a} vs original {b}");
+    }
+    let again = resumed.step(x.clone(), y.clone(), data.len()).unwrap();
+    assert!(again < 2.0 * last + 1e-3, "a resumed run starts where the first one ended: {again} vs {last}");
+    // Not a network of ours: the error names the missing tensor.
+    use prost::Message;
+    let mut proto = tract_onnx::pb::ModelProto::decode(bytes.as_slice()).unwrap();
+    if let Some(g) = proto.graph.as_mut() {
+        g.initializer.retain(|t| t.name != "fc1.bias");
+    }
+    let err = PerceptionTrainer::from_onnx(&proto.encode_to_vec(), train.clone()).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err.contains("fc1.bias"), "{err}");
+    assert!(PerceptionTrainer::from_onnx(b"not a model", train).is_err());
 }
 
 #[test]

@@ -102,6 +102,11 @@ pub struct TrainPerceptionArgs {
     dropout: f64,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Go on training this network (a perception.onnx written by
+    /// train-perception, for the same vehicle and input size) instead of a
+    /// fresh one: resume a stopped run, or fine-tune with a decaying rate.
+    #[arg(long)]
+    init: Option<PathBuf>,
 }
 
 /// Mean squared error of `trainer` over all of `data`, in batches.
@@ -135,7 +140,24 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         other => bail!("--lr-schedule {other}: constant or cosine"),
     };
     let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size, dropout: a.dropout, seed: a.seed, cosine_updates };
-    let mut trainer = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
+    let mut trainer = match &a.init {
+        None => PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?,
+        Some(p) => {
+            let bytes = std::fs::read(p).with_context(|| format!("reading --init {}", p.display()))?;
+            let t = PerceptionTrainer::from_onnx(&bytes, cfg.clone()).with_context(|| format!("--init {}", p.display()))?;
+            if (t.input(), t.outputs()) != (data.input, outputs(data.vehicle)) {
+                bail!(
+                    "--init {} takes {} images with {} outputs, the data is {} {}",
+                    p.display(),
+                    t.input(),
+                    t.outputs(),
+                    data.vehicle,
+                    data.input
+                );
+            }
+            t
+        }
+    };
     let mut csv = std::fs::File::create(a.out.join("metrics.csv"))?;
     writeln!(csv, "epoch,updates,images,seconds,train_loss,test_loss")?;
     let batches = data.len().div_ceil(cfg.batch_size);
