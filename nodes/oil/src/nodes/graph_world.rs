@@ -221,7 +221,10 @@ impl GraphWorld {
             if let Err(e) = self.topics.requests.publish(req.clone()) {
                 tracing::warn!(error = %e, "simulator request not sent");
             }
-            match self.wait(&format!("answer to `{op}` from the simulator"), RESEND, |w| w.inbox.results.remove(&id)) {
+            let answer = self.wait(&format!("answer to `{op}` from the simulator"), RESEND, |w| w.inbox.results.remove(&id));
+            // Answers to resent requests that came late are of no use any more.
+            self.inbox.results.retain(|k, _| *k > id);
+            match answer {
                 Ok(r) if r.ok => return Ok(r),
                 Ok(r) => return Err(WorldError::Failed(format!("the simulator refused `{op}`: {}", r.message))),
                 Err(WorldError::Failed(_)) if start.elapsed() < timeout => continue,
