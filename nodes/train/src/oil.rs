@@ -218,16 +218,17 @@ impl OilRun {
         self.rounds += 1;
         self.last_teacher_values = teacher_values.clone();
         self.chosen[best] += 1;
+        let teacher_values = &teacher_values;
         let report = |run: &OilRun, phase: Phase, learner_value: f64| PhaseReport {
             phase,
             env_steps: run.env_steps,
             round: run.rounds,
-            teacher_values: &[],
+            teacher_values,
             selected: best,
             learner_value,
             model_version: run.model_version,
         };
-        progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Observe, learner_value) });
+        progress(&report(self, Phase::Observe, learner_value));
         let v_star = teacher_values[best];
         let eps = epsilon(v_star, teacher_values.len(), c.eps_fraction);
         let mut rehearsals = 0;
@@ -243,14 +244,14 @@ impl OilRun {
             learner_value = oil_return(vehicle, &drive.stats, &reward);
             rehearsals += 1;
             self.record(v_star, learner_value, best, loss);
-            progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Rehearse, learner_value) });
+            progress(&report(self, Phase::Rehearse, learner_value));
         }
         if rehearsals == 0 {
             self.record(v_star, learner_value, best, f32::NAN);
         }
         // Act: the learner drives J steps to the next s1.
         self.env_steps += self.world.act(c.act_steps)?;
-        progress(&PhaseReport { teacher_values: &teacher_values, ..report(self, Phase::Act, learner_value) });
+        progress(&report(self, Phase::Act, learner_value));
         Ok(())
     }
 
