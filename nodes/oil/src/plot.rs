@@ -3,6 +3,7 @@
 
 use anyhow::{anyhow, Result};
 use oil_sim::protocol::EpisodeResult;
+use oil_sim::track::ConeColour;
 use oil_sim::Track;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -94,12 +95,13 @@ pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path:
             chart.draw_series(LineSeries::new(seg, RGBColor(255, 110, 20).stroke_width(4))).map_err(|e| err(&e))?;
         }
         for cone in &u.cones {
+            let colour = match cone.colour {
+                ConeColour::Blue => RGBColor(30, 80, 220),
+                ConeColour::Yellow => RGBColor(225, 190, 0),
+                ConeColour::Orange => RGBColor(250, 100, 20),
+            };
             chart
-                .draw_series(std::iter::once(Circle::new(
-                    (cone.position[0] as f64, cone.position[1] as f64),
-                    2,
-                    RGBColor(250, 100, 20).filled(),
-                )))
+                .draw_series(std::iter::once(Circle::new((cone.position[0] as f64, cone.position[1] as f64), 2, colour.filled())))
                 .map_err(|e| err(&e))?;
         }
     }

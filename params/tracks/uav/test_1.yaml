@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_test_1
 seed: 401
@@ -13,24 +13,103 @@ gates:
   - {position: [14.29, -41.55, 4.54], yaw_deg: 8.3, width_m: 2.70, height_m: 2.70}
   - {position: [34.93, -22.66, 4.12], yaw_deg: 58.0, width_m: 2.80, height_m: 2.80}
 cones:
-  - {position: [38.30, 10.38]}
-  - {position: [44.51, 25.67]}
-  - {position: [30.33, 27.02]}
-  - {position: [24.68, 42.60]}
-  - {position: [10.45, 32.82]}
-  - {position: [-4.80, 33.73]}
-  - {position: [-2.63, 20.47]}
-  - {position: [-16.35, 21.23]}
-  - {position: [-21.18, 7.21]}
-  - {position: [-36.26, 13.57]}
-  - {position: [-31.87, -1.24]}
-  - {position: [-45.74, -14.12]}
-  - {position: [-32.41, -17.72]}
-  - {position: [-23.65, -30.86]}
-  - {position: [-9.93, -23.86]}
-  - {position: [-6.02, -38.82]}
-  - {position: [11.01, -34.92]}
-  - {position: [20.87, -44.46]}
-  - {position: [25.84, -28.02]}
-  - {position: [41.35, -24.68]}
-  - {position: [34.18, -7.59]}
+  - {position: [39.47, 7.23], colour: blue}
+  - {position: [46.46, 7.66], colour: yellow}
+  - {position: [38.95, 11.87], colour: blue}
+  - {position: [45.87, 12.94], colour: yellow}
+  - {position: [38.00, 16.41], colour: blue}
+  - {position: [44.77, 18.16], colour: yellow}
+  - {position: [36.58, 20.73], colour: blue}
+  - {position: [43.09, 23.31], colour: yellow}
+  - {position: [34.61, 24.63], colour: blue}
+  - {position: [40.57, 28.31], colour: yellow}
+  - {position: [32.04, 27.70], colour: blue}
+  - {position: [36.76, 32.88], colour: yellow}
+  - {position: [28.57, 30.07], colour: blue}
+  - {position: [32.01, 36.17], colour: yellow}
+  - {position: [24.49, 31.94], colour: blue}
+  - {position: [27.01, 38.47], colour: yellow}
+  - {position: [20.12, 33.29], colour: blue}
+  - {position: [21.84, 40.08], colour: yellow}
+  - {position: [15.65, 34.10], colour: blue}
+  - {position: [16.48, 41.05], colour: yellow}
+  - {position: [11.27, 34.23], colour: blue}
+  - {position: [10.88, 41.21], colour: yellow}
+  - {position: [7.57, 33.44], colour: blue}
+  - {position: [4.85, 39.89], colour: yellow}
+  - {position: [4.62, 31.24], colour: blue}
+  - {position: [-0.24, 36.27], colour: yellow}
+  - {position: [1.73, 27.84], colour: blue}
+  - {position: [-3.83, 32.09], colour: yellow}
+  - {position: [-1.12, 23.90], colour: blue}
+  - {position: [-6.83, 27.94], colour: yellow}
+  - {position: [-4.17, 19.75], colour: blue}
+  - {position: [-9.70, 24.04], colour: yellow}
+  - {position: [-7.87, 15.64], colour: blue}
+  - {position: [-12.68, 20.73], colour: yellow}
+  - {position: [-12.88, 12.24], colour: blue}
+  - {position: [-15.92, 18.55], colour: yellow}
+  - {position: [-18.21, 10.39], colour: blue}
+  - {position: [-20.01, 17.15], colour: yellow}
+  - {position: [-23.23, 9.24], colour: blue}
+  - {position: [-24.71, 16.08], colour: yellow}
+  - {position: [-27.74, 8.09], colour: blue}
+  - {position: [-29.85, 14.76], colour: yellow}
+  - {position: [-31.14, 6.42], colour: blue}
+  - {position: [-35.33, 12.02], colour: yellow}
+  - {position: [-33.13, 3.66], colour: blue}
+  - {position: [-39.34, 6.89], colour: yellow}
+  - {position: [-34.71, -0.41], colour: blue}
+  - {position: [-41.40, 1.66], colour: yellow}
+  - {position: [-35.75, -4.86], colour: blue}
+  - {position: [-42.64, -3.62], colour: yellow}
+  - {position: [-36.27, -9.42], colour: blue}
+  - {position: [-43.26, -8.99], colour: yellow}
+  - {position: [-36.20, -13.89], colour: blue}
+  - {position: [-43.18, -14.51], colour: yellow}
+  - {position: [-35.33, -17.82], colour: blue}
+  - {position: [-41.88, -20.29], colour: yellow}
+  - {position: [-33.54, -19.93], colour: blue}
+  - {position: [-37.42, -25.75], colour: yellow}
+  - {position: [-29.95, -21.33], colour: blue}
+  - {position: [-31.80, -28.08], colour: yellow}
+  - {position: [-25.42, -22.24], colour: blue}
+  - {position: [-26.55, -29.15], colour: yellow}
+  - {position: [-20.53, -22.97], colour: blue}
+  - {position: [-21.56, -29.90], colour: yellow}
+  - {position: [-15.41, -23.87], colour: blue}
+  - {position: [-16.83, -30.72], colour: yellow}
+  - {position: [-10.08, -25.40], colour: blue}
+  - {position: [-12.56, -31.94], colour: yellow}
+  - {position: [-5.08, -27.91], colour: blue}
+  - {position: [-8.65, -33.93], colour: yellow}
+  - {position: [-0.70, -30.77], colour: blue}
+  - {position: [-4.67, -36.53], colour: yellow}
+  - {position: [3.39, -33.61], colour: blue}
+  - {position: [-0.56, -39.38], colour: yellow}
+  - {position: [7.37, -36.12], colour: blue}
+  - {position: [3.89, -42.20], colour: yellow}
+  - {position: [11.21, -37.83], colour: blue}
+  - {position: [9.15, -44.52], colour: yellow}
+  - {position: [14.42, -37.97], colour: blue}
+  - {position: [15.81, -44.83], colour: yellow}
+  - {position: [17.91, -36.45], colour: blue}
+  - {position: [21.48, -42.47], colour: yellow}
+  - {position: [21.39, -33.83], colour: blue}
+  - {position: [25.99, -39.10], colour: yellow}
+  - {position: [24.66, -30.58], colour: blue}
+  - {position: [29.82, -35.31], colour: yellow}
+  - {position: [27.68, -26.96], colour: blue}
+  - {position: [33.20, -31.26], colour: yellow}
+  - {position: [30.48, -23.09], colour: blue}
+  - {position: [36.27, -27.03], colour: yellow}
+  - {position: [32.98, -19.09], colour: blue}
+  - {position: [39.06, -22.55], colour: yellow}
+  - {position: [35.07, -14.92], colour: blue}
+  - {position: [41.45, -17.80], colour: yellow}
+  - {position: [36.79, -10.56], colour: blue}
+  - {position: [43.40, -12.88], colour: yellow}
+  - {position: [38.15, -6.06], colour: blue}
+  - {position: [44.92, -7.82], colour: yellow}
+  - {position: [39.09, -1.49], colour: blue}
+  - {position: [46.00, -2.61], colour: yellow}

@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_test_2
 seed: 402
@@ -12,22 +12,95 @@ gates:
   - {position: [1.88, -34.20, 3.70], yaw_deg: 20.9, width_m: 3.40, height_m: 3.40}
   - {position: [20.29, -14.90, 4.39], yaw_deg: 42.9, width_m: 2.90, height_m: 2.90}
 cones:
-  - {position: [37.89, 8.52]}
-  - {position: [37.84, 25.72]}
-  - {position: [22.83, 24.14]}
-  - {position: [17.61, 37.06]}
-  - {position: [3.60, 26.59]}
-  - {position: [-7.41, 37.84]}
-  - {position: [-18.06, 25.57]}
-  - {position: [-36.37, 27.19]}
-  - {position: [-25.84, 10.10]}
-  - {position: [-37.84, -1.79]}
-  - {position: [-25.84, -15.09]}
-  - {position: [-31.80, -32.76]}
-  - {position: [-14.80, -29.77]}
-  - {position: [-0.45, -39.62]}
-  - {position: [2.26, -26.21]}
-  - {position: [18.29, -25.21]}
-  - {position: [18.49, -8.30]}
-  - {position: [36.94, -11.81]}
-  - {position: [37.48, 4.83]}
+  - {position: [39.30, 6.15], colour: blue}
+  - {position: [46.27, 6.77], colour: yellow}
+  - {position: [38.22, 9.96], colour: blue}
+  - {position: [44.72, 12.56], colour: yellow}
+  - {position: [36.20, 13.93], colour: blue}
+  - {position: [42.23, 17.49], colour: yellow}
+  - {position: [33.61, 17.73], colour: blue}
+  - {position: [39.21, 21.94], colour: yellow}
+  - {position: [30.62, 21.27], colour: blue}
+  - {position: [35.75, 26.04], colour: yellow}
+  - {position: [27.31, 24.39], colour: blue}
+  - {position: [31.80, 29.77], colour: yellow}
+  - {position: [23.80, 26.73], colour: blue}
+  - {position: [27.01, 32.96], colour: yellow}
+  - {position: [19.80, 28.21], colour: blue}
+  - {position: [21.66, 34.96], colour: yellow}
+  - {position: [15.35, 29.08], colour: blue}
+  - {position: [16.32, 36.01], colour: yellow}
+  - {position: [10.67, 29.51], colour: blue}
+  - {position: [11.06, 36.50], colour: yellow}
+  - {position: [5.87, 29.62], colour: blue}
+  - {position: [5.88, 36.62], colour: yellow}
+  - {position: [0.99, 29.54], colour: blue}
+  - {position: [0.78, 36.53], colour: yellow}
+  - {position: [-4.01, 29.37], colour: blue}
+  - {position: [-4.22, 36.36], colour: yellow}
+  - {position: [-8.96, 29.20], colour: blue}
+  - {position: [-9.26, 36.19], colour: yellow}
+  - {position: [-13.77, 28.88], colour: blue}
+  - {position: [-14.42, 35.85], colour: yellow}
+  - {position: [-18.37, 28.23], colour: blue}
+  - {position: [-19.71, 35.10], colour: yellow}
+  - {position: [-22.51, 27.02], colour: blue}
+  - {position: [-25.15, 33.50], colour: yellow}
+  - {position: [-25.54, 25.07], colour: blue}
+  - {position: [-30.46, 30.05], colour: yellow}
+  - {position: [-27.26, 22.07], colour: blue}
+  - {position: [-33.81, 24.53], colour: yellow}
+  - {position: [-28.24, 17.93], colour: blue}
+  - {position: [-35.16, 18.97], colour: yellow}
+  - {position: [-28.63, 13.33], colour: blue}
+  - {position: [-35.63, 13.62], colour: yellow}
+  - {position: [-28.66, 8.54], colour: blue}
+  - {position: [-35.66, 8.41], colour: yellow}
+  - {position: [-28.47, 3.65], colour: blue}
+  - {position: [-35.46, 3.30], colour: yellow}
+  - {position: [-28.20, -1.33], colour: blue}
+  - {position: [-35.19, -1.70], colour: yellow}
+  - {position: [-27.97, -6.36], colour: blue}
+  - {position: [-34.96, -6.66], colour: yellow}
+  - {position: [-27.72, -11.28], colour: blue}
+  - {position: [-34.71, -11.71], colour: yellow}
+  - {position: [-27.31, -16.09], colour: blue}
+  - {position: [-34.27, -16.85], colour: yellow}
+  - {position: [-26.62, -20.73], colour: blue}
+  - {position: [-33.49, -22.08], colour: yellow}
+  - {position: [-25.45, -25.02], colour: blue}
+  - {position: [-32.03, -27.42], colour: yellow}
+  - {position: [-23.63, -28.40], colour: blue}
+  - {position: [-29.10, -32.77], colour: yellow}
+  - {position: [-20.88, -30.43], colour: blue}
+  - {position: [-23.94, -36.72], colour: yellow}
+  - {position: [-16.91, -31.74], colour: blue}
+  - {position: [-18.46, -38.57], colour: yellow}
+  - {position: [-12.47, -32.39], colour: blue}
+  - {position: [-13.03, -39.37], colour: yellow}
+  - {position: [-7.91, -32.46], colour: blue}
+  - {position: [-7.62, -39.45], colour: yellow}
+  - {position: [-3.40, -31.98], colour: blue}
+  - {position: [-2.21, -38.88], colour: yellow}
+  - {position: [0.77, -30.88], colour: blue}
+  - {position: [3.27, -37.41], colour: yellow}
+  - {position: [4.00, -28.86], colour: blue}
+  - {position: [8.51, -34.21], colour: yellow}
+  - {position: [7.05, -25.70], colour: blue}
+  - {position: [12.41, -30.20], colour: yellow}
+  - {position: [9.98, -21.92], colour: blue}
+  - {position: [15.60, -26.09], colour: yellow}
+  - {position: [13.02, -17.86], colour: blue}
+  - {position: [18.56, -22.14], colour: yellow}
+  - {position: [16.46, -13.78], colour: blue}
+  - {position: [21.55, -18.59], colour: yellow}
+  - {position: [20.63, -10.07], colour: blue}
+  - {position: [24.85, -15.66], colour: yellow}
+  - {position: [24.97, -7.09], colour: blue}
+  - {position: [28.74, -12.99], colour: yellow}
+  - {position: [29.25, -4.42], colour: blue}
+  - {position: [32.95, -10.37], colour: yellow}
+  - {position: [33.32, -1.80], colour: blue}
+  - {position: [37.28, -7.57], colour: yellow}
+  - {position: [36.87, 0.96], colour: blue}
+  - {position: [41.61, -4.19], colour: yellow}

@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_test_3
 seed: 403
@@ -17,28 +17,123 @@ gates:
   - {position: [24.03, -26.84, 2.73], yaw_deg: 8.9, width_m: 3.00, height_m: 3.00}
   - {position: [45.89, -19.74, 3.65], yaw_deg: 39.7, width_m: 3.20, height_m: 3.20}
 cones:
-  - {position: [51.64, 6.47]}
-  - {position: [56.50, 23.97]}
-  - {position: [39.95, 22.95]}
-  - {position: [28.54, 35.42]}
-  - {position: [15.68, 25.31]}
-  - {position: [4.74, 40.84]}
-  - {position: [-6.81, 29.99]}
-  - {position: [-17.94, 39.02]}
-  - {position: [-19.39, 21.73]}
-  - {position: [-36.35, 17.25]}
-  - {position: [-34.20, 2.25]}
-  - {position: [-51.73, -1.54]}
-  - {position: [-45.64, -15.31]}
-  - {position: [-58.03, -23.85]}
-  - {position: [-43.55, -33.14]}
-  - {position: [-36.96, -48.92]}
-  - {position: [-26.79, -35.49]}
-  - {position: [-12.61, -42.84]}
-  - {position: [-5.71, -25.15]}
-  - {position: [8.93, -31.69]}
-  - {position: [18.54, -22.23]}
-  - {position: [30.01, -32.78]}
-  - {position: [38.04, -16.93]}
-  - {position: [57.27, -17.10]}
-  - {position: [51.64, -0.27]}
+  - {position: [53.80, 3.59], colour: blue}
+  - {position: [60.80, 3.66], colour: yellow}
+  - {position: [53.44, 8.05], colour: blue}
+  - {position: [60.36, 9.16], colour: yellow}
+  - {position: [52.46, 12.46], colour: blue}
+  - {position: [59.16, 14.50], colour: yellow}
+  - {position: [50.89, 16.59], colour: blue}
+  - {position: [57.16, 19.69], colour: yellow}
+  - {position: [48.72, 20.07], colour: blue}
+  - {position: [54.00, 24.66], colour: yellow}
+  - {position: [45.96, 22.25], colour: blue}
+  - {position: [48.95, 28.58], colour: yellow}
+  - {position: [41.95, 23.62], colour: blue}
+  - {position: [43.52, 30.45], colour: yellow}
+  - {position: [37.32, 24.47], colour: blue}
+  - {position: [38.33, 31.40], colour: yellow}
+  - {position: [32.38, 25.15], colour: blue}
+  - {position: [33.37, 32.08], colour: yellow}
+  - {position: [27.16, 26.06], colour: blue}
+  - {position: [28.74, 32.88], colour: yellow}
+  - {position: [22.25, 27.26], colour: blue}
+  - {position: [23.95, 34.05], colour: yellow}
+  - {position: [17.44, 28.46], colour: blue}
+  - {position: [19.07, 35.26], colour: yellow}
+  - {position: [12.68, 29.53], colour: blue}
+  - {position: [14.08, 36.39], colour: yellow}
+  - {position: [7.98, 30.36], colour: blue}
+  - {position: [8.95, 37.29], colour: yellow}
+  - {position: [3.25, 30.84], colour: blue}
+  - {position: [3.74, 37.82], colour: yellow}
+  - {position: [-1.73, 31.21], colour: blue}
+  - {position: [-1.24, 38.20], colour: yellow}
+  - {position: [-6.54, 31.46], colour: blue}
+  - {position: [-6.42, 38.46], colour: yellow}
+  - {position: [-11.11, 31.32], colour: blue}
+  - {position: [-11.84, 38.29], colour: yellow}
+  - {position: [-15.23, 30.53], colour: blue}
+  - {position: [-17.51, 37.15], colour: yellow}
+  - {position: [-18.40, 28.84], colour: blue}
+  - {position: [-23.05, 34.08], colour: yellow}
+  - {position: [-21.03, 25.75], colour: blue}
+  - {position: [-26.89, 29.58], colour: yellow}
+  - {position: [-23.39, 21.71], colour: blue}
+  - {position: [-29.57, 24.99], colour: yellow}
+  - {position: [-25.75, 17.24], colour: blue}
+  - {position: [-31.88, 20.62], colour: yellow}
+  - {position: [-28.61, 12.61], colour: blue}
+  - {position: [-34.25, 16.74], colour: yellow}
+  - {position: [-32.15, 8.44], colour: blue}
+  - {position: [-37.18, 13.31], colour: yellow}
+  - {position: [-35.83, 4.83], colour: blue}
+  - {position: [-40.63, 9.92], colour: yellow}
+  - {position: [-39.35, 1.45], colour: blue}
+  - {position: [-44.32, 6.39], colour: yellow}
+  - {position: [-42.42, -1.93], colour: blue}
+  - {position: [-47.94, 2.37], colour: yellow}
+  - {position: [-44.74, -5.57], colour: blue}
+  - {position: [-50.99, -2.40], colour: yellow}
+  - {position: [-46.70, -9.82], colour: blue}
+  - {position: [-53.20, -7.22], colour: yellow}
+  - {position: [-48.19, -14.15], colour: blue}
+  - {position: [-54.95, -12.34], colour: yellow}
+  - {position: [-49.03, -18.46], colour: blue}
+  - {position: [-56.00, -17.83], colour: yellow}
+  - {position: [-48.97, -22.54], colour: blue}
+  - {position: [-55.87, -23.72], colour: yellow}
+  - {position: [-47.82, -26.69], colour: blue}
+  - {position: [-54.36, -29.19], colour: yellow}
+  - {position: [-45.95, -30.84], colour: blue}
+  - {position: [-52.12, -34.15], colour: yellow}
+  - {position: [-43.58, -34.72], colour: blue}
+  - {position: [-49.27, -38.79], colour: yellow}
+  - {position: [-40.80, -38.05], colour: blue}
+  - {position: [-45.63, -43.12], colour: yellow}
+  - {position: [-37.97, -40.12], colour: blue}
+  - {position: [-40.31, -46.72], colour: yellow}
+  - {position: [-34.70, -40.41], colour: blue}
+  - {position: [-33.74, -47.34], colour: yellow}
+  - {position: [-30.51, -39.38], colour: blue}
+  - {position: [-28.24, -46.00], colour: yellow}
+  - {position: [-26.06, -37.67], colour: blue}
+  - {position: [-23.37, -44.13], colour: yellow}
+  - {position: [-21.42, -35.74], colour: blue}
+  - {position: [-18.79, -42.23], colour: yellow}
+  - {position: [-17.54, -33.74], colour: blue}
+  - {position: [-13.80, -39.66], colour: yellow}
+  - {position: [-13.58, -31.04], colour: blue}
+  - {position: [-9.51, -36.74], colour: yellow}
+  - {position: [-9.36, -28.10], colour: blue}
+  - {position: [-5.53, -33.96], colour: yellow}
+  - {position: [-4.58, -25.36], colour: blue}
+  - {position: [-1.65, -31.72], colour: yellow}
+  - {position: [1.01, -23.54], colour: blue}
+  - {position: [2.22, -30.44], colour: yellow}
+  - {position: [6.61, -23.08], colour: blue}
+  - {position: [6.58, -30.08], colour: yellow}
+  - {position: [11.84, -23.30], colour: blue}
+  - {position: [11.34, -30.28], colour: yellow}
+  - {position: [16.74, -23.63], colour: blue}
+  - {position: [16.42, -30.62], colour: yellow}
+  - {position: [21.31, -23.63], colour: blue}
+  - {position: [21.84, -30.61], colour: yellow}
+  - {position: [25.94, -22.97], colour: blue}
+  - {position: [27.10, -29.87], colour: yellow}
+  - {position: [30.74, -22.10], colour: blue}
+  - {position: [32.14, -28.96], colour: yellow}
+  - {position: [35.32, -21.01], colour: blue}
+  - {position: [37.27, -27.73], colour: yellow}
+  - {position: [39.55, -19.51], colour: blue}
+  - {position: [42.45, -25.89], colour: yellow}
+  - {position: [43.15, -17.45], colour: blue}
+  - {position: [47.47, -22.96], colour: yellow}
+  - {position: [46.24, -14.48], colour: blue}
+  - {position: [51.57, -19.02], colour: yellow}
+  - {position: [48.94, -10.87], colour: blue}
+  - {position: [54.84, -14.63], colour: yellow}
+  - {position: [51.15, -6.90], colour: blue}
+  - {position: [57.49, -9.87], colour: yellow}
+  - {position: [52.80, -2.73], colour: blue}
+  - {position: [59.50, -4.75], colour: yellow}

@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_test_4
 seed: 404
@@ -14,27 +14,119 @@ gates:
   - {position: [-0.82, -36.96, 3.37], yaw_deg: 9.0, width_m: 2.80, height_m: 2.80}
   - {position: [27.67, -30.63, 5.23], yaw_deg: 38.1, width_m: 3.30, height_m: 3.30}
 cones:
-  - {position: [36.27, 0.48]}
-  - {position: [44.83, 11.39]}
-  - {position: [31.14, 16.83]}
-  - {position: [26.68, 28.82]}
-  - {position: [13.53, 18.78]}
-  - {position: [1.08, 30.85]}
-  - {position: [-15.38, 29.46]}
-  - {position: [-23.65, 42.60]}
-  - {position: [-35.48, 29.43]}
-  - {position: [-48.28, 34.16]}
-  - {position: [-47.53, 19.94]}
-  - {position: [-64.54, 13.75]}
-  - {position: [-55.55, -1.55]}
-  - {position: [-64.05, -12.83]}
-  - {position: [-49.01, -19.17]}
-  - {position: [-46.46, -35.87]}
-  - {position: [-32.82, -31.93]}
-  - {position: [-22.87, -45.16]}
-  - {position: [-10.87, -32.24]}
-  - {position: [0.18, -41.45]}
-  - {position: [10.48, -30.89]}
-  - {position: [25.37, -39.71]}
-  - {position: [29.26, -21.52]}
-  - {position: [42.85, -17.70]}
+  - {position: [36.78, -2.76], colour: blue}
+  - {position: [43.77, -3.12], colour: yellow}
+  - {position: [36.76, 1.89], colour: blue}
+  - {position: [43.75, 2.21], colour: yellow}
+  - {position: [36.30, 6.54], colour: blue}
+  - {position: [43.24, 7.50], colour: yellow}
+  - {position: [35.41, 11.07], colour: blue}
+  - {position: [42.20, 12.77], colour: yellow}
+  - {position: [33.99, 15.30], colour: blue}
+  - {position: [40.45, 18.00], colour: yellow}
+  - {position: [31.95, 18.78], colour: blue}
+  - {position: [37.45, 23.11], colour: yellow}
+  - {position: [29.48, 20.53], colour: blue}
+  - {position: [31.90, 27.10], colour: yellow}
+  - {position: [25.67, 21.05], colour: blue}
+  - {position: [25.88, 28.05], colour: yellow}
+  - {position: [21.06, 20.86], colour: blue}
+  - {position: [20.53, 27.84], colour: yellow}
+  - {position: [16.13, 20.42], colour: blue}
+  - {position: [15.53, 27.40], colour: yellow}
+  - {position: [10.91, 20.14], colour: blue}
+  - {position: [10.79, 27.13], colour: yellow}
+  - {position: [5.30, 20.54], colour: blue}
+  - {position: [6.45, 27.44], colour: yellow}
+  - {position: [-0.23, 22.25], colour: blue}
+  - {position: [2.47, 28.71], colour: yellow}
+  - {position: [-5.06, 24.70], colour: blue}
+  - {position: [-1.61, 30.79], colour: yellow}
+  - {position: [-9.45, 27.32], colour: blue}
+  - {position: [-5.80, 33.30], colour: yellow}
+  - {position: [-13.62, 29.76], colour: blue}
+  - {position: [-10.27, 35.90], colour: yellow}
+  - {position: [-17.70, 31.62], colour: blue}
+  - {position: [-15.28, 38.19], colour: yellow}
+  - {position: [-21.64, 32.46], colour: blue}
+  - {position: [-21.08, 39.44], colour: yellow}
+  - {position: [-26.16, 32.45], colour: blue}
+  - {position: [-26.54, 39.44], colour: yellow}
+  - {position: [-30.74, 31.92], colour: blue}
+  - {position: [-31.86, 38.83], colour: yellow}
+  - {position: [-35.26, 30.93], colour: blue}
+  - {position: [-37.08, 37.69], colour: yellow}
+  - {position: [-39.62, 29.47], colour: blue}
+  - {position: [-42.17, 35.99], colour: yellow}
+  - {position: [-43.67, 27.52], colour: blue}
+  - {position: [-47.11, 33.62], colour: yellow}
+  - {position: [-47.14, 25.04], colour: blue}
+  - {position: [-51.75, 30.31], colour: yellow}
+  - {position: [-50.07, 21.84], colour: blue}
+  - {position: [-55.58, 26.15], colour: yellow}
+  - {position: [-52.57, 18.07], colour: blue}
+  - {position: [-58.61, 21.60], colour: yellow}
+  - {position: [-54.63, 13.96], colour: blue}
+  - {position: [-61.03, 16.79], colour: yellow}
+  - {position: [-56.23, 9.64], colour: blue}
+  - {position: [-62.91, 11.75], colour: yellow}
+  - {position: [-57.32, 5.21], colour: blue}
+  - {position: [-64.20, 6.49], colour: yellow}
+  - {position: [-57.75, 0.82], colour: blue}
+  - {position: [-64.75, 0.96], colour: yellow}
+  - {position: [-57.45, -3.64], colour: blue}
+  - {position: [-64.40, -4.54], colour: yellow}
+  - {position: [-56.56, -8.12], colour: blue}
+  - {position: [-63.35, -9.84], colour: yellow}
+  - {position: [-55.16, -12.52], colour: blue}
+  - {position: [-61.72, -14.96], colour: yellow}
+  - {position: [-53.30, -16.74], colour: blue}
+  - {position: [-59.56, -19.88], colour: yellow}
+  - {position: [-50.99, -20.66], colour: blue}
+  - {position: [-56.80, -24.57], colour: yellow}
+  - {position: [-48.20, -24.12], colour: blue}
+  - {position: [-53.33, -28.89], colour: yellow}
+  - {position: [-44.87, -27.21], colour: blue}
+  - {position: [-49.35, -32.59], colour: yellow}
+  - {position: [-41.15, -29.95], colour: blue}
+  - {position: [-45.05, -35.77], colour: yellow}
+  - {position: [-37.16, -32.34], colour: blue}
+  - {position: [-40.49, -38.49], colour: yellow}
+  - {position: [-32.96, -34.33], colour: blue}
+  - {position: [-35.68, -40.78], colour: yellow}
+  - {position: [-28.64, -35.84], colour: blue}
+  - {position: [-30.59, -42.57], colour: yellow}
+  - {position: [-24.37, -36.66], colour: blue}
+  - {position: [-25.05, -43.63], colour: yellow}
+  - {position: [-19.92, -36.68], colour: blue}
+  - {position: [-19.51, -43.67], colour: yellow}
+  - {position: [-15.29, -36.14], colour: blue}
+  - {position: [-14.22, -43.06], colour: yellow}
+  - {position: [-10.52, -35.27], colour: blue}
+  - {position: [-9.15, -42.13], colour: yellow}
+  - {position: [-5.62, -34.27], colour: blue}
+  - {position: [-4.25, -41.14], colour: yellow}
+  - {position: [-0.53, -33.38], colour: blue}
+  - {position: [0.50, -40.30], colour: yellow}
+  - {position: [4.60, -32.77], colour: blue}
+  - {position: [5.29, -39.74], colour: yellow}
+  - {position: [9.56, -32.29], colour: blue}
+  - {position: [10.26, -39.26], colour: yellow}
+  - {position: [14.35, -31.72], colour: blue}
+  - {position: [15.36, -38.64], colour: yellow}
+  - {position: [18.90, -30.83], colour: blue}
+  - {position: [20.59, -37.62], colour: yellow}
+  - {position: [23.00, -29.40], colour: blue}
+  - {position: [25.90, -35.77], colour: yellow}
+  - {position: [26.31, -27.20], colour: blue}
+  - {position: [30.91, -32.48], colour: yellow}
+  - {position: [29.19, -24.02], colour: blue}
+  - {position: [34.74, -28.28], colour: yellow}
+  - {position: [31.64, -20.24], colour: blue}
+  - {position: [37.73, -23.69], colour: yellow}
+  - {position: [33.64, -16.10], colour: blue}
+  - {position: [40.08, -18.84], colour: yellow}
+  - {position: [35.20, -11.75], colour: blue}
+  - {position: [41.89, -13.80], colour: yellow}
+  - {position: [36.28, -7.28], colour: blue}
+  - {position: [43.16, -8.56], colour: yellow}

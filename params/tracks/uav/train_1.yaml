@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_1
 seed: 301
@@ -17,31 +17,133 @@ gates:
   - {position: [21.13, -51.81, 3.63], yaw_deg: 27.1, width_m: 3.20, height_m: 3.20}
   - {position: [37.82, -32.78, 4.96], yaw_deg: 69.4, width_m: 3.30, height_m: 3.30}
 cones:
-  - {position: [34.90, -1.00]}
-  - {position: [47.75, 8.97]}
-  - {position: [39.26, 22.91]}
-  - {position: [52.28, 32.26]}
-  - {position: [39.07, 39.40]}
-  - {position: [29.79, 53.53]}
-  - {position: [15.60, 43.28]}
-  - {position: [2.48, 53.38]}
-  - {position: [-7.75, 40.25]}
-  - {position: [-22.63, 48.00]}
-  - {position: [-22.85, 33.20]}
-  - {position: [-31.29, 18.23]}
-  - {position: [-26.07, 2.65]}
-  - {position: [-42.98, -2.15]}
-  - {position: [-40.98, -16.66]}
-  - {position: [-52.50, -22.77]}
-  - {position: [-42.91, -30.49]}
-  - {position: [-40.45, -45.35]}
-  - {position: [-23.49, -42.29]}
-  - {position: [-15.94, -57.17]}
-  - {position: [-4.21, -47.51]}
-  - {position: [4.28, -58.88]}
-  - {position: [13.02, -49.61]}
-  - {position: [26.49, -55.43]}
-  - {position: [26.64, -39.95]}
-  - {position: [41.76, -33.85]}
-  - {position: [32.41, -18.55]}
-  - {position: [43.17, -9.05]}
+  - {position: [35.34, -4.93], colour: blue}
+  - {position: [42.21, -6.26], colour: yellow}
+  - {position: [36.53, 0.19], colour: blue}
+  - {position: [43.29, -1.65], colour: yellow}
+  - {position: [37.93, 5.06], colour: blue}
+  - {position: [44.64, 3.08], colour: yellow}
+  - {position: [39.27, 9.76], colour: blue}
+  - {position: [46.04, 7.98], colour: yellow}
+  - {position: [40.32, 14.34], colour: blue}
+  - {position: [47.21, 13.12], colour: yellow}
+  - {position: [40.95, 19.12], colour: blue}
+  - {position: [47.90, 18.25], colour: yellow}
+  - {position: [41.60, 24.09], colour: blue}
+  - {position: [48.54, 23.19], colour: yellow}
+  - {position: [42.13, 28.88], colour: blue}
+  - {position: [49.11, 28.34], colour: yellow}
+  - {position: [42.27, 33.44], colour: blue}
+  - {position: [49.26, 33.77], colour: yellow}
+  - {position: [41.67, 37.34], colour: blue}
+  - {position: [48.26, 39.70], colour: yellow}
+  - {position: [40.07, 39.77], colour: blue}
+  - {position: [44.27, 45.37], colour: yellow}
+  - {position: [36.64, 41.52], colour: blue}
+  - {position: [38.84, 48.16], colour: yellow}
+  - {position: [32.28, 42.62], colour: blue}
+  - {position: [33.53, 49.51], colour: yellow}
+  - {position: [27.56, 43.32], colour: blue}
+  - {position: [28.38, 50.27], colour: yellow}
+  - {position: [22.65, 43.84], colour: blue}
+  - {position: [23.35, 50.81], colour: yellow}
+  - {position: [17.65, 44.39], colour: blue}
+  - {position: [18.42, 51.35], colour: yellow}
+  - {position: [12.83, 44.82], colour: blue}
+  - {position: [13.28, 51.81], colour: yellow}
+  - {position: [8.03, 45.02], colour: blue}
+  - {position: [8.11, 52.02], colour: yellow}
+  - {position: [3.26, 44.93], colour: blue}
+  - {position: [2.88, 51.92], colour: yellow}
+  - {position: [-1.43, 44.51], colour: blue}
+  - {position: [-2.37, 51.44], colour: yellow}
+  - {position: [-6.05, 43.67], colour: blue}
+  - {position: [-7.59, 50.49], colour: yellow}
+  - {position: [-10.82, 42.54], colour: blue}
+  - {position: [-12.55, 49.32], colour: yellow}
+  - {position: [-15.42, 41.24], colour: blue}
+  - {position: [-17.57, 47.90], colour: yellow}
+  - {position: [-19.71, 39.63], colour: blue}
+  - {position: [-22.62, 46.00], colour: yellow}
+  - {position: [-23.36, 37.56], colour: blue}
+  - {position: [-27.62, 43.11], colour: yellow}
+  - {position: [-25.52, 35.25], colour: blue}
+  - {position: [-31.97, 37.97], colour: yellow}
+  - {position: [-25.89, 32.01], colour: blue}
+  - {position: [-32.86, 31.41], colour: yellow}
+  - {position: [-25.14, 27.55], colour: blue}
+  - {position: [-31.97, 26.03], colour: yellow}
+  - {position: [-24.02, 22.65], colour: blue}
+  - {position: [-30.86, 21.19], colour: yellow}
+  - {position: [-23.16, 17.24], colour: blue}
+  - {position: [-30.14, 16.74], colour: yellow}
+  - {position: [-23.70, 11.00], colour: blue}
+  - {position: [-30.39, 13.07], colour: yellow}
+  - {position: [-26.34, 5.60], colour: blue}
+  - {position: [-32.13, 9.53], colour: yellow}
+  - {position: [-29.73, 1.31], colour: blue}
+  - {position: [-34.95, 5.99], colour: yellow}
+  - {position: [-33.20, -2.41], colour: blue}
+  - {position: [-38.30, 2.39], colour: yellow}
+  - {position: [-36.36, -5.94], colour: blue}
+  - {position: [-41.79, -1.52], colour: yellow}
+  - {position: [-38.80, -9.47], colour: blue}
+  - {position: [-45.00, -6.22], colour: yellow}
+  - {position: [-40.94, -13.84], colour: blue}
+  - {position: [-47.25, -10.82], colour: yellow}
+  - {position: [-42.92, -18.22], colour: blue}
+  - {position: [-49.38, -15.53], colour: yellow}
+  - {position: [-44.50, -22.56], colour: blue}
+  - {position: [-51.22, -20.57], colour: yellow}
+  - {position: [-45.34, -26.69], colour: blue}
+  - {position: [-52.32, -26.21], colour: yellow}
+  - {position: [-44.98, -30.02], colour: blue}
+  - {position: [-51.44, -32.71], colour: yellow}
+  - {position: [-42.90, -32.95], colour: blue}
+  - {position: [-47.82, -37.92], colour: yellow}
+  - {position: [-39.51, -35.71], colour: blue}
+  - {position: [-43.48, -41.47], colour: yellow}
+  - {position: [-35.52, -38.19], colour: blue}
+  - {position: [-38.98, -44.28], colour: yellow}
+  - {position: [-31.24, -40.49], colour: blue}
+  - {position: [-34.46, -46.71], colour: yellow}
+  - {position: [-26.79, -42.78], colour: blue}
+  - {position: [-30.02, -48.99], colour: yellow}
+  - {position: [-22.46, -44.93], colour: blue}
+  - {position: [-25.41, -51.28], colour: yellow}
+  - {position: [-18.06, -46.84], colour: blue}
+  - {position: [-20.65, -53.34], colour: yellow}
+  - {position: [-13.58, -48.47], colour: blue}
+  - {position: [-15.74, -55.13], colour: yellow}
+  - {position: [-9.05, -49.75], colour: blue}
+  - {position: [-10.67, -56.56], colour: yellow}
+  - {position: [-4.47, -50.63], colour: blue}
+  - {position: [-5.44, -57.56], colour: yellow}
+  - {position: [0.27, -51.11], colour: blue}
+  - {position: [-0.24, -58.10], colour: yellow}
+  - {position: [5.03, -51.32], colour: blue}
+  - {position: [4.99, -58.32], colour: yellow}
+  - {position: [9.71, -51.15], colour: blue}
+  - {position: [10.30, -58.13], colour: yellow}
+  - {position: [14.21, -50.51], colour: blue}
+  - {position: [15.69, -57.35], colour: yellow}
+  - {position: [18.35, -49.24], colour: blue}
+  - {position: [21.09, -55.68], colour: yellow}
+  - {position: [22.08, -47.16], colour: blue}
+  - {position: [26.07, -52.90], colour: yellow}
+  - {position: [25.56, -44.33], colour: blue}
+  - {position: [30.34, -49.45], colour: yellow}
+  - {position: [28.71, -41.02], colour: blue}
+  - {position: [34.07, -45.53], colour: yellow}
+  - {position: [31.47, -37.35], colour: blue}
+  - {position: [37.30, -41.22], colour: yellow}
+  - {position: [33.71, -33.44], colour: blue}
+  - {position: [40.02, -36.48], colour: yellow}
+  - {position: [35.12, -29.56], colour: blue}
+  - {position: [41.98, -30.97], colour: yellow}
+  - {position: [35.49, -25.31], colour: blue}
+  - {position: [42.49, -25.28], colour: yellow}
+  - {position: [35.24, -20.60], colour: blue}
+  - {position: [42.22, -20.01], colour: yellow}
+  - {position: [34.82, -15.56], colour: blue}
+  - {position: [41.80, -15.08], colour: yellow}

@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_2
 seed: 302
@@ -13,22 +13,93 @@ gates:
   - {position: [7.41, -30.00, 4.09], yaw_deg: 8.6, width_m: 2.90, height_m: 2.90}
   - {position: [29.82, -18.08, 3.85], yaw_deg: 46.8, width_m: 2.90, height_m: 2.90}
 cones:
-  - {position: [33.48, 10.89]}
-  - {position: [42.24, 24.47]}
-  - {position: [26.12, 29.59]}
-  - {position: [21.73, 42.85]}
-  - {position: [8.60, 34.57]}
-  - {position: [-8.40, 39.48]}
-  - {position: [-11.82, 22.18]}
-  - {position: [-27.29, 21.62]}
-  - {position: [-26.43, 3.27]}
-  - {position: [-44.01, -3.97]}
-  - {position: [-29.31, -12.05]}
-  - {position: [-26.47, -27.90]}
-  - {position: [-10.96, -22.75]}
-  - {position: [-3.92, -34.24]}
-  - {position: [6.44, -24.93]}
-  - {position: [18.74, -31.50]}
-  - {position: [24.76, -14.77]}
-  - {position: [40.70, -12.85]}
-  - {position: [34.57, 0.06]}
+  - {position: [36.78, 7.91], colour: blue}
+  - {position: [43.78, 7.81], colour: yellow}
+  - {position: [36.54, 12.48], colour: blue}
+  - {position: [43.50, 13.21], colour: yellow}
+  - {position: [35.79, 17.03], colour: blue}
+  - {position: [42.63, 18.50], colour: yellow}
+  - {position: [34.53, 21.40], colour: blue}
+  - {position: [41.14, 23.71], colour: yellow}
+  - {position: [32.73, 25.42], colour: blue}
+  - {position: [38.86, 28.79], colour: yellow}
+  - {position: [30.31, 28.67], colour: blue}
+  - {position: [35.34, 33.53], colour: yellow}
+  - {position: [27.00, 31.33], colour: blue}
+  - {position: [30.90, 37.14], colour: yellow}
+  - {position: [23.09, 33.49], colour: blue}
+  - {position: [26.06, 39.83], colour: yellow}
+  - {position: [18.87, 35.10], colour: blue}
+  - {position: [20.96, 41.78], colour: yellow}
+  - {position: [14.52, 36.09], colour: blue}
+  - {position: [15.57, 43.01], colour: yellow}
+  - {position: [10.33, 36.25], colour: blue}
+  - {position: [9.78, 43.23], colour: yellow}
+  - {position: [6.27, 35.35], colour: blue}
+  - {position: [4.12, 42.01], colour: yellow}
+  - {position: [2.12, 33.63], colour: blue}
+  - {position: [-0.93, 39.93], colour: yellow}
+  - {position: [-1.98, 31.38], colour: blue}
+  - {position: [-5.57, 37.39], colour: yellow}
+  - {position: [-6.03, 28.79], colour: blue}
+  - {position: [-9.93, 34.60], colour: yellow}
+  - {position: [-10.04, 26.01], colour: blue}
+  - {position: [-14.14, 31.69], colour: yellow}
+  - {position: [-13.77, 23.08], colour: blue}
+  - {position: [-18.27, 28.45], colour: yellow}
+  - {position: [-17.31, 19.90], colour: blue}
+  - {position: [-22.15, 24.95], colour: yellow}
+  - {position: [-20.62, 16.49], colour: blue}
+  - {position: [-25.79, 21.22], colour: yellow}
+  - {position: [-23.69, 12.88], colour: blue}
+  - {position: [-29.18, 17.23], colour: yellow}
+  - {position: [-26.46, 9.06], colour: blue}
+  - {position: [-32.27, 12.97], colour: yellow}
+  - {position: [-29.22, 4.94], colour: blue}
+  - {position: [-35.08, 8.78], colour: yellow}
+  - {position: [-31.73, 0.87], colour: blue}
+  - {position: [-37.81, 4.34], colour: yellow}
+  - {position: [-33.71, -3.18], colour: blue}
+  - {position: [-40.21, -0.59], colour: yellow}
+  - {position: [-34.63, -6.95], colour: blue}
+  - {position: [-41.62, -6.50], colour: yellow}
+  - {position: [-33.89, -9.74], colour: blue}
+  - {position: [-39.95, -13.24], colour: yellow}
+  - {position: [-31.32, -12.69], colour: blue}
+  - {position: [-36.06, -17.84], colour: yellow}
+  - {position: [-27.78, -15.46], colour: blue}
+  - {position: [-31.76, -21.22], colour: yellow}
+  - {position: [-23.80, -17.94], colour: blue}
+  - {position: [-27.29, -24.01], colour: yellow}
+  - {position: [-19.57, -20.20], colour: blue}
+  - {position: [-22.71, -26.46], colour: yellow}
+  - {position: [-15.20, -22.26], colour: blue}
+  - {position: [-18.03, -28.66], colour: yellow}
+  - {position: [-10.80, -24.00], colour: blue}
+  - {position: [-13.14, -30.60], colour: yellow}
+  - {position: [-6.31, -25.39], colour: blue}
+  - {position: [-8.10, -32.16], colour: yellow}
+  - {position: [-1.78, -26.35], colour: blue}
+  - {position: [-2.88, -33.26], colour: yellow}
+  - {position: [2.74, -26.77], colour: blue}
+  - {position: [2.54, -33.77], colour: yellow}
+  - {position: [7.09, -26.51], colour: blue}
+  - {position: [8.14, -33.43], colour: yellow}
+  - {position: [11.41, -25.46], colour: blue}
+  - {position: [13.52, -32.14], colour: yellow}
+  - {position: [15.67, -23.81], colour: blue}
+  - {position: [18.58, -30.18], colour: yellow}
+  - {position: [19.74, -21.65], colour: blue}
+  - {position: [23.34, -27.66], colour: yellow}
+  - {position: [23.53, -19.07], colour: blue}
+  - {position: [27.81, -24.61], colour: yellow}
+  - {position: [26.90, -16.08], colour: blue}
+  - {position: [31.91, -20.96], colour: yellow}
+  - {position: [29.73, -12.64], colour: blue}
+  - {position: [35.43, -16.70], colour: yellow}
+  - {position: [32.13, -8.76], colour: blue}
+  - {position: [38.28, -12.11], colour: yellow}
+  - {position: [34.10, -4.61], colour: blue}
+  - {position: [40.57, -7.26], colour: yellow}
+  - {position: [35.59, -0.27], colour: blue}
+  - {position: [42.32, -2.17], colour: yellow}

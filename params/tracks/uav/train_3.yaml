@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_3
 seed: 303
@@ -13,21 +13,91 @@ gates:
   - {position: [-0.31, -22.96, 2.89], yaw_deg: 8.9, width_m: 2.90, height_m: 2.90}
   - {position: [23.77, -20.63, 4.80], yaw_deg: 27.9, width_m: 2.70, height_m: 2.70}
 cones:
-  - {position: [31.32, 0.91]}
-  - {position: [29.98, 17.98]}
-  - {position: [14.13, 15.59]}
-  - {position: [5.82, 31.93]}
-  - {position: [-8.02, 23.93]}
-  - {position: [-15.34, 39.84]}
-  - {position: [-22.96, 27.77]}
-  - {position: [-39.85, 22.19]}
-  - {position: [-33.03, 8.25]}
-  - {position: [-42.72, -3.83]}
-  - {position: [-28.33, -11.65]}
-  - {position: [-30.66, -28.31]}
-  - {position: [-16.45, -22.45]}
-  - {position: [-1.76, -29.72]}
-  - {position: [6.67, -17.23]}
-  - {position: [22.37, -27.01]}
-  - {position: [26.36, -12.95]}
-  - {position: [41.95, -8.83]}
+  - {position: [35.27, 0.25], colour: blue}
+  - {position: [41.98, 2.24], colour: yellow}
+  - {position: [33.42, 3.64], colour: blue}
+  - {position: [39.16, 7.64], colour: yellow}
+  - {position: [30.55, 7.06], colour: blue}
+  - {position: [35.64, 11.86], colour: yellow}
+  - {position: [27.16, 10.31], colour: blue}
+  - {position: [31.83, 15.53], colour: yellow}
+  - {position: [23.49, 13.38], colour: blue}
+  - {position: [27.85, 18.86], colour: yellow}
+  - {position: [19.74, 16.16], colour: blue}
+  - {position: [23.58, 22.00], colour: yellow}
+  - {position: [15.81, 18.27], colour: blue}
+  - {position: [18.76, 24.62], colour: yellow}
+  - {position: [11.47, 20.02], colour: blue}
+  - {position: [13.87, 26.60], colour: yellow}
+  - {position: [6.86, 21.60], colour: blue}
+  - {position: [9.06, 28.24], colour: yellow}
+  - {position: [2.06, 23.22], colour: blue}
+  - {position: [4.40, 29.82], colour: yellow}
+  - {position: [-2.89, 25.25], colour: blue}
+  - {position: [0.10, 31.58], colour: yellow}
+  - {position: [-7.46, 27.57], colour: blue}
+  - {position: [-4.23, 33.78], colour: yellow}
+  - {position: [-11.76, 29.69], colour: blue}
+  - {position: [-8.90, 36.08], colour: yellow}
+  - {position: [-15.79, 31.06], colour: blue}
+  - {position: [-14.31, 37.90], colour: yellow}
+  - {position: [-19.00, 30.98], colour: blue}
+  - {position: [-20.96, 37.70], colour: yellow}
+  - {position: [-22.33, 29.17], colour: blue}
+  - {position: [-26.39, 34.87], colour: yellow}
+  - {position: [-25.61, 26.29], colour: blue}
+  - {position: [-30.60, 31.20], colour: yellow}
+  - {position: [-28.55, 22.84], colour: blue}
+  - {position: [-34.12, 27.08], colour: yellow}
+  - {position: [-31.06, 19.05], colour: blue}
+  - {position: [-37.12, 22.56], colour: yellow}
+  - {position: [-32.95, 15.08], colour: blue}
+  - {position: [-39.50, 17.54], colour: yellow}
+  - {position: [-33.84, 11.06], colour: blue}
+  - {position: [-40.80, 11.83], colour: yellow}
+  - {position: [-33.93, 6.61], colour: blue}
+  - {position: [-40.92, 6.29], colour: yellow}
+  - {position: [-33.44, 2.00], colour: blue}
+  - {position: [-40.36, 0.96], colour: yellow}
+  - {position: [-32.54, -2.65], colour: blue}
+  - {position: [-39.37, -4.20], colour: yellow}
+  - {position: [-31.34, -7.30], colour: blue}
+  - {position: [-38.07, -9.22], colour: yellow}
+  - {position: [-29.93, -11.99], colour: blue}
+  - {position: [-36.61, -14.09], colour: yellow}
+  - {position: [-28.37, -16.47], colour: blue}
+  - {position: [-34.89, -19.01], colour: yellow}
+  - {position: [-26.48, -20.54], colour: blue}
+  - {position: [-32.60, -23.95], colour: yellow}
+  - {position: [-24.15, -23.65], colour: blue}
+  - {position: [-28.96, -28.73], colour: yellow}
+  - {position: [-21.69, -24.82], colour: blue}
+  - {position: [-22.59, -31.76], colour: yellow}
+  - {position: [-17.93, -24.45], colour: blue}
+  - {position: [-16.45, -31.30], colour: yellow}
+  - {position: [-13.48, -23.18], colour: blue}
+  - {position: [-11.30, -29.83], colour: yellow}
+  - {position: [-8.76, -21.58], colour: blue}
+  - {position: [-6.54, -28.22], colour: yellow}
+  - {position: [-3.71, -20.08], colour: blue}
+  - {position: [-2.02, -26.87], colour: yellow}
+  - {position: [1.82, -19.22], colour: blue}
+  - {position: [2.32, -26.20], colour: yellow}
+  - {position: [7.10, -19.12], colour: blue}
+  - {position: [7.01, -26.11], colour: yellow}
+  - {position: [12.06, -19.20], colour: blue}
+  - {position: [12.02, -26.20], colour: yellow}
+  - {position: [16.67, -19.02], colour: blue}
+  - {position: [17.35, -25.99], colour: yellow}
+  - {position: [20.69, -18.18], colour: blue}
+  - {position: [23.04, -24.78], colour: yellow}
+  - {position: [24.23, -16.22], colour: blue}
+  - {position: [28.23, -21.96], colour: yellow}
+  - {position: [27.75, -13.37], colour: blue}
+  - {position: [32.47, -18.55], colour: yellow}
+  - {position: [30.93, -10.10], colour: blue}
+  - {position: [36.23, -14.66], colour: yellow}
+  - {position: [33.59, -6.51], colour: blue}
+  - {position: [39.51, -10.24], colour: yellow}
+  - {position: [35.30, -2.87], colour: blue}
+  - {position: [42.02, -4.85], colour: yellow}

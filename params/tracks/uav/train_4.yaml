@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_4
 seed: 304
@@ -14,25 +14,111 @@ gates:
   - {position: [-7.47, -49.43, 5.15], yaw_deg: 20.6, width_m: 3.00, height_m: 3.00}
   - {position: [10.92, -28.33, 5.43], yaw_deg: 61.2, width_m: 3.10, height_m: 3.10}
 cones:
-  - {position: [17.71, 5.96]}
-  - {position: [32.97, 13.86]}
-  - {position: [22.70, 27.19]}
-  - {position: [27.93, 42.50]}
-  - {position: [10.77, 39.57]}
-  - {position: [2.20, 53.88]}
-  - {position: [-7.92, 42.26]}
-  - {position: [-25.37, 46.83]}
-  - {position: [-24.42, 29.92]}
-  - {position: [-36.36, 19.16]}
-  - {position: [-21.09, 9.85]}
-  - {position: [-31.37, 1.24]}
-  - {position: [-25.68, -13.47]}
-  - {position: [-41.33, -19.37]}
-  - {position: [-31.50, -32.38]}
-  - {position: [-41.59, -48.06]}
-  - {position: [-23.64, -44.04]}
-  - {position: [-9.20, -54.63]}
-  - {position: [-5.02, -41.26]}
-  - {position: [12.40, -39.32]}
-  - {position: [7.90, -21.87]}
-  - {position: [20.27, -11.32]}
+  - {position: [16.64, 2.28], colour: blue}
+  - {position: [22.97, -0.71], colour: yellow}
+  - {position: [19.12, 6.96], colour: blue}
+  - {position: [25.17, 3.43], colour: yellow}
+  - {position: [21.71, 11.29], colour: blue}
+  - {position: [27.70, 7.67], colour: yellow}
+  - {position: [24.14, 15.46], colour: blue}
+  - {position: [30.30, 12.14], colour: yellow}
+  - {position: [26.04, 19.50], colour: blue}
+  - {position: [32.63, 17.14], colour: yellow}
+  - {position: [26.87, 23.21], colour: blue}
+  - {position: [33.87, 23.17], colour: yellow}
+  - {position: [26.21, 26.97], colour: blue}
+  - {position: [32.84, 29.22], colour: yellow}
+  - {position: [24.46, 30.92], colour: blue}
+  - {position: [30.54, 34.39], colour: yellow}
+  - {position: [21.98, 34.64], colour: blue}
+  - {position: [27.48, 38.97], colour: yellow}
+  - {position: [18.99, 37.98], colour: blue}
+  - {position: [23.80, 43.07], colour: yellow}
+  - {position: [15.61, 40.73], colour: blue}
+  - {position: [19.42, 46.60], colour: yellow}
+  - {position: [11.88, 42.59], colour: blue}
+  - {position: [14.23, 49.19], colour: yellow}
+  - {position: [7.59, 43.77], colour: blue}
+  - {position: [8.91, 50.64], colour: yellow}
+  - {position: [3.04, 44.39], colour: blue}
+  - {position: [3.56, 51.37], colour: yellow}
+  - {position: [-1.58, 44.51], colour: blue}
+  - {position: [-1.79, 51.51], colour: yellow}
+  - {position: [-6.15, 44.14], colour: blue}
+  - {position: [-7.17, 51.06], colour: yellow}
+  - {position: [-10.46, 43.20], colour: blue}
+  - {position: [-12.60, 49.86], colour: yellow}
+  - {position: [-14.59, 41.52], colour: blue}
+  - {position: [-17.72, 47.78], colour: yellow}
+  - {position: [-18.54, 39.24], colour: blue}
+  - {position: [-22.43, 45.06], colour: yellow}
+  - {position: [-22.14, 36.50], colour: blue}
+  - {position: [-26.78, 41.75], colour: yellow}
+  - {position: [-25.21, 33.36], colour: blue}
+  - {position: [-30.68, 37.74], colour: yellow}
+  - {position: [-27.39, 29.94], colour: blue}
+  - {position: [-33.81, 32.72], colour: yellow}
+  - {position: [-27.95, 26.76], colour: blue}
+  - {position: [-34.92, 26.16], colour: yellow}
+  - {position: [-27.07, 22.63], colour: blue}
+  - {position: [-33.75, 20.53], colour: yellow}
+  - {position: [-25.47, 18.13], colour: blue}
+  - {position: [-32.01, 15.63], colour: yellow}
+  - {position: [-23.69, 13.34], colour: blue}
+  - {position: [-30.31, 11.06], colour: yellow}
+  - {position: [-22.20, 8.07], colour: blue}
+  - {position: [-29.07, 6.73], colour: yellow}
+  - {position: [-21.86, 2.00], colour: blue}
+  - {position: [-28.80, 2.87], colour: yellow}
+  - {position: [-23.34, -3.68], colour: blue}
+  - {position: [-29.85, -1.09], colour: yellow}
+  - {position: [-25.70, -8.58], colour: blue}
+  - {position: [-31.82, -5.18], colour: yellow}
+  - {position: [-28.29, -12.99], colour: blue}
+  - {position: [-34.29, -9.38], colour: yellow}
+  - {position: [-30.72, -17.17], colour: blue}
+  - {position: [-36.88, -13.85], colour: yellow}
+  - {position: [-32.58, -21.21], colour: blue}
+  - {position: [-39.19, -18.88], colour: yellow}
+  - {position: [-33.56, -25.46], colour: blue}
+  - {position: [-40.47, -24.35], colour: yellow}
+  - {position: [-34.20, -30.21], colour: blue}
+  - {position: [-41.16, -29.50], colour: yellow}
+  - {position: [-34.49, -34.88], colour: blue}
+  - {position: [-41.49, -34.81], colour: yellow}
+  - {position: [-34.22, -39.27], colour: blue}
+  - {position: [-41.13, -40.38], colour: yellow}
+  - {position: [-33.14, -42.78], colour: blue}
+  - {position: [-39.17, -46.33], colour: yellow}
+  - {position: [-30.88, -44.81], colour: blue}
+  - {position: [-34.18, -50.98], colour: yellow}
+  - {position: [-26.98, -46.29], colour: blue}
+  - {position: [-28.78, -53.06], colour: yellow}
+  - {position: [-22.55, -47.14], colour: blue}
+  - {position: [-23.41, -54.09], colour: yellow}
+  - {position: [-17.97, -47.46], colour: blue}
+  - {position: [-18.04, -54.46], colour: yellow}
+  - {position: [-13.44, -47.23], colour: blue}
+  - {position: [-12.60, -54.18], colour: yellow}
+  - {position: [-9.26, -46.35], colour: blue}
+  - {position: [-7.03, -52.99], colour: yellow}
+  - {position: [-5.75, -44.53], colour: blue}
+  - {position: [-1.69, -50.23], colour: yellow}
+  - {position: [-2.46, -41.67], colour: blue}
+  - {position: [2.56, -46.54], colour: yellow}
+  - {position: [0.54, -38.18], colour: blue}
+  - {position: [6.08, -42.46], colour: yellow}
+  - {position: [3.28, -34.32], colour: blue}
+  - {position: [9.13, -38.17], colour: yellow}
+  - {position: [5.82, -30.23], colour: blue}
+  - {position: [11.86, -33.77], colour: yellow}
+  - {position: [8.17, -26.05], colour: blue}
+  - {position: [14.40, -29.23], colour: yellow}
+  - {position: [9.90, -21.91], colour: blue}
+  - {position: [16.53, -24.16], colour: yellow}
+  - {position: [11.21, -17.39], colour: blue}
+  - {position: [18.00, -19.08], colour: yellow}
+  - {position: [12.30, -12.63], colour: blue}
+  - {position: [19.14, -14.11], colour: yellow}
+  - {position: [13.41, -7.69], colour: blue}
+  - {position: [20.21, -9.31], colour: yellow}

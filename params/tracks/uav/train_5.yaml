@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_5
 seed: 305
@@ -18,33 +18,141 @@ gates:
   - {position: [23.25, -28.95, 3.43], yaw_deg: 35.9, width_m: 2.80, height_m: 2.80}
   - {position: [42.68, -13.15, 2.23], yaw_deg: 45.9, width_m: 2.80, height_m: 2.80}
 cones:
-  - {position: [51.77, 11.87]}
-  - {position: [59.62, 28.41]}
-  - {position: [45.70, 32.47]}
-  - {position: [46.82, 49.73]}
-  - {position: [30.78, 48.75]}
-  - {position: [24.66, 63.98]}
-  - {position: [12.42, 51.99]}
-  - {position: [-1.24, 62.94]}
-  - {position: [-10.47, 48.43]}
-  - {position: [-27.13, 55.64]}
-  - {position: [-28.58, 38.75]}
-  - {position: [-42.93, 32.41]}
-  - {position: [-38.46, 19.47]}
-  - {position: [-53.00, 15.13]}
-  - {position: [-51.51, 2.43]}
-  - {position: [-63.59, -3.67]}
-  - {position: [-54.68, -14.28]}
-  - {position: [-62.27, -27.49]}
-  - {position: [-49.03, -31.40]}
-  - {position: [-45.54, -47.02]}
-  - {position: [-28.34, -43.56]}
-  - {position: [-14.72, -55.14]}
-  - {position: [-9.32, -41.91]}
-  - {position: [9.50, -46.40]}
-  - {position: [10.74, -29.97]}
-  - {position: [26.29, -34.10]}
-  - {position: [28.12, -19.14]}
-  - {position: [45.70, -18.92]}
-  - {position: [46.32, -2.91]}
-  - {position: [59.83, 0.71]}
+  - {position: [54.39, 9.15], colour: blue}
+  - {position: [61.38, 8.78], colour: yellow}
+  - {position: [54.20, 13.43], colour: blue}
+  - {position: [61.12, 14.46], colour: yellow}
+  - {position: [53.26, 17.88], colour: blue}
+  - {position: [60.00, 19.76], colour: yellow}
+  - {position: [51.82, 22.36], colour: blue}
+  - {position: [58.39, 24.78], colour: yellow}
+  - {position: [50.04, 26.83], colour: blue}
+  - {position: [56.48, 29.59], colour: yellow}
+  - {position: [48.07, 31.24], colour: blue}
+  - {position: [54.37, 34.29], colour: yellow}
+  - {position: [45.87, 35.45], colour: blue}
+  - {position: [51.95, 38.92], colour: yellow}
+  - {position: [43.40, 39.46], colour: blue}
+  - {position: [49.19, 43.40], colour: yellow}
+  - {position: [40.63, 43.16], colour: blue}
+  - {position: [45.98, 47.68], colour: yellow}
+  - {position: [37.53, 46.43], colour: blue}
+  - {position: [42.20, 51.64], colour: yellow}
+  - {position: [34.04, 49.10], colour: blue}
+  - {position: [37.76, 55.03], colour: yellow}
+  - {position: [30.07, 51.26], colour: blue}
+  - {position: [32.96, 57.63], colour: yellow}
+  - {position: [25.77, 52.96], colour: blue}
+  - {position: [27.97, 59.60], colour: yellow}
+  - {position: [21.28, 54.23], colour: blue}
+  - {position: [22.84, 61.05], colour: yellow}
+  - {position: [16.68, 55.08], colour: blue}
+  - {position: [17.61, 62.02], colour: yellow}
+  - {position: [12.11, 55.48], colour: blue}
+  - {position: [12.22, 62.47], colour: yellow}
+  - {position: [7.51, 55.30], colour: blue}
+  - {position: [6.83, 62.27], colour: yellow}
+  - {position: [2.86, 54.66], colour: blue}
+  - {position: [1.59, 61.55], colour: yellow}
+  - {position: [-1.80, 53.66], colour: blue}
+  - {position: [-3.51, 60.45], colour: yellow}
+  - {position: [-6.46, 52.37], colour: blue}
+  - {position: [-8.49, 59.07], colour: yellow}
+  - {position: [-11.12, 50.88], colour: blue}
+  - {position: [-13.34, 57.52], colour: yellow}
+  - {position: [-15.70, 49.27], colour: blue}
+  - {position: [-18.17, 55.82], colour: yellow}
+  - {position: [-20.11, 47.48], colour: blue}
+  - {position: [-23.00, 53.85], colour: yellow}
+  - {position: [-24.22, 45.39], colour: blue}
+  - {position: [-27.77, 51.42], colour: yellow}
+  - {position: [-27.89, 42.90], colour: blue}
+  - {position: [-32.34, 48.31], colour: yellow}
+  - {position: [-30.80, 40.00], colour: blue}
+  - {position: [-36.44, 44.14], colour: yellow}
+  - {position: [-32.95, 36.31], colour: blue}
+  - {position: [-39.31, 39.22], colour: yellow}
+  - {position: [-34.70, 31.96], colour: blue}
+  - {position: [-41.29, 34.31], colour: yellow}
+  - {position: [-36.35, 27.24], colour: blue}
+  - {position: [-42.94, 29.60], colour: yellow}
+  - {position: [-38.30, 22.31], colour: blue}
+  - {position: [-44.66, 25.24], colour: yellow}
+  - {position: [-40.97, 17.47], colour: blue}
+  - {position: [-46.80, 21.33], colour: yellow}
+  - {position: [-44.08, 13.19], colour: blue}
+  - {position: [-49.57, 17.53], colour: yellow}
+  - {position: [-47.25, 9.27], colour: blue}
+  - {position: [-52.69, 13.68], colour: yellow}
+  - {position: [-50.20, 5.48], colour: blue}
+  - {position: [-55.88, 9.57], colour: yellow}
+  - {position: [-52.61, 1.70], colour: blue}
+  - {position: [-58.83, 4.92], colour: yellow}
+  - {position: [-54.31, -2.42], colour: blue}
+  - {position: [-60.94, -0.18], colour: yellow}
+  - {position: [-55.65, -6.92], colour: blue}
+  - {position: [-62.45, -5.25], colour: yellow}
+  - {position: [-56.55, -11.45], colour: blue}
+  - {position: [-63.49, -10.51], colour: yellow}
+  - {position: [-56.88, -15.91], colour: blue}
+  - {position: [-63.88, -15.99], colour: yellow}
+  - {position: [-56.47, -20.12], colour: blue}
+  - {position: [-63.29, -21.69], colour: yellow}
+  - {position: [-55.09, -24.02], colour: blue}
+  - {position: [-61.34, -27.17], colour: yellow}
+  - {position: [-52.80, -27.82], colour: blue}
+  - {position: [-58.49, -31.90], colour: yellow}
+  - {position: [-49.93, -31.41], colour: blue}
+  - {position: [-55.12, -36.10], colour: yellow}
+  - {position: [-46.66, -34.74], colour: blue}
+  - {position: [-51.40, -39.88], colour: yellow}
+  - {position: [-43.09, -37.78], colour: blue}
+  - {position: [-47.37, -43.32], colour: yellow}
+  - {position: [-39.28, -40.47], colour: blue}
+  - {position: [-43.02, -46.39], colour: yellow}
+  - {position: [-35.24, -42.80], colour: blue}
+  - {position: [-38.40, -49.04], colour: yellow}
+  - {position: [-31.02, -44.70], colour: blue}
+  - {position: [-33.51, -51.24], colour: yellow}
+  - {position: [-26.69, -46.08], colour: blue}
+  - {position: [-28.32, -52.89], colour: yellow}
+  - {position: [-22.35, -46.80], colour: blue}
+  - {position: [-22.80, -53.78], colour: yellow}
+  - {position: [-18.15, -46.63], colour: blue}
+  - {position: [-17.03, -53.54], colour: yellow}
+  - {position: [-13.80, -45.60], colour: blue}
+  - {position: [-11.67, -52.26], colour: yellow}
+  - {position: [-9.41, -43.97], colour: blue}
+  - {position: [-6.69, -50.42], colour: yellow}
+  - {position: [-5.00, -41.99], colour: blue}
+  - {position: [-1.99, -48.31], colour: yellow}
+  - {position: [-0.53, -39.82], colour: blue}
+  - {position: [2.53, -46.12], colour: yellow}
+  - {position: [3.78, -37.66], colour: blue}
+  - {position: [7.14, -43.80], colour: yellow}
+  - {position: [7.93, -35.25], colour: blue}
+  - {position: [11.62, -41.20], colour: yellow}
+  - {position: [12.00, -32.61], colour: blue}
+  - {position: [15.92, -38.42], colour: yellow}
+  - {position: [16.04, -29.82], colour: blue}
+  - {position: [20.09, -35.53], colour: yellow}
+  - {position: [20.07, -26.93], colour: blue}
+  - {position: [24.17, -32.61], colour: yellow}
+  - {position: [24.10, -24.01], colour: blue}
+  - {position: [28.22, -29.67], colour: yellow}
+  - {position: [28.07, -21.09], colour: blue}
+  - {position: [32.28, -26.68], colour: yellow}
+  - {position: [31.94, -18.10], colour: blue}
+  - {position: [36.32, -23.56], colour: yellow}
+  - {position: [35.65, -15.00], colour: blue}
+  - {position: [40.27, -20.25], colour: yellow}
+  - {position: [39.15, -11.75], colour: blue}
+  - {position: [44.09, -16.70], colour: yellow}
+  - {position: [42.66, -8.19], colour: blue}
+  - {position: [47.61, -13.14], colour: yellow}
+  - {position: [46.13, -4.69], colour: blue}
+  - {position: [51.18, -9.54], colour: yellow}
+  - {position: [49.33, -1.17], colour: blue}
+  - {position: [54.70, -5.66], colour: yellow}
+  - {position: [52.01, 2.44], colour: blue}
+  - {position: [57.97, -1.24], colour: yellow}

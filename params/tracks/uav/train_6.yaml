@@ -1,4 +1,4 @@
-# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery
+# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)
 vehicle: uav
 name: uav_train_6
 seed: 306
@@ -13,23 +13,95 @@ gates:
   - {position: [8.85, -28.46, 4.75], yaw_deg: 16.8, width_m: 2.80, height_m: 2.80}
   - {position: [33.74, -21.44, 2.77], yaw_deg: 52.8, width_m: 3.10, height_m: 3.10}
 cones:
-  - {position: [28.48, 7.75]}
-  - {position: [34.60, 20.54]}
-  - {position: [19.82, 22.25]}
-  - {position: [14.50, 36.06]}
-  - {position: [2.16, 25.62]}
-  - {position: [-12.47, 34.53]}
-  - {position: [-22.64, 21.08]}
-  - {position: [-37.24, 15.45]}
-  - {position: [-32.38, -1.48]}
-  - {position: [-45.25, -12.80]}
-  - {position: [-31.15, -19.66]}
-  - {position: [-36.82, -33.76]}
-  - {position: [-21.69, -29.52]}
-  - {position: [-12.17, -41.26]}
-  - {position: [-1.41, -26.75]}
-  - {position: [12.06, -33.07]}
-  - {position: [23.07, -21.06]}
-  - {position: [40.29, -22.86]}
-  - {position: [30.22, -10.85]}
-  - {position: [39.76, -0.20]}
+  - {position: [29.89, 4.69], colour: blue}
+  - {position: [36.66, 6.50], colour: yellow}
+  - {position: [28.54, 9.25], colour: blue}
+  - {position: [35.17, 11.49], colour: yellow}
+  - {position: [26.88, 13.63], colour: blue}
+  - {position: [33.30, 16.43], colour: yellow}
+  - {position: [24.85, 17.69], colour: blue}
+  - {position: [30.86, 21.27], colour: yellow}
+  - {position: [22.38, 21.17], colour: blue}
+  - {position: [27.55, 25.88], colour: yellow}
+  - {position: [19.43, 23.65], colour: blue}
+  - {position: [22.86, 29.75], colour: yellow}
+  - {position: [15.60, 25.24], colour: blue}
+  - {position: [17.49, 31.98], colour: yellow}
+  - {position: [11.19, 26.14], colour: blue}
+  - {position: [12.11, 33.08], colour: yellow}
+  - {position: [6.54, 26.55], colour: blue}
+  - {position: [6.81, 33.54], colour: yellow}
+  - {position: [1.75, 26.59], colour: blue}
+  - {position: [1.60, 33.59], colour: yellow}
+  - {position: [-3.09, 26.38], colour: blue}
+  - {position: [-3.55, 33.36], colour: yellow}
+  - {position: [-7.89, 25.96], colour: blue}
+  - {position: [-8.70, 32.91], colour: yellow}
+  - {position: [-12.56, 25.27], colour: blue}
+  - {position: [-13.89, 32.14], colour: yellow}
+  - {position: [-17.03, 24.18], colour: blue}
+  - {position: [-19.11, 30.87], colour: yellow}
+  - {position: [-21.11, 22.59], colour: blue}
+  - {position: [-24.29, 28.83], colour: yellow}
+  - {position: [-24.53, 20.36], colour: blue}
+  - {position: [-29.18, 25.59], colour: yellow}
+  - {position: [-27.33, 17.23], colour: blue}
+  - {position: [-33.02, 21.30], colour: yellow}
+  - {position: [-29.66, 13.41], colour: blue}
+  - {position: [-35.88, 16.61], colour: yellow}
+  - {position: [-31.57, 9.20], colour: blue}
+  - {position: [-38.09, 11.73], colour: yellow}
+  - {position: [-33.08, 4.76], colour: blue}
+  - {position: [-39.80, 6.72], colour: yellow}
+  - {position: [-34.22, 0.20], colour: blue}
+  - {position: [-41.08, 1.58], colour: yellow}
+  - {position: [-34.97, -4.45], colour: blue}
+  - {position: [-41.92, -3.64], colour: yellow}
+  - {position: [-35.35, -9.15], colour: blue}
+  - {position: [-42.34, -8.90], colour: yellow}
+  - {position: [-35.32, -13.80], colour: blue}
+  - {position: [-42.30, -14.23], colour: yellow}
+  - {position: [-34.78, -18.27], colour: blue}
+  - {position: [-41.64, -19.66], colour: yellow}
+  - {position: [-33.57, -22.27], colour: blue}
+  - {position: [-39.93, -25.19], colour: yellow}
+  - {position: [-31.45, -25.44], colour: blue}
+  - {position: [-36.53, -30.26], colour: yellow}
+  - {position: [-28.23, -28.17], colour: blue}
+  - {position: [-32.17, -33.96], colour: yellow}
+  - {position: [-24.40, -30.36], colour: blue}
+  - {position: [-27.36, -36.70], colour: yellow}
+  - {position: [-20.24, -31.97], colour: blue}
+  - {position: [-22.23, -38.68], colour: yellow}
+  - {position: [-15.98, -32.86], colour: blue}
+  - {position: [-16.72, -39.83], colour: yellow}
+  - {position: [-12.06, -32.68], colour: blue}
+  - {position: [-10.70, -39.54], colour: yellow}
+  - {position: [-7.79, -31.44], colour: blue}
+  - {position: [-5.38, -38.01], colour: yellow}
+  - {position: [-3.36, -29.64], colour: blue}
+  - {position: [-0.55, -36.05], colour: yellow}
+  - {position: [1.23, -27.61], colour: blue}
+  - {position: [4.00, -34.04], colour: yellow}
+  - {position: [6.11, -25.67], colour: blue}
+  - {position: [8.40, -32.29], colour: yellow}
+  - {position: [11.40, -24.24], colour: blue}
+  - {position: [12.74, -31.11], colour: yellow}
+  - {position: [16.52, -23.42], colour: blue}
+  - {position: [17.47, -30.35], colour: yellow}
+  - {position: [21.40, -22.74], colour: blue}
+  - {position: [22.46, -29.65], colour: yellow}
+  - {position: [25.93, -21.86], colour: blue}
+  - {position: [27.70, -28.63], colour: yellow}
+  - {position: [29.61, -20.45], colour: blue}
+  - {position: [33.28, -26.42], colour: yellow}
+  - {position: [31.53, -18.34], colour: blue}
+  - {position: [37.91, -21.22], colour: yellow}
+  - {position: [32.44, -14.60], colour: blue}
+  - {position: [39.40, -15.30], colour: yellow}
+  - {position: [32.50, -10.16], colour: blue}
+  - {position: [39.49, -9.76], colour: yellow}
+  - {position: [32.02, -5.50], colour: blue}
+  - {position: [38.94, -4.47], colour: yellow}
+  - {position: [31.17, -0.78], colour: blue}
+  - {position: [38.02, 0.65], colour: yellow}

@@ -240,6 +240,9 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let tracks = load_tracks(vehicle, &a.tracks, Split::Test)?;
     let cfg = DatasetConfig { input: model.input(), samples_per_track: a.samples_per_track, seed: a.seed, ..DatasetConfig::default() };
     let mut per_index = [0.0f64; NUM_WAYPOINTS];
+    // Mean absolute error along x (ahead), y (left) and z (up) per waypoint:
+    // which direction the network gets wrong.
+    let mut per_axis = [[0.0f64; NUM_WAYPOINTS]; 3];
     let mut per_track = Vec::new();
     let mut n = 0usize;
     let mut latency = Vec::new();
@@ -254,22 +257,28 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
                 *acc += e;
                 sum += e;
             }
+            for (k, (p, g)) in w.0.iter().zip(&s.waypoints.0).enumerate() {
+                per_axis[0][k] += (p.x - g.x).abs() as f64;
+                per_axis[1][k] += (p.y - g.y).abs() as f64;
+                per_axis[2][k] += (p.z - g.z).abs() as f64;
+            }
             n += 1;
         }
         per_track.push(serde_json::json!({ "track": track.name(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
     }
     let per_index: Vec<f64> = per_index.iter().map(|e| e / n.max(1) as f64).collect();
+    let per_axis = per_axis.map(|a| a.map(|e| e / n.max(1) as f64));
     latency.sort_by(|a, b| a.total_cmp(b));
     let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
     println!("{} model {}, {} views on {} test tracks", vehicle, model.input(), n, tracks.len());
     for (k, e) in per_index.iter().enumerate() {
-        println!("  waypoint {}: {e:.3} m", k + 1);
+        println!("  waypoint {}: {e:.3} m (|x| {:.3}, |y| {:.3}, |z| {:.3})", k + 1, per_axis[0][k], per_axis[1][k], per_axis[2][k]);
     }
     let mean = per_index.iter().sum::<f64>() / NUM_WAYPOINTS as f64;
     println!("  mean: {mean:.3} m; tract inference p50 {:.2} ms, p99 {:.2} ms", pct(0.5), pct(0.99));
     println!(
         "{}",
-        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
+        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
     );
     Ok(())
 }

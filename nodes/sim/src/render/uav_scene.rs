@@ -1,18 +1,21 @@
 //! The UAV's world as the camera sees it: a checkered ground plane and sky,
 //! then every gate box and cone ray-cast inside its own screen rectangle with a
 //! depth buffer, so a frame costs pixels plus visible objects, not their product.
+//! Cones are coloured by what they mark (blue left edge, yellow right edge,
+//! orange scenery) with a contrasting band.
 
 use super::{cell_noise, haze, sky, RgbImage};
 use crate::camera::CameraConfig;
-use crate::track::UavTrack;
+use crate::track::{ConeColour, UavTrack};
 use crate::uav::UavPose;
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use std::sync::Arc;
 
 const FOG_M: f32 = 250.0;
 const VIEW_M: f32 = 160.0;
-const CONE_HEIGHT_M: f32 = 0.7;
-const CONE_RADIUS_M: f32 = 0.25;
+/// Course-marker cones: tall enough to be seen from racing height.
+const CONE_HEIGHT_M: f32 = 1.0;
+const CONE_RADIUS_M: f32 = 0.3;
 
 #[derive(Clone)]
 struct SceneBox {
@@ -29,7 +32,16 @@ pub struct UavScene {
     camera: CameraConfig,
     rays: Vec<Vector3<f32>>,
     boxes: Vec<SceneBox>,
-    cones: Vec<Vector3<f32>>,
+    cones: Vec<(Vector3<f32>, ConeColour)>,
+}
+
+/// Body and band colour of a cone.
+fn cone_colours(c: ConeColour) -> ([u8; 3], [u8; 3]) {
+    match c {
+        ConeColour::Blue => ([30, 80, 220], [245, 245, 245]),
+        ConeColour::Yellow => ([240, 205, 20], [30, 30, 30]),
+        ConeColour::Orange => ([250, 100, 20], [245, 245, 245]),
+    }
 }
 
 fn attitude(pose: &UavPose) -> Rotation3<f32> {
@@ -54,7 +66,7 @@ impl UavScene {
                 });
             }
         }
-        let cones = track.cones.iter().map(|c| Vector3::new(c.position[0], c.position[1], 0.0)).collect();
+        let cones = track.cones.iter().map(|c| (Vector3::new(c.position[0], c.position[1], 0.0), c.colour)).collect();
         UavScene { rays: camera.pixel_rays(), camera, boxes, cones }
     }
 
@@ -115,7 +127,8 @@ impl UavScene {
                 }
             }
         }
-        for c in &self.cones {
+        for (c, colour) in &self.cones {
+            let (body, band_colour) = cone_colours(*colour);
             let centre = c + Vector3::new(0.0, 0.0, CONE_HEIGHT_M * 0.5);
             let Some(rect) = self.screen_rect(&origin, &world_to_cam, &centre, CONE_HEIGHT_M) else { continue };
             for v in rect.1..rect.3 {
@@ -125,8 +138,8 @@ impl UavScene {
                     if let Some((t, z)) = ray_cone(&(origin - c), &d) {
                         if t < depth[i] {
                             depth[i] = t;
-                            let band = z > 0.3 && z < 0.45;
-                            let col = if band { [245, 245, 245] } else { [250, 100, 20] };
+                            let band = z > 0.45 * CONE_HEIGHT_M && z < 0.65 * CONE_HEIGHT_M;
+                            let col = if band { band_colour } else { body };
                             img.set_index(i, haze(col, t / FOG_M));
                         }
                     }
@@ -241,7 +254,7 @@ mod tests {
             Gate { position: [20.0, 80.0, 3.0], yaw_deg: 180.0, width_m: 2.5, height_m: 2.5 },
             Gate { position: [-20.0, 40.0, 3.0], yaw_deg: 270.0, width_m: 2.5, height_m: 2.5 },
         ];
-        Arc::new(UavTrack::new("t".into(), 0, gates, vec![crate::track::Cone { position: [10.0, 3.0] }]))
+        Arc::new(UavTrack::new("t".into(), 0, gates, vec![crate::track::Cone { position: [10.0, 3.0], colour: ConeColour::Orange }]))
     }
 
     #[test]
@@ -259,6 +272,34 @@ mod tests {
         // Through the opening we see the scene behind, not the frame.
         assert!(!orange(img.pixel(w / 2, h / 2)));
         assert_eq!(scene.render(&pose), img);
+    }
+
+    #[test]
+    fn course_cones_show_blue_on_the_left_and_yellow_on_the_right() {
+        let gates = one_gate_ahead().gates.clone();
+        let cones = vec![
+            crate::track::Cone { position: [15.0, 3.5], colour: ConeColour::Blue },
+            crate::track::Cone { position: [15.0, -3.5], colour: ConeColour::Yellow },
+        ];
+        let scene = UavScene::new(Arc::new(UavTrack::new("t".into(), 0, gates, cones)), CameraConfig::uav());
+        let img = scene.render(&UavPose { position: [0.0, 0.0, 3.0], orientation: Orientation::default() });
+        let columns = |want: [u8; 3]| -> Vec<u32> {
+            let mut us = Vec::new();
+            for v in 0..img.height {
+                for u in 0..img.width {
+                    let p = img.pixel(u, v);
+                    if (0..3).all(|k| (p[k] as i32 - want[k] as i32).abs() < 60) {
+                        us.push(u);
+                    }
+                }
+            }
+            us
+        };
+        let (blue, yellow) = (columns(cone_colours(ConeColour::Blue).0), columns(cone_colours(ConeColour::Yellow).0));
+        assert!(blue.len() >= 10 && yellow.len() >= 10, "{} blue and {} yellow pixels", blue.len(), yellow.len());
+        let half = img.width / 2;
+        assert!(blue.iter().all(|u| *u < half), "blue cone left of the centre: {blue:?}");
+        assert!(yellow.iter().all(|u| *u >= half), "yellow cone right of the centre: {yellow:?}");
     }
 
     #[test]

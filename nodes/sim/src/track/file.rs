@@ -123,7 +123,7 @@ impl Track {
                 }
             }
             Track::Uav(t) => {
-                let _ = writeln!(s, "# OIL UAV track: gates in flying order (centre of the opening, metres), cones as scenery");
+                let _ = writeln!(s, "# OIL UAV track: gates in flying order (centre of the opening, metres); cones mark the course (blue left, yellow right)");
                 let _ = writeln!(s, "vehicle: uav\nname: {}\nseed: {}", t.name, t.seed);
                 let _ = writeln!(s, "gates:");
                 for g in &t.gates {
@@ -135,7 +135,7 @@ impl Track {
                 }
                 let _ = writeln!(s, "cones:");
                 for c in &t.cones {
-                    let _ = writeln!(s, "  - {{position: [{:.2}, {:.2}]}}", c.position[0], c.position[1]);
+                    let _ = writeln!(s, "  - {{position: [{:.2}, {:.2}], colour: {}}}", c.position[0], c.position[1], c.colour.as_str());
                 }
             }
         }
@@ -158,6 +158,7 @@ fn check_positive(v: f32, min: f32, name: &str, origin: &str) -> Result<(), Trac
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::track::ConeColour;
 
     const CAR: &str = "vehicle: car\nname: t\nseed: 1\nwidth_m: 10\ncheckpoint_spacing_m: 50\ncontrol_points:\n  - [0, 0]\n  - [100, 0]\n  - [100, 100]\n  - [0, 100]\n";
 
@@ -186,5 +187,16 @@ mod tests {
         assert!(e.contains("y.yaml"), "{e}");
         let e = Track::from_yaml_for(CAR, "c.yaml", VehicleKind::Uav).unwrap_err().to_string();
         assert!(e.contains("expected a uav"), "{e}");
+    }
+
+    #[test]
+    fn cones_keep_their_colour_and_an_old_file_s_cones_are_scenery() {
+        let uav = "vehicle: uav\nname: u\nseed: 1\ngates:\n  - {position: [0, 0, 3], yaw_deg: 0, width_m: 3, height_m: 3}\n  - {position: [30, 0, 3], yaw_deg: 90, width_m: 3, height_m: 3}\n  - {position: [0, 30, 3], yaw_deg: 180, width_m: 3, height_m: 3}\ncones:\n  - {position: [1, 4], colour: blue}\n  - {position: [1, -4]}\n";
+        let Track::Uav(t) = Track::from_yaml(uav, "u.yaml").unwrap() else { panic!("not a UAV track") };
+        assert_eq!(t.cones[0].colour, ConeColour::Blue);
+        assert_eq!(t.cones[1].colour, ConeColour::Orange);
+        assert_eq!(Track::from_yaml(&Track::Uav(t.clone()).to_yaml(), "again.yaml").unwrap(), Track::Uav(t));
+        let e = Track::from_yaml(&uav.replace("colour: blue", "colour: red"), "u.yaml").unwrap_err().to_string();
+        assert!(e.contains("cones[0].colour") && e.contains("red"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 //! and redrawn until it has no self-overlap, drivable curvature and a real mix
 //! of straights and tight turns. The same seed always gives the same track.
 
-use super::{CarTrack, Cone, Gate, TrackError, UavTrack};
+use super::{CarTrack, Cone, ConeColour, Gate, TrackError, UavTrack};
 use crate::geometry::ClosedPath;
 use nalgebra::Vector3;
 use oil_core::VehicleKind;
@@ -124,27 +124,39 @@ pub fn uav_track(name: &str, seed: u64) -> Result<UavTrack, TrackError> {
                 continue 'attempt;
             }
         }
-        let mut cones = Vec::new();
-        let ll = line.length();
-        let mut s = 6.0;
-        let mut side = 1.0f32;
-        while s < ll {
-            let p = line.point_at(s);
-            let t = line.tangent_at(s);
-            let left = Vector3::new(-t.y, t.x, 0.0);
-            let c = p + left * side * rng.random_range(4.0f32..7.0);
-            let clear_of_line = line.project(&Vector3::new(c.x, c.y, p.z), None).lateral.abs() > 3.0;
-            let clear_of_gates =
-                gates.iter().all(|g| (Vector3::new(c.x, c.y, 0.0) - Vector3::new(g.position[0], g.position[1], 0.0)).norm() > 4.0);
-            if clear_of_line && clear_of_gates {
-                cones.push(Cone { position: [round2(c.x), round2(c.y)] });
-            }
-            side = -side;
-            s += rng.random_range(9.0f32..15.0);
-        }
+        let cones = course_cones(line);
         return Ok(UavTrack::new(name.to_string(), seed, gates, cones));
     }
     Err(TrackError::Generation { vehicle: VehicleKind::Uav, seed, attempts: ATTEMPTS })
+}
+
+/// Arc length between the cone pairs that mark a UAV course, metres.
+pub const COURSE_CONE_SPACING_M: f32 = 5.0;
+/// Distance of the marking cones from the racing line's ground track, metres
+/// (clear of the widest gate's posts, 1.8 m from its centre).
+pub const COURSE_HALF_WIDTH_M: f32 = 3.5;
+
+/// A blue cone on the left and a yellow one on the right of the racing line's
+/// ground track every `COURSE_CONE_SPACING_M`, so a camera sees where the line
+/// runs between gates (a gate alone shows its bearing, not the line's offset
+/// and heading); a cone that would stand closer than 2.5 m to another part of
+/// the line is left out.
+fn course_cones(line: &ClosedPath) -> Vec<Cone> {
+    let pairs = (line.length() / COURSE_CONE_SPACING_M).floor() as usize;
+    let mut cones = Vec::with_capacity(2 * pairs);
+    for k in 0..pairs {
+        let s = k as f32 * COURSE_CONE_SPACING_M + COURSE_CONE_SPACING_M * 0.5;
+        let p = line.point_at(s);
+        let t = line.tangent_at(s);
+        let left = Vector3::new(-t.y, t.x, 0.0).normalize();
+        for (side, colour) in [(1.0f32, ConeColour::Blue), (-1.0, ConeColour::Yellow)] {
+            let c = p + left * side * COURSE_HALF_WIDTH_M;
+            if line.project(&Vector3::new(c.x, c.y, p.z), None).lateral.abs() > 2.5 {
+                cones.push(Cone { position: [round2(c.x), round2(c.y)], colour });
+            }
+        }
+    }
+    cones
 }
 
 fn round2(v: f32) -> f32 {
@@ -177,6 +189,24 @@ mod tests {
             assert!((line.point_at(*s) - g.center()).norm() < 0.3);
             assert!(g.normal().dot(&line.tangent_at(*s)) > 0.95);
             assert!(g.position[2] - g.height_m / 2.0 > 0.5);
+        }
+    }
+
+    #[test]
+    fn uav_cones_mark_the_course_blue_on_the_left_yellow_on_the_right() {
+        let t = uav_track("u", 5).unwrap();
+        let line = t.racing_line();
+        let pairs = (line.length() / COURSE_CONE_SPACING_M) as usize;
+        assert!(t.cones.len() > pairs * 2 * 9 / 10, "{} cones for {pairs} pairs", t.cones.len());
+        for c in &t.cones {
+            // Projection is horizontal: onto the line's ground track.
+            let p = line.project(&Vector3::new(c.position[0], c.position[1], 0.0), None);
+            let expected = match c.colour {
+                ConeColour::Blue => COURSE_HALF_WIDTH_M,
+                ConeColour::Yellow => -COURSE_HALF_WIDTH_M,
+                ConeColour::Orange => panic!("a scenery cone on a generated course"),
+            };
+            assert!((p.lateral - expected).abs() < 0.1, "{c:?}: lateral {} (left is positive)", p.lateral);
         }
     }
 }

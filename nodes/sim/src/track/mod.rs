@@ -10,7 +10,7 @@ mod uav_track;
 
 pub use car_track::CarTrack;
 pub use error::TrackError;
-pub use uav_track::{Cone, Gate, UavTrack, GATE_BAR_M};
+pub use uav_track::{Cone, ConeColour, Gate, UavTrack, GATE_BAR_M};
 
 use oil_core::VehicleKind;
 

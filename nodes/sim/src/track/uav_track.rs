@@ -1,5 +1,7 @@
-//! A UAV course: racing gates in flying order (3D pose and opening size), cones
-//! as scenery, and the racing line through the gate centres.
+//! A UAV course: racing gates in flying order (3D pose and opening size), the
+//! cones that mark the course on the ground (blue on the left of the racing
+//! line, yellow on the right, as Formula Student marks a track) or stand as
+//! scenery (orange), and the racing line through the gate centres.
 
 use crate::geometry::{catmull_rom_closed, ClosedPath};
 use nalgebra::Vector3;
@@ -23,10 +25,38 @@ pub struct Gate {
     pub height_m: f32,
 }
 
-/// A traffic cone on the ground (scenery).
+/// What a cone marks, and so its colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ConeColour {
+    /// The left edge of the course (seen along the direction of flight).
+    Blue,
+    /// The right edge of the course.
+    Yellow,
+    /// Scenery: marks nothing.
+    #[default]
+    Orange,
+}
+
+/// A traffic cone on the ground.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Cone {
     pub position: [f32; 2],
+    /// Blue or yellow: a course edge; orange (the default): scenery.
+    #[serde(default)]
+    pub colour: ConeColour,
+}
+
+impl ConeColour {
+    /// The name a track file uses.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ConeColour::Blue => "blue",
+            ConeColour::Yellow => "yellow",
+            ConeColour::Orange => "orange",
+        }
+    }
 }
 
 /// A closed gate course.
