@@ -155,6 +155,10 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     ]);
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("model/perception.json")).unwrap()).unwrap();
     assert_eq!(summary["config"]["cosine_updates"], 6, "2 epochs of 3 batches: {summary}");
+    // By default each waypoint coordinate is standardised: the far waypoints spread more.
+    let spread: Vec<f64> = summary["label_scale"]["std"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(spread.len(), 10, "{summary}");
+    assert!(spread[8] > spread[0], "the fifth waypoint's x spreads more than the first's: {spread:?}");
     for f in ["perception.onnx", "metrics.csv", "loss_curve.png", "perception.json"] {
         assert!(dir.join("model").join(f).exists(), "{f} missing");
     }
@@ -164,6 +168,7 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     assert_eq!(v["views"], 12);
     assert_eq!(v["per_waypoint_m"].as_array().unwrap().len(), 5);
+    assert_eq!(v["per_axis_m"]["y"].as_array().unwrap().len(), 5, "{v}");
     assert!(v["mean_error_m"].as_f64().unwrap().is_finite());
     // The model over the images of a bag, against the waypoints recorded with them.
     let out = common::oil_ok(&["bag", "eval", &d("train.mcap"), "--perception", &d("model/perception.onnx")]);
@@ -216,5 +221,7 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     );
     let schedule = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m3"), "--lr-schedule", "step"]);
     assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
+    let scale = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m6"), "--label-scale", "log"]);
+    assert!(String::from_utf8_lossy(&scale.stderr).contains("--label-scale log: standardise or uniform"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -87,7 +87,13 @@ pub fn to_onnx(weights: &MlpWeights, doc: &str) -> Result<Vec<u8>, LearnError> {
 
 /// The encoded ONNX model (IR 8, opset 17) of `graph`.
 pub fn model_bytes(graph: pb::GraphProto, doc: &str) -> Vec<u8> {
+    model_bytes_with_metadata(graph, doc, &[])
+}
+
+/// [`model_bytes`] with key-value `metadata` (the model's `metadata_props`).
+pub fn model_bytes_with_metadata(graph: pb::GraphProto, doc: &str, metadata: &[(String, String)]) -> Vec<u8> {
     let model = pb::ModelProto {
+        metadata_props: metadata.iter().map(|(key, value)| pb::StringStringEntryProto { key: key.clone(), value: value.clone() }).collect(),
         ir_version: 8,
         opset_import: vec![pb::OperatorSetIdProto { domain: String::new(), version: 17 }],
         producer_name: "oil".into(),

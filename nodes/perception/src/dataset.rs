@@ -44,8 +44,13 @@ pub struct DatasetConfig {
     pub uav_lateral_m: f32,
     /// UAV: largest shift up or down from the racing line, metres.
     pub uav_vertical_m: f32,
-    /// UAV: largest roll and pitch, degrees.
-    pub uav_tilt_deg: f32,
+    /// UAV: largest roll either way, degrees.
+    pub uav_roll_deg: f32,
+    /// UAV: the range pitch is drawn from, degrees, positive nose down: the
+    /// attitudes it flies at (a quad pitches forward to fly forward; the
+    /// committed teachers hold 8-30 degrees), since the camera on the
+    /// airframe sees the world through them. Drawn for every UAV sample.
+    pub uav_pitch_deg: [f32; 2],
     /// Largest turn away from the track direction, degrees.
     pub heading_deg: f32,
     pub seed: u64,
@@ -60,7 +65,8 @@ impl Default for DatasetConfig {
             car_lateral_share: 0.7,
             uav_lateral_m: 2.0,
             uav_vertical_m: 1.0,
-            uav_tilt_deg: 10.0,
+            uav_roll_deg: 10.0,
+            uav_pitch_deg: [-5.0, 30.0],
             heading_deg: 15.0,
             seed: 0,
         }
@@ -125,7 +131,8 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
         Track::Uav(_) => cfg.uav_lateral_m,
     };
     let max_heading = cfg.heading_deg.to_radians();
-    let max_tilt = cfg.uav_tilt_deg.to_radians();
+    let max_roll = cfg.uav_roll_deg.to_radians();
+    let [pitch_lo, pitch_hi] = cfg.uav_pitch_deg.map(f32::to_radians);
     (0..cfg.samples_per_track)
         .map(|_| {
             let progress = rng.random_range(0.0..lap);
@@ -134,7 +141,12 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
             let (lateral, heading) = (draw(max_lateral), draw(max_heading));
             let (vertical, roll, pitch) = match track {
                 Track::Car(_) => (0.0, 0.0, 0.0),
-                Track::Uav(_) => (draw(cfg.uav_vertical_m), draw(max_tilt), draw(max_tilt)),
+                Track::Uav(_) => (draw(cfg.uav_vertical_m), draw(max_roll), 0.0),
+            };
+            let pitch = match track {
+                Track::Uav(_) if pitch_hi > pitch_lo => rng.random_range(pitch_lo..=pitch_hi),
+                Track::Uav(_) => pitch_lo.max(pitch_hi),
+                Track::Car(_) => pitch,
             };
             sim.place_with_attitude(progress, lateral, vertical, heading, roll, pitch);
             let waypoints = sim.observe().waypoints;
@@ -153,6 +165,10 @@ pub fn generate(
     progress: &mut dyn FnMut(u64),
 ) -> Result<u64, PerceptionError> {
     cfg.input.conv_output()?;
+    let [lo, hi] = cfg.uav_pitch_deg;
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(PerceptionError::Dataset(format!("uav_pitch_deg [{lo}, {hi}] must be a finite range, low to high")));
+    }
     if let Some(t) = tracks.iter().find(|t| t.vehicle() != vehicle) {
         return Err(PerceptionError::Dataset(format!("track {} is a {} track, not a {vehicle} track", t.name(), t.vehicle())));
     }
@@ -261,6 +277,11 @@ impl DatasetReader {
     /// Label values per sample.
     pub fn label_len(&self) -> usize {
         self.labels.len() / self.n.max(1)
+    }
+
+    /// Every sample's label, one after another.
+    pub fn labels(&self) -> &[f32] {
+        &self.labels
     }
 
     /// The rgb8 bytes and label of sample `i`.

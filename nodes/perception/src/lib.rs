@@ -22,6 +22,7 @@ pub mod trainer;
 
 pub use architecture::InputSize;
 pub use dataset::{DatasetConfig, DatasetReader, Sample};
+pub use labels::LabelScale;
 pub use runtime::PerceptionModel;
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
 

@@ -1,10 +1,12 @@
 //! Training the perception CNN with burn on the CPU (`flex` backend with
-//! autodiff): L2 loss on the waypoint labels, Adam, dropout 0.5 in the fully
-//! connected layers, a constant or cosine-decayed learning rate. Initial
-//! weights, dropout masks and minibatch order come from the trainer's own
-//! seeded generator.
+//! autodiff): L2 loss on the waypoint labels in a [`LabelScale`]'s units
+//! (one scale for all, or each value standardised), Adam, dropout 0.5 in the
+//! fully connected layers, a constant or cosine-decayed learning rate.
+//! Initial weights, dropout masks and minibatch order come from the
+//! trainer's own seeded generator.
 
-use crate::architecture::{InputSize, FC, LABEL_SCALE_M};
+use crate::architecture::{InputSize, FC};
+use crate::labels::LabelScale;
 use crate::net::PerceptionNet;
 use crate::PerceptionError;
 use burn::module::Module;
@@ -56,6 +58,9 @@ pub struct PerceptionTrainer {
     device: Device,
     rng: ChaCha8Rng,
     updates: u64,
+    scale: LabelScale,
+    /// The scale's squared spreads, [1, outputs]: the loss back in m^2.
+    spread2: Vec<f32>,
 }
 
 impl PerceptionTrainer {
@@ -64,7 +69,36 @@ impl PerceptionTrainer {
         let device = Device::flex().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
         let model = PerceptionNet::new(input, outputs, &mut rng, &device)?;
-        Ok(PerceptionTrainer { model: Some(model), optim: AdamConfig::new().init(), cfg, input, outputs, device, rng, updates: 0 })
+        let scale = LabelScale::uniform(outputs);
+        let spread2 = scale.std.iter().map(|s| s * s).collect();
+        Ok(PerceptionTrainer {
+            model: Some(model),
+            optim: AdamConfig::new().init(),
+            cfg,
+            input,
+            outputs,
+            device,
+            rng,
+            updates: 0,
+            scale,
+            spread2,
+        })
+    }
+
+    /// Learns the labels in `scale`'s units from now on (before the first
+    /// step: the network's last layer is not rescaled).
+    pub fn with_label_scale(mut self, scale: LabelScale) -> Result<PerceptionTrainer, PerceptionError> {
+        if scale.len() != self.outputs {
+            return Err(PerceptionError::Dataset(format!("a label scale of {} values for {} outputs", scale.len(), self.outputs)));
+        }
+        self.spread2 = scale.std.iter().map(|s| s * s).collect();
+        self.scale = scale;
+        Ok(self)
+    }
+
+    /// The units the labels are learned in.
+    pub fn label_scale(&self) -> &LabelScale {
+        &self.scale
     }
 
     /// Training that goes on from a network `oil train-perception` exported
@@ -73,11 +107,23 @@ impl PerceptionTrainer {
     pub fn from_onnx(bytes: &[u8], cfg: PerceptionTrainConfig) -> Result<PerceptionTrainer, PerceptionError> {
         let info = crate::runtime::PerceptionModel::from_bytes(bytes)?;
         let (input, outputs) = (info.input(), crate::architecture::outputs(info.vehicle()));
-        let layers = crate::onnx::weights_of(bytes)?;
+        let (layers, scale) = crate::onnx::weights_of(bytes)?;
         let device = Device::flex().autodiff();
         let model = PerceptionNet::from_weights(input, outputs, &layers, &device)?;
         let rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
-        Ok(PerceptionTrainer { model: Some(model), optim: AdamConfig::new().init(), cfg, input, outputs, device, rng, updates: 0 })
+        let spread2 = scale.std.iter().map(|s| s * s).collect();
+        Ok(PerceptionTrainer {
+            model: Some(model),
+            optim: AdamConfig::new().init(),
+            cfg,
+            input,
+            outputs,
+            device,
+            rng,
+            updates: 0,
+            scale,
+            spread2,
+        })
     }
 
     /// Gradient updates made so far.
@@ -122,7 +168,8 @@ impl PerceptionTrainer {
 
     /// One Adam step on a minibatch: `x` holds `n` images (3 x H x W each, see
     /// [`crate::labels::image_input`]), `y` their labels in metres. Returns
-    /// the loss (mean squared error, m^2).
+    /// the mean squared error in m^2 (what is minimised is the error in the
+    /// label scale's units).
     pub fn step(&mut self, x: Vec<f32>, y: Vec<f32>, n: usize) -> Result<f32, PerceptionError> {
         if n == 0 || x.len() != n * self.input.pixels() || y.len() != n * self.outputs {
             return Err(PerceptionError::Dataset(format!(
@@ -134,13 +181,16 @@ impl PerceptionTrainer {
             )));
         }
         let x = self.images(x, n, &self.device.clone());
-        let y: Vec<f32> = y.iter().map(|v| v / LABEL_SCALE_M).collect();
+        let mut y = y;
+        self.scale.normalise(&mut y);
         let y = Tensor::from_data(TensorData::new(y, [n, self.outputs]), &self.device);
+        let spread2: Tensor<2> = Tensor::from_data(TensorData::new(self.spread2.clone(), [1, self.outputs]), &self.device);
         let keep = self.masks(n);
         let Some(model) = self.model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
         let diff = model.forward(x, keep.as_deref()) - y;
-        let loss = (diff.clone() * diff).mean();
-        let value = loss.clone().into_scalar::<f32>() * LABEL_SCALE_M * LABEL_SCALE_M;
+        let squared = diff.clone() * diff;
+        let value = (squared.clone().detach() * spread2).mean().into_scalar::<f32>();
+        let loss = squared.mean();
         let grads = GradientsParams::from_grads(loss.backward(), &model);
         self.model = Some(self.optim.step(self.cfg.learning_rate_at(self.updates), model, grads));
         self.updates += 1;
@@ -152,14 +202,15 @@ impl PerceptionTrainer {
         let Some(model) = &self.model else { return Vec::new() };
         let valid = model.valid();
         let t = self.images(x, n, &Device::flex());
-        let out = valid.forward(t, None).into_data().try_to_vec::<f32>().unwrap_or_default();
-        out.into_iter().map(|v| v * LABEL_SCALE_M).collect()
+        let mut out = valid.forward(t, None).into_data().try_to_vec::<f32>().unwrap_or_default();
+        self.scale.denormalise(&mut out);
+        out
     }
 
     /// The trained network as an ONNX file (`doc` in its doc string).
     pub fn to_onnx(&self, vehicle: oil_core::VehicleKind, doc: &str) -> Result<Vec<u8>, PerceptionError> {
         let Some(model) = &self.model else { return Err(PerceptionError::Onnx("no model".into())) };
-        crate::onnx::to_onnx(&model.valid(), self.input, vehicle, doc)
+        crate::onnx::to_onnx(&model.valid(), &self.scale, self.input, vehicle, doc)
     }
 }
 

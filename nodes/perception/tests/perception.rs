@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
-use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{DatasetConfig, DatasetReader, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use oil_sim::{SimConfig, Track};
 
 /// The smallest input the five convolutions take, near it: quick to train.
@@ -95,8 +95,19 @@ fn uav_views_are_shifted_up_and_down_and_tilted() {
     let z: Vec<f32> = labels.iter().map(|l| l[2]).collect();
     let (lo, hi) = z.iter().fold((f32::MAX, f32::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
     assert!(hi - lo > 0.5, "heights {z:?}");
-    let level = track_samples(&track, &sim, &DatasetConfig { uav_tilt_deg: 0.0, ..cfg.clone() }, 0);
+    let level = track_samples(&track, &sim, &DatasetConfig { uav_roll_deg: 0.0, uav_pitch_deg: [0.0, 0.0], ..cfg.clone() }, 0);
     assert!(samples.iter().zip(&level).any(|(a, b)| a.rgb != b.rgb), "tilting changes the views");
+    // Flying attitudes (nose down) show more ground: the horizon sits higher in the image.
+    let ground_rows = |cfg: &DatasetConfig| -> f32 {
+        let views = track_samples(&track, &sim, cfg, 0);
+        let w = TINY.width;
+        let green = |p: &[u8]| p[1] as i32 > p[0] as i32 + 20 && p[1] as i32 > p[2] as i32 + 20;
+        let rows = views.iter().map(|v| (0..TINY.height).filter(|r| green(&v.rgb[(r * w + w / 2) * 3..(r * w + w / 2) * 3 + 3])).count());
+        rows.sum::<usize>() as f32 / views.len() as f32
+    };
+    let nose_down = ground_rows(&DatasetConfig { uav_pitch_deg: [20.0, 20.0], uav_roll_deg: 0.0, ..cfg.clone() });
+    let flat = ground_rows(&DatasetConfig { uav_pitch_deg: [0.0, 0.0], uav_roll_deg: 0.0, ..cfg.clone() });
+    assert!(nose_down > flat + 0.1 * TINY.height as f32, "ground rows: {nose_down} nose down vs {flat} level");
 }
 
 #[test]
@@ -109,7 +120,9 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
     let all: Vec<usize> = (0..data.len()).collect();
     let (x, y) = data.batch(&all).unwrap();
     let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5, cosine_updates: 0 };
-    let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train.clone()).unwrap();
+    // Each waypoint coordinate standardised (the default of `oil train-perception`).
+    let scale = LabelScale::fit(data.labels(), 10).unwrap();
+    let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train.clone()).unwrap().with_label_scale(scale.clone()).unwrap();
     let first = t.step(x.clone(), y.clone(), data.len()).unwrap();
     let mut last = first;
     for _ in 0..150 {
@@ -140,10 +153,24 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
     for (a, b) in resumed.predict(x.clone(), data.len()).iter().zip(&burn) {
         assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "resumed {a} vs original {b}");
     }
+    assert_eq!(resumed.label_scale(), &scale, "the label scale travels in the file's metadata");
     let again = resumed.step(x.clone(), y.clone(), data.len()).unwrap();
     assert!(again < 2.0 * last + 1e-3, "a resumed run starts where the first one ended: {again} vs {last}");
-    // Not a network of ours: the error names the missing tensor.
     use prost::Message;
+    // A file without the scale (written before it was kept) learned in metres / 10.
+    let mut proto = tract_onnx::pb::ModelProto::decode(bytes.as_slice()).unwrap();
+    proto.metadata_props.clear();
+    let old = PerceptionTrainer::from_onnx(&proto.encode_to_vec(), train.clone()).unwrap();
+    assert_eq!(old.label_scale(), &LabelScale::uniform(10));
+    for (a, b) in old.predict(x.clone(), data.len()).iter().zip(&burn) {
+        assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "read as uniform {a} vs original {b}");
+    }
+    // A malformed scale is refused, naming it.
+    let mut proto = tract_onnx::pb::ModelProto::decode(bytes.as_slice()).unwrap();
+    proto.metadata_props.iter_mut().filter(|p| p.key == "oil.label_std").for_each(|p| p.value = "1,2".into());
+    let err = PerceptionTrainer::from_onnx(&proto.encode_to_vec(), train.clone()).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err.contains("oil.label_std"), "{err}");
+    // Not a network of ours: the error names the missing tensor.
     let mut proto = tract_onnx::pb::ModelProto::decode(bytes.as_slice()).unwrap();
     if let Some(g) = proto.graph.as_mut() {
         g.initializer.retain(|t| t.name != "fc1.bias");

@@ -11,7 +11,7 @@ use oil_core::NUM_WAYPOINTS;
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{generate, track_samples};
 use oil_perception::labels::waypoint_errors;
-use oil_perception::{DatasetConfig, DatasetReader, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{DatasetConfig, DatasetReader, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use rand::seq::SliceRandom;
 use std::io::Write;
 use std::path::PathBuf;
@@ -100,6 +100,13 @@ pub struct TrainPerceptionArgs {
     lr_schedule: String,
     #[arg(long, default_value_t = 0.5)]
     dropout: f64,
+    /// standardise: learn each waypoint coordinate as (value - mean) / spread
+    /// over the training data, so the near waypoints a controller steers by
+    /// weigh in the loss as much as the far ones; uniform: plain metres / 10.
+    /// The exported model gives metres either way; with --init the file's own
+    /// scale is kept.
+    #[arg(long, default_value = "standardise")]
+    label_scale: String,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Go on training this network (a perception.onnx written by
@@ -141,7 +148,14 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     };
     let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size, dropout: a.dropout, seed: a.seed, cosine_updates };
     let mut trainer = match &a.init {
-        None => PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?,
+        None => {
+            let fresh = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
+            match a.label_scale.as_str() {
+                "standardise" | "standardize" => fresh.with_label_scale(LabelScale::fit(data.labels(), outputs(data.vehicle))?)?,
+                "uniform" => fresh,
+                other => bail!("--label-scale {other}: standardise or uniform"),
+            }
+        }
         Some(p) => {
             let bytes = std::fs::read(p).with_context(|| format!("reading --init {}", p.display()))?;
             let t = PerceptionTrainer::from_onnx(&bytes, cfg.clone()).with_context(|| format!("--init {}", p.display()))?;
@@ -198,6 +212,7 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         "epochs": a.epochs,
         "updates": trainer.updates(),
         "config": cfg,
+        "label_scale": { "mean": trainer.label_scale().mean, "std": trainer.label_scale().std },
         "seconds": secs,
         "images_per_s": (a.epochs * data.len()) as f64 / secs.max(1e-9),
         "train_loss": curve.last().map(|c| c.1),
