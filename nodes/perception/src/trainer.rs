@@ -69,20 +69,21 @@ impl PerceptionTrainer {
         let device = Device::flex().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
         let model = PerceptionNet::new(input, outputs, &mut rng, &device)?;
-        let scale = LabelScale::uniform(outputs);
-        let spread2 = scale.std.iter().map(|s| s * s).collect();
-        Ok(PerceptionTrainer {
-            model: Some(model),
-            optim: AdamConfig::new().init(),
-            cfg,
-            input,
-            outputs,
-            device,
-            rng,
-            updates: 0,
-            scale,
-            spread2,
-        })
+        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng).with_label_scale(LabelScale::uniform(outputs))
+    }
+
+    /// A trainer around `model`, fresh optimiser state, labels not yet scaled.
+    fn with_model(
+        model: PerceptionNet,
+        cfg: PerceptionTrainConfig,
+        input: InputSize,
+        outputs: usize,
+        device: Device,
+        rng: ChaCha8Rng,
+    ) -> PerceptionTrainer {
+        let optim = AdamConfig::new().init();
+        let (scale, spread2) = (LabelScale { mean: Vec::new(), std: Vec::new() }, Vec::new());
+        PerceptionTrainer { model: Some(model), optim, cfg, input, outputs, device, rng, updates: 0, scale, spread2 }
     }
 
     /// Learns the labels in `scale`'s units from now on (before the first
@@ -111,19 +112,7 @@ impl PerceptionTrainer {
         let device = Device::flex().autodiff();
         let model = PerceptionNet::from_weights(input, outputs, &layers, &device)?;
         let rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
-        let spread2 = scale.std.iter().map(|s| s * s).collect();
-        Ok(PerceptionTrainer {
-            model: Some(model),
-            optim: AdamConfig::new().init(),
-            cfg,
-            input,
-            outputs,
-            device,
-            rng,
-            updates: 0,
-            scale,
-            spread2,
-        })
+        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng).with_label_scale(scale)
     }
 
     /// Gradient updates made so far.
