@@ -162,7 +162,12 @@ fn the_control_node_refuses_a_wrong_model_and_hot_swaps_a_good_one() {
         common::oil_ok(&["train", "--vehicle", vehicle, "--algo", "bc", "--steps", "2000", "--out", dir.to_str().unwrap()]);
     }
     let domain = 65u16;
-    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
+    // The control node must outlive the supervisor's last model: on a busy
+    // machine training takes longer than the simulator's 10 s run, and a
+    // control node that stopped 3 s after its last frame (as this test once
+    // had it) missed the last model. It is stopped with SIGINT once the
+    // supervisor is done and the latched model has had time to load.
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=0", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=420"]).spawn().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
     let wrong = format!("model:={}", uav.display());
@@ -246,7 +251,12 @@ fn our_nodes_follow_a_cyclone_published_clock() {
 #[test]
 fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     let domain = 70u16;
-    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
+    // The control node must outlive the supervisor's last model: on a busy
+    // machine training takes longer than the simulator's 10 s run, and a
+    // control node that stopped 3 s after its last frame (as this test once
+    // had it) missed the last model. It is stopped with SIGINT once the
+    // supervisor is done and the latched model has had time to load.
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=0", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=600"]).spawn().unwrap();
     let history = std::env::temp_dir().join(format!("oil-supervisor-{}.mcap", std::process::id()));
     let bag = format!("bag:={}", history.display());
@@ -256,6 +266,8 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
             .unwrap();
     let s = finish(supervisor, Duration::from_secs(120), "supervisor");
     let summary = finish(sim, Duration::from_secs(60), "simulator");
+    std::thread::sleep(Duration::from_secs(3));
+    common::interrupt(&control);
     let c = finish(control, Duration::from_secs(30), "control");
     let published = s["models_published"].as_u64().unwrap();
     assert!(published >= 2 && s["env_steps"].as_u64().unwrap() >= 40_000, "{s}");
