@@ -162,12 +162,7 @@ fn the_control_node_refuses_a_wrong_model_and_hot_swaps_a_good_one() {
         common::oil_ok(&["train", "--vehicle", vehicle, "--algo", "bc", "--steps", "2000", "--out", dir.to_str().unwrap()]);
     }
     let domain = 65u16;
-    // The control node must outlive the supervisor's last model: on a busy
-    // machine training takes longer than the simulator's 10 s run, and a
-    // control node that stopped 3 s after its last frame (as this test once
-    // had it) missed the last model. It is stopped with SIGINT once the
-    // supervisor is done and the latched model has had time to load.
-    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=0", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
+    let control = oil_node(domain, &["control", "--ros-args", "-p", "max_idle_s:=3", "-r", "/control/cmd:=/cmd"]).spawn().unwrap();
     let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=420"]).spawn().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
     let wrong = format!("model:={}", uav.display());
