@@ -139,14 +139,14 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
             let centre = rng.random_bool(cfg.centre_share.clamp(0.0, 1.0));
             let mut draw = |max: f32| if centre { 0.0 } else { rng.random_range(-1.0f32..=1.0) * max };
             let (lateral, heading) = (draw(max_lateral), draw(max_heading));
-            let (vertical, roll, pitch) = match track {
-                Track::Car(_) => (0.0, 0.0, 0.0),
-                Track::Uav(_) => (draw(cfg.uav_vertical_m), draw(max_roll), 0.0),
+            let (vertical, roll) = match track {
+                Track::Car(_) => (0.0, 0.0),
+                Track::Uav(_) => (draw(cfg.uav_vertical_m), draw(max_roll)),
             };
             let pitch = match track {
+                Track::Car(_) => 0.0,
                 Track::Uav(_) if pitch_hi > pitch_lo => rng.random_range(pitch_lo..=pitch_hi),
-                Track::Uav(_) => pitch_lo.max(pitch_hi),
-                Track::Car(_) => pitch,
+                Track::Uav(_) => pitch_lo,
             };
             sim.place_with_attitude(progress, lateral, vertical, heading, roll, pitch);
             let waypoints = sim.observe().waypoints;

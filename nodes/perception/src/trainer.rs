@@ -48,6 +48,14 @@ impl PerceptionTrainConfig {
     }
 }
 
+/// A label scale must have a value for each output.
+fn check_scale(scale: &LabelScale, outputs: usize) -> Result<(), PerceptionError> {
+    if scale.len() != outputs {
+        return Err(PerceptionError::Dataset(format!("a label scale of {} values for {outputs} outputs", scale.len())));
+    }
+    Ok(())
+}
+
 /// A perception network being trained, with its optimizer state.
 pub struct PerceptionTrainer {
     model: Option<PerceptionNet>,
@@ -59,8 +67,6 @@ pub struct PerceptionTrainer {
     rng: ChaCha8Rng,
     updates: u64,
     scale: LabelScale,
-    /// The scale's squared spreads, [1, outputs]: the loss back in m^2.
-    spread2: Vec<f32>,
 }
 
 impl PerceptionTrainer {
@@ -69,10 +75,10 @@ impl PerceptionTrainer {
         let device = Device::flex().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
         let model = PerceptionNet::new(input, outputs, &mut rng, &device)?;
-        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng).with_label_scale(LabelScale::uniform(outputs))
+        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng, LabelScale::uniform(outputs))
     }
 
-    /// A trainer around `model`, fresh optimiser state, labels not yet scaled.
+    /// A trainer around `model` learning labels in `scale`'s units, fresh optimiser state.
     fn with_model(
         model: PerceptionNet,
         cfg: PerceptionTrainConfig,
@@ -80,19 +86,17 @@ impl PerceptionTrainer {
         outputs: usize,
         device: Device,
         rng: ChaCha8Rng,
-    ) -> PerceptionTrainer {
+        scale: LabelScale,
+    ) -> Result<PerceptionTrainer, PerceptionError> {
+        check_scale(&scale, outputs)?;
         let optim = AdamConfig::new().init();
-        let (scale, spread2) = (LabelScale { mean: Vec::new(), std: Vec::new() }, Vec::new());
-        PerceptionTrainer { model: Some(model), optim, cfg, input, outputs, device, rng, updates: 0, scale, spread2 }
+        Ok(PerceptionTrainer { model: Some(model), optim, cfg, input, outputs, device, rng, updates: 0, scale })
     }
 
     /// Learns the labels in `scale`'s units from now on (before the first
     /// step: the network's last layer is not rescaled).
     pub fn with_label_scale(mut self, scale: LabelScale) -> Result<PerceptionTrainer, PerceptionError> {
-        if scale.len() != self.outputs {
-            return Err(PerceptionError::Dataset(format!("a label scale of {} values for {} outputs", scale.len(), self.outputs)));
-        }
-        self.spread2 = scale.std.iter().map(|s| s * s).collect();
+        check_scale(&scale, self.outputs)?;
         self.scale = scale;
         Ok(self)
     }
@@ -112,7 +116,7 @@ impl PerceptionTrainer {
         let device = Device::flex().autodiff();
         let model = PerceptionNet::from_weights(input, outputs, &layers, &device)?;
         let rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
-        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng).with_label_scale(scale)
+        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng, scale)
     }
 
     /// Gradient updates made so far.
@@ -173,7 +177,9 @@ impl PerceptionTrainer {
         let mut y = y;
         self.scale.normalise(&mut y);
         let y = Tensor::from_data(TensorData::new(y, [n, self.outputs]), &self.device);
-        let spread2: Tensor<2> = Tensor::from_data(TensorData::new(self.spread2.clone(), [1, self.outputs]), &self.device);
+        // The scale's squared spreads, [1, outputs]: the reported loss back in m^2.
+        let spread2: Vec<f32> = self.scale.std.iter().map(|s| s * s).collect();
+        let spread2: Tensor<2> = Tensor::from_data(TensorData::new(spread2, [1, self.outputs]), &self.device);
         let keep = self.masks(n);
         let Some(model) = self.model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
         let diff = model.forward(x, keep.as_deref()) - y;
