@@ -223,5 +223,34 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
     let scale = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m6"), "--label-scale", "log"]);
     assert!(String::from_utf8_lossy(&scale.stderr).contains("--label-scale log: standardise or uniform"));
+
+    // Views from flights: a teacher driving from this model's waypoints on a
+    // test track, every 40th frame kept with its ground truth ...
+    let model = d("model/perception.onnx");
+    let flight =
+        ["--track", "params/tracks/car/test_1.yaml", "--flights", "teacher:1", "--flight-perception", &model, "--flight-every", "40"];
+    let flights_bag = d("flights.mcap");
+    let flights = [&["dataset", "--vehicle", "car", "--out", &flights_bag, "--input", "64x96"][..], &flight[..]].concat();
+    let out = common::oil_ok(&flights);
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let flown = v["samples"].as_u64().unwrap();
+    assert!(flown > 5, "{out}");
+    // ... trained on beside the sampled views ...
+    common::oil_ok(&["train-perception", "--data", &d("train.mcap"), "--data", &flights_bag, "--out", &d("m7"), "--epochs", "1"]);
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m7/perception.json")).unwrap()).unwrap();
+    assert_eq!(summary["samples"].as_u64().unwrap(), 36 + flown, "{summary}");
+    let mixed = common::oil(&["train-perception", "--data", &d("train.mcap"), "--data", &d("small.mcap"), "--out", &d("m8")]);
+    assert!(
+        String::from_utf8_lossy(&mixed.stderr).contains("small.mcap holds car 61x61 images"),
+        "{}",
+        String::from_utf8_lossy(&mixed.stderr)
+    );
+    // ... and the error measured on the views the driver flies through.
+    let out = common::oil_ok(&[&["perception", "eval", "--model", &model][..], &flight[..]].concat());
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(v["views"].as_u64().unwrap(), flown, "the same flight, the same views: {out}");
+    assert!(v["source"].as_str().unwrap().contains("teacher:1's flights") && out.contains("teacher1@car_test_1"), "{out}");
+    let lone = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flight-every", "3"]);
+    assert!(String::from_utf8_lossy(&lone.stderr).contains("--flights"), "{}", String::from_utf8_lossy(&lone.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -155,6 +155,72 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
         .collect()
 }
 
+/// Writes labelled samples to a dataset bag, one Image and one Path per
+/// sample with the same stamp (the sample's index in ms).
+pub struct DatasetWriter {
+    bag: BagWriter<std::io::BufWriter<std::fs::File>>,
+    images: u16,
+    paths: u16,
+    vehicle: VehicleKind,
+    input: InputSize,
+    n: u64,
+}
+
+impl DatasetWriter {
+    /// Creates the bag at `out` for `vehicle`'s images of size `input`.
+    pub fn create(out: &Path, vehicle: VehicleKind, input: InputSize) -> Result<DatasetWriter, PerceptionError> {
+        input.conv_output()?;
+        let mut bag = BagWriter::create(out, &BagOptions::default())?;
+        let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
+        let images = bag.add_topic::<Image>("/camera/image_raw", &qos)?;
+        let paths = bag.add_topic::<PathMsg>("/waypoints", &qos)?;
+        Ok(DatasetWriter { bag, images, paths, vehicle, input, n: 0 })
+    }
+
+    /// Appends a sample; an image of another size is refused.
+    pub fn write(&mut self, s: &Sample) -> Result<(), PerceptionError> {
+        if s.rgb.len() != self.input.pixels() {
+            return Err(PerceptionError::Image(format!(
+                "sample {}: {} bytes, a {} rgb8 image has {}",
+                self.n,
+                s.rgb.len(),
+                self.input,
+                self.input.pixels()
+            )));
+        }
+        let (n, input) = (self.n, self.input);
+        let stamp = Time::from_nanos(n as i64 * 1_000_000);
+        let img = Image::rgb8(Header::new(stamp, "camera"), input.width as u32, input.height as u32, s.rgb.clone());
+        self.bag.write(self.images, &img, n * 1_000_000, n * 1_000_000)?;
+        self.bag.write(self.paths, &path_msg(&s.waypoints, stamp), n * 1_000_000 + 1, n * 1_000_000 + 1)?;
+        self.n += 1;
+        Ok(())
+    }
+
+    /// Samples written so far.
+    pub fn len(&self) -> u64 {
+        self.n
+    }
+
+    /// True before the first sample.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Writes the `oil_dataset` metadata record (vehicle, input size, sample
+    /// count, and `extra`: how the samples were made) and closes the bag.
+    pub fn finish(mut self, extra: BTreeMap<String, String>) -> Result<u64, PerceptionError> {
+        let mut meta = extra;
+        meta.insert("vehicle".to_string(), self.vehicle.as_str().to_string());
+        meta.insert("height".to_string(), self.input.height.to_string());
+        meta.insert("width".to_string(), self.input.width.to_string());
+        meta.insert("samples".to_string(), self.n.to_string());
+        self.bag.write_metadata("oil_dataset", meta)?;
+        self.bag.finish()?;
+        Ok(self.n)
+    }
+}
+
 /// Writes the dataset of `tracks` to `out`; `progress` gets the samples written so far.
 pub fn generate(
     vehicle: VehicleKind,
@@ -169,36 +235,28 @@ pub fn generate(
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
         return Err(PerceptionError::Dataset(format!("uav_pitch_deg [{lo}, {hi}] must be a finite range, low to high")));
     }
-    if let Some(t) = tracks.iter().find(|t| t.vehicle() != vehicle) {
-        return Err(PerceptionError::Dataset(format!("track {} is a {} track, not a {vehicle} track", t.name(), t.vehicle())));
-    }
-    let mut w = BagWriter::create(out, &BagOptions::default())?;
-    let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
-    let images = w.add_topic::<Image>("/camera/image_raw", &qos)?;
-    let paths = w.add_topic::<PathMsg>("/waypoints", &qos)?;
-    let mut n = 0u64;
+    check_tracks(vehicle, tracks)?;
+    let mut w = DatasetWriter::create(out, vehicle, cfg.input)?;
     for (i, track) in tracks.iter().enumerate() {
         for s in track_samples(track, sim_cfg, cfg, i) {
-            let stamp = Time::from_nanos(n as i64 * 1_000_000);
-            let img = Image::rgb8(Header::new(stamp, "camera"), cfg.input.width as u32, cfg.input.height as u32, s.rgb);
-            w.write(images, &img, n * 1_000_000, n * 1_000_000)?;
-            w.write(paths, &path_msg(&s.waypoints, stamp), n * 1_000_000 + 1, n * 1_000_000 + 1)?;
-            n += 1;
-            progress(n);
+            w.write(&s)?;
+            progress(w.len());
         }
     }
-    let meta = BTreeMap::from([
-        ("vehicle".to_string(), vehicle.as_str().to_string()),
-        ("height".to_string(), cfg.input.height.to_string()),
-        ("width".to_string(), cfg.input.width.to_string()),
-        ("samples".to_string(), n.to_string()),
+    w.finish(BTreeMap::from([
+        ("source".to_string(), "sampled poses".to_string()),
         ("seed".to_string(), cfg.seed.to_string()),
         ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
         ("config".to_string(), serde_json::to_string(cfg).unwrap_or_default()),
-    ]);
-    w.write_metadata("oil_dataset", meta)?;
-    w.finish()?;
-    Ok(n)
+    ]))
+}
+
+/// Refuses a track of another vehicle, naming it.
+pub fn check_tracks(vehicle: VehicleKind, tracks: &[Track]) -> Result<(), PerceptionError> {
+    match tracks.iter().find(|t| t.vehicle() != vehicle) {
+        Some(t) => Err(PerceptionError::Dataset(format!("track {} is a {} track, not a {vehicle} track", t.name(), t.vehicle()))),
+        None => Ok(()),
+    }
 }
 
 /// A dataset read back: images as rgb8 bytes (a quarter of the memory of
@@ -262,6 +320,33 @@ impl DatasetReader {
             }
         }
         Ok(DatasetReader { vehicle, input, rgb, labels, n })
+    }
+
+    /// Reads several dataset bags as one (e.g. sampled poses and views from
+    /// flights); they must be of one vehicle and one input size.
+    pub fn open_all(paths: &[&Path]) -> Result<DatasetReader, PerceptionError> {
+        let Some((first, rest)) = paths.split_first() else {
+            return Err(PerceptionError::Dataset("no dataset given".into()));
+        };
+        let mut all = DatasetReader::open(first)?;
+        for p in rest {
+            let next = DatasetReader::open(p)?;
+            if (next.vehicle, next.input) != (all.vehicle, all.input) {
+                return Err(PerceptionError::Dataset(format!(
+                    "{} holds {} {} images, {} holds {} {}",
+                    p.display(),
+                    next.vehicle,
+                    next.input,
+                    first.display(),
+                    all.vehicle,
+                    all.input
+                )));
+            }
+            all.rgb.extend_from_slice(&next.rgb);
+            all.labels.extend_from_slice(&next.labels);
+            all.n += next.n;
+        }
+        Ok(all)
     }
 
     /// Number of samples.

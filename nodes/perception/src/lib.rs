@@ -3,7 +3,9 @@
 //! mapping is unique, so the simulator labels the data for free: poses are
 //! sampled along the training tracks (on the centre line and perturbed, so
 //! that recovery views are covered), rendered, and stored with their
-//! ground-truth waypoints as a ROS 2 bag ([`dataset`]).
+//! ground-truth waypoints as a ROS 2 bag ([`dataset`]); views from drivers'
+//! flights — the states a driver reaches, with the network in the loop the
+//! states its errors lead to — add on-policy data ([`flights`]).
 //!
 //! The network is the paper's: five convolutions with {20, 24, 28, 30, 32}
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
@@ -14,6 +16,7 @@
 
 pub mod architecture;
 pub mod dataset;
+pub mod flights;
 pub mod labels;
 pub mod net;
 pub mod onnx;
@@ -21,7 +24,8 @@ pub mod runtime;
 pub mod trainer;
 
 pub use architecture::InputSize;
-pub use dataset::{DatasetConfig, DatasetReader, Sample};
+pub use dataset::{DatasetConfig, DatasetReader, DatasetWriter, Sample};
+pub use flights::{fly, Flight, KeepViews};
 pub use labels::LabelScale;
 pub use runtime::PerceptionModel;
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};

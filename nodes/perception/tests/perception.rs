@@ -1,14 +1,20 @@
 //! The perception pipeline on real renders: labels agree with the camera's
 //! geometry, datasets are deterministic and read back, a tiny network
 //! overfits a tiny dataset, the ONNX export run by tract equals burn's
-//! forward pass, and a wrong image is a clear error.
+//! forward pass, a wrong image is a clear error, and views kept from flights
+//! (ground truth or perception in the loop) are the frames flown.
 
 use nalgebra::Vector3;
-use oil_core::VehicleKind;
+use oil_core::{CarCommand, Command, Observation, Policy, VehicleKind};
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
-use oil_perception::{DatasetConfig, DatasetReader, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
-use oil_sim::{SimConfig, Track};
+use oil_perception::{
+    fly, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, LabelScale, PerceptionModel, PerceptionTrainConfig,
+    PerceptionTrainer, Sample,
+};
+use oil_sim::protocol::{evaluate, ProtocolConfig};
+use oil_sim::render::SceneRenderer;
+use oil_sim::{SimConfig, Simulator, Track};
 
 /// The smallest input the five convolutions take, near it: quick to train.
 const TINY: InputSize = InputSize { height: 64, width: 96 };
@@ -213,4 +219,94 @@ fn wrong_images_and_models_are_clear_errors() {
     assert!(model.predict_image(&img).is_err());
     assert!(PerceptionModel::from_bytes(b"not a model").is_err());
     assert!(PerceptionTrainer::new(InputSize { height: 40, width: 40 }, 10, PerceptionTrainConfig::default()).is_err());
+}
+
+/// Steers at the second waypoint with a steady throttle; brakes when the
+/// waypoints are not finite (a frame perception could not use).
+#[derive(Clone)]
+struct Pursuit;
+
+impl Policy for Pursuit {
+    fn name(&self) -> &str {
+        "pursuit"
+    }
+    fn vehicle(&self) -> VehicleKind {
+        VehicleKind::Car
+    }
+    fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
+        let w = obs.waypoints.0[1];
+        if !obs.waypoints.is_finite() {
+            return Command::Car(CarCommand::SAFE);
+        }
+        Command::Car(CarCommand { throttle: 0.4, steering: (1.5 * w.y.atan2(w.x)).clamp(-1.0, 1.0) })
+    }
+    fn boxed_clone(&self) -> oil_core::BoxedPolicy {
+        Box::new(self.clone())
+    }
+}
+
+#[test]
+fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
+    let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
+    let protocol = ProtocolConfig::default();
+    let keep = KeepViews { input: TINY, every: 25 };
+    let flight = fly(&track, &sim, &protocol, &mut Pursuit, None, Some(keep));
+    let plain = evaluate(&track, &sim, &protocol, &mut Pursuit);
+    assert_eq!((flight.result.score.clone(), flight.result.steps), (plain.score, plain.steps), "keeping views changes nothing");
+    assert!(flight.result.steps > 100, "a real flight: {} steps", flight.result.steps);
+    assert_eq!(flight.samples.len() as u64, flight.result.steps.div_ceil(25), "one view every 25 steps, the first included");
+    assert_eq!(flight.perception_failures, 0);
+    // The first view is the start: the rendered frame and the ground-truth waypoints there.
+    let start = Simulator::new(&track, sim.clone());
+    let frame = SceneRenderer::for_simulator(&start, camera_for(&sim.camera, TINY)).render(&start);
+    assert_eq!((&flight.samples[0].rgb, flight.samples[0].waypoints), (&frame.data, start.observe().waypoints));
+    let again = fly(&track, &sim, &protocol, &mut Pursuit, None, Some(keep));
+    assert!(again.samples == flight.samples, "the same flight, the same views");
+
+    // From perception (an untrained network): the views follow its flight,
+    // labelled with ground truth, at the size asked for.
+    let net = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
+    let model = PerceptionModel::from_bytes(&net.to_onnx(VehicleKind::Car, "untrained").unwrap()).unwrap();
+    let seen = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(keep));
+    let unkept = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), None);
+    assert_eq!((seen.result.score.clone(), seen.result.steps), (unkept.result.score, unkept.result.steps));
+    assert!(unkept.samples.is_empty());
+    assert!(seen.result.score != flight.result.score, "an untrained network drives otherwise than ground truth");
+    assert_eq!((&seen.samples[0].rgb, seen.samples[0].waypoints), (&frame.data, start.observe().waypoints));
+    let bigger = InputSize { height: 70, width: 112 };
+    let other = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(KeepViews { input: bigger, every: 25 }));
+    assert_eq!(other.result.score, seen.result.score, "a view of another size is rendered apart, the flight is the same");
+    assert!(other.samples.iter().all(|s| s.rgb.len() == bigger.pixels()));
+    assert_eq!(other.samples.len(), seen.samples.len());
+}
+
+#[test]
+fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused() {
+    let d = dir("flights");
+    let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
+    let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut Pursuit, None, Some(KeepViews { input: TINY, every: 50 }));
+    let path = d.path().join("flights.mcap");
+    let mut w = DatasetWriter::create(&path, VehicleKind::Car, TINY).unwrap();
+    for s in &flight.samples {
+        w.write(s).unwrap();
+    }
+    let wrong = Sample { rgb: vec![0; 10], waypoints: flight.samples[0].waypoints };
+    let err = w.write(&wrong).unwrap_err().to_string();
+    assert!(err.contains("10 bytes") && err.contains("64x96"), "{err}");
+    assert_eq!(w.finish(Default::default()).unwrap(), flight.samples.len() as u64, "the refused sample is not written");
+    let sampled = d.path().join("sampled.mcap");
+    let cfg = DatasetConfig { input: TINY, samples_per_track: 4, ..DatasetConfig::default() };
+    generate(VehicleKind::Car, std::slice::from_ref(&track), &sim, &cfg, &sampled, &mut |_| {}).unwrap();
+    let both = DatasetReader::open_all(&[&sampled, &path]).unwrap();
+    assert_eq!(both.len(), 4 + flight.samples.len());
+    let (rgb, label) = both.sample(4);
+    assert_eq!(
+        (rgb, label),
+        (&flight.samples[0].rgb[..], &oil_perception::labels::label(VehicleKind::Car, &flight.samples[0].waypoints)[..])
+    );
+    let small = d.path().join("small.mcap");
+    generate(VehicleKind::Car, &[track], &sim, &DatasetConfig { input: InputSize { height: 61, width: 61 }, ..cfg }, &small, &mut |_| {})
+        .unwrap();
+    let err = DatasetReader::open_all(&[&sampled, &small]).err().expect("two input sizes").to_string();
+    assert!(err.contains("small.mcap holds car 61x61 images") && err.contains("car 64x96"), "{err}");
 }

@@ -9,11 +9,8 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_perception::dataset::camera_for;
-use oil_perception::PerceptionModel;
-use oil_sim::protocol::{evaluate, evaluate_with, EpisodeResult};
-use oil_sim::render::SceneRenderer;
-use oil_sim::Simulator;
+use oil_perception::{fly, Flight, PerceptionModel};
+use oil_sim::protocol::EpisodeResult;
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -51,23 +48,16 @@ pub fn evaluate_policy(
     policy: &mut dyn oil_core::Policy,
     perception: Option<&PerceptionModel>,
 ) -> EpisodeResult {
-    let Some(model) = perception else { return evaluate(track, &setup.sim, &setup.protocol, policy) };
-    let camera = camera_for(&setup.sim.camera, model.input());
-    let mut renderer: Option<SceneRenderer> = None;
-    let mut observe = |sim: &Simulator| {
-        let r = renderer.get_or_insert_with(|| SceneRenderer::for_simulator(sim, camera.clone()));
-        let frame = r.render(sim);
-        let mut obs = sim.observe();
-        match model.predict_rgb(&frame.data, frame.width, frame.height) {
-            Ok(w) => obs.waypoints = w,
-            Err(e) => {
-                tracing::warn!(error = %e, "perception failed on a frame");
-                obs.waypoints.0.iter_mut().for_each(|w| w.x = f32::NAN);
-            }
-        }
-        obs
-    };
-    evaluate_with(track, &setup.sim, &setup.protocol, policy, &mut observe)
+    let flight = fly(track, &setup.sim, &setup.protocol, policy, perception, None);
+    warn_perception_failures(&flight, track);
+    flight.result
+}
+
+/// Says how many frames the perception model could not use on a flight, and why.
+pub fn warn_perception_failures(flight: &Flight, track: &oil_sim::Track) {
+    if let Some(why) = &flight.first_failure {
+        tracing::warn!(track = track.name(), frames = flight.perception_failures, first = %why, "perception failed on frames; the policy got its safe command");
+    }
 }
 
 pub fn run(a: EvalArgs) -> Result<()> {

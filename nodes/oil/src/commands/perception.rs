@@ -9,10 +9,13 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::NUM_WAYPOINTS;
 use oil_perception::architecture::outputs;
-use oil_perception::dataset::{generate, track_samples};
+use oil_perception::dataset::{check_tracks, generate, track_samples};
 use oil_perception::labels::waypoint_errors;
-use oil_perception::{DatasetConfig, DatasetReader, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{
+    DatasetConfig, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer,
+};
 use rand::seq::SliceRandom;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -45,6 +48,59 @@ pub struct DatasetArgs {
     input: String,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    flights: FlightArgs,
+}
+
+/// Views from flights instead of sampled poses.
+#[derive(Args)]
+pub struct FlightArgs {
+    /// Instead of sampling poses, keep the frames this driver sees while it
+    /// runs the scoring protocol on each track (teacher:K, teacher:1,3,
+    /// teachers, model:DIR): the states it really reaches.
+    #[arg(long)]
+    flights: Option<String>,
+    /// With --flights: drive from the waypoints this perception model
+    /// predicts, so the views follow the states its errors lead to (the
+    /// labels stay ground truth).
+    #[arg(long, requires = "flights")]
+    flight_perception: Option<PathBuf>,
+    /// With --flights: keep every K-th control step's frame.
+    #[arg(long, default_value_t = 5, requires = "flights")]
+    flight_every: usize,
+}
+
+/// The kept views of every (driver, track) flight, in that order, flown in
+/// parallel; a progress bar counts flights.
+fn flight_views(
+    setup: &crate::setup::Setup,
+    tracks: &[oil_sim::Track],
+    a: &FlightArgs,
+    spec: &str,
+    input: InputSize,
+) -> Result<Vec<(String, String, oil_perception::Flight)>> {
+    use rayon::prelude::*;
+    let perception = a.flight_perception.as_ref().map(|p| PerceptionModel::from_file(p)).transpose()?;
+    if let Some(m) = &perception {
+        if m.vehicle() != setup.vehicle {
+            bail!("--flight-perception is a {} model, the flights are the {}'s", m.vehicle(), setup.vehicle);
+        }
+    }
+    let policies = setup.policies(spec)?;
+    let keep = oil_perception::KeepViews { input, every: a.flight_every.max(1) };
+    let jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
+    let pb = bar(jobs.len() as u64, "flights");
+    let flights = jobs
+        .into_par_iter()
+        .map(|(mut policy, track)| {
+            let flight = oil_perception::fly(track, &setup.sim, &setup.protocol, policy.as_mut(), perception.as_ref(), Some(keep));
+            super::eval::warn_perception_failures(&flight, track);
+            pb.inc(1);
+            (policy.name().to_string(), track.name().to_string(), flight)
+        })
+        .collect();
+    pb.finish_and_clear();
+    Ok(flights)
 }
 
 fn split(s: &str) -> Result<Split> {
@@ -64,10 +120,34 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
         seed: a.seed,
         ..DatasetConfig::default()
     };
-    let pb = bar((tracks.len() * cfg.samples_per_track) as u64, "rendering");
     let start = Instant::now();
-    let n = generate(setup.vehicle, &tracks, &setup.sim, &cfg, &a.out, &mut |k| pb.set_position(k))?;
-    pb.finish_and_clear();
+    let n = match &a.flights.flights {
+        None => {
+            let pb = bar((tracks.len() * cfg.samples_per_track) as u64, "rendering");
+            let n = generate(setup.vehicle, &tracks, &setup.sim, &cfg, &a.out, &mut |k| pb.set_position(k))?;
+            pb.finish_and_clear();
+            n
+        }
+        Some(spec) => {
+            check_tracks(setup.vehicle, &tracks)?;
+            let flights = flight_views(&setup, &tracks, &a.flights, spec, cfg.input)?;
+            let mut w = DatasetWriter::create(&a.out, setup.vehicle, cfg.input)?;
+            for (_, _, f) in &flights {
+                for s in &f.samples {
+                    w.write(s)?;
+                }
+            }
+            let perception = a.flights.flight_perception.as_ref().map(|p| p.display().to_string());
+            w.finish(BTreeMap::from([
+                ("source".to_string(), "flights".to_string()),
+                ("flights".to_string(), spec.clone()),
+                ("flight_perception".to_string(), perception.unwrap_or_else(|| "ground truth".to_string())),
+                ("flight_every".to_string(), a.flights.flight_every.max(1).to_string()),
+                ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
+                ("flown".to_string(), flights.iter().map(|(p, t, f)| format!("{p}@{t}:{}", f.samples.len())).collect::<Vec<_>>().join(",")),
+            ]))?
+        }
+    };
     let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     println!(
         "{}",
@@ -78,9 +158,10 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
 
 #[derive(Args)]
 pub struct TrainPerceptionArgs {
-    /// Dataset bag from `oil dataset`.
-    #[arg(long)]
-    data: PathBuf,
+    /// Dataset bag from `oil dataset` (repeatable: the bags are trained on
+    /// as one, e.g. sampled poses and views from flights).
+    #[arg(long = "data", required = true)]
+    data: Vec<PathBuf>,
     /// Held-out dataset for the per-epoch test loss (e.g. `oil dataset --split test`).
     #[arg(long)]
     test_data: Option<PathBuf>,
@@ -129,9 +210,10 @@ fn test_loss(trainer: &PerceptionTrainer, data: &DatasetReader) -> Result<f64> {
 }
 
 pub fn train(a: TrainPerceptionArgs) -> Result<()> {
-    let data = DatasetReader::open(&a.data)?;
+    let paths: Vec<&std::path::Path> = a.data.iter().map(|p| p.as_path()).collect();
+    let data = DatasetReader::open_all(&paths)?;
     if data.is_empty() {
-        bail!("{}: no samples", a.data.display());
+        bail!("{}: no samples", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     let test = a.test_data.as_ref().map(|p| DatasetReader::open(p)).transpose()?;
     if let Some(t) = &test {
@@ -209,6 +291,7 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         "vehicle": data.vehicle.as_str(),
         "input": data.input.to_string(),
         "samples": data.len(),
+        "data": a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "epochs": a.epochs,
         "updates": trainer.updates(),
         "config": cfg,
@@ -246,6 +329,11 @@ pub struct PerceptionEvalArgs {
     /// ROS 2 parameter file for the camera (default: embedded).
     #[arg(long)]
     params: Option<PathBuf>,
+    /// The error on the views a driver sees on its flights over the tracks
+    /// (`--flights`, e.g. driving from this model with `--flight-perception`)
+    /// instead of on sampled poses.
+    #[command(flatten)]
+    flights: FlightArgs,
 }
 
 pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
@@ -261,10 +349,16 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let mut per_track = Vec::new();
     let mut n = 0usize;
     let mut latency = Vec::new();
-    for (i, track) in tracks.iter().enumerate() {
+    let groups: Vec<(String, Vec<oil_perception::Sample>)> = match &a.flights.flights {
+        None => tracks.iter().enumerate().map(|(i, t)| (t.name().to_string(), track_samples(t, &setup.sim, &cfg, i))).collect(),
+        Some(spec) => flight_views(&setup, &tracks, &a.flights, spec, model.input())?
+            .into_iter()
+            .map(|(policy, track, f)| (format!("{policy}@{track}"), f.samples))
+            .collect(),
+    };
+    for (name, samples) in &groups {
         let mut sum = 0.0f64;
-        let samples = track_samples(track, &setup.sim, &cfg, i);
-        for s in &samples {
+        for s in samples {
             let t = Instant::now();
             let w = model.predict_rgb(&s.rgb, cfg.input.width as u32, cfg.input.height as u32)?;
             latency.push(t.elapsed().as_secs_f64() * 1e3);
@@ -279,13 +373,31 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
             }
             n += 1;
         }
-        per_track.push(serde_json::json!({ "track": track.name(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
+        per_track.push(serde_json::json!({ "track": name, "views": samples.len(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
     }
     let per_index: Vec<f64> = per_index.iter().map(|e| e / n.max(1) as f64).collect();
     let per_axis = per_axis.map(|a| a.map(|e| e / n.max(1) as f64));
     latency.sort_by(|a, b| a.total_cmp(b));
     let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
-    println!("{} model {}, {} views on {} test tracks", vehicle, model.input(), n, tracks.len());
+    let source = match &a.flights.flights {
+        None => "sampled poses".to_string(),
+        Some(spec) => format!(
+            "{spec}'s flights (every {}th step, {})",
+            a.flights.flight_every.max(1),
+            a.flights.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into())
+        ),
+    };
+    println!("{} model {}, {} views on {} test tracks from {source}", vehicle, model.input(), n, tracks.len());
+    if a.flights.flights.is_some() {
+        for t in &per_track {
+            println!(
+                "  {}: {} views, {:.3} m",
+                t["track"].as_str().unwrap_or("?"),
+                t["views"],
+                t["mean_error_m"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+    }
     for (k, e) in per_index.iter().enumerate() {
         println!("  waypoint {}: {e:.3} m (|x| {:.3}, |y| {:.3}, |z| {:.3})", k + 1, per_axis[0][k], per_axis[1][k], per_axis[2][k]);
     }
@@ -293,7 +405,7 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     println!("  mean: {mean:.3} m; tract inference p50 {:.2} ms, p99 {:.2} ms", pct(0.5), pct(0.99));
     println!(
         "{}",
-        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
+        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "source": source, "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
     );
     Ok(())
 }

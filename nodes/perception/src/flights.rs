@@ -1,0 +1,103 @@
+//! Views from flights: the frames a vehicle sees while a driver runs the
+//! scoring protocol on a track, labelled with the simulator's ground-truth
+//! waypoints. Poses sampled along the track ([`crate::dataset`]) cover it
+//! evenly; these cover the states a driver actually reaches — its speed, its
+//! attitude, the drift it recovers from — and, with a perception network in
+//! the loop, the states that network's own errors lead to (DAgger's idea,
+//! applied to perception: the data follows the deployed policy).
+//!
+//! [`fly`] is also how a policy is evaluated from perception: the protocol
+//! with the waypoints the network predicts from each rendered frame.
+
+use crate::architecture::InputSize;
+use crate::dataset::{camera_for, Sample};
+use crate::runtime::PerceptionModel;
+use oil_core::{Observation, Policy};
+use oil_sim::protocol::{evaluate_with, EpisodeResult, ProtocolConfig};
+use oil_sim::render::SceneRenderer;
+use oil_sim::{SimConfig, Simulator, Track};
+
+/// Which frames of a flight to keep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KeepViews {
+    /// Rendered at this size.
+    pub input: InputSize,
+    /// Every this many control steps (the first step included); 0 is read as 1.
+    pub every: usize,
+}
+
+/// A flight: the protocol's result and the kept views.
+pub struct Flight {
+    pub result: EpisodeResult,
+    /// In the order flown; labels are ground truth whatever the driver saw.
+    pub samples: Vec<Sample>,
+    /// Frames the perception model could not use (the policy then got
+    /// non-finite waypoints, hence its safe command).
+    pub perception_failures: u64,
+    /// The first such failure, to say why.
+    pub first_failure: Option<String>,
+}
+
+/// Lazily built renderer (the protocol makes its own simulator).
+struct Eye {
+    camera: oil_sim::camera::CameraConfig,
+    renderer: Option<SceneRenderer>,
+}
+
+impl Eye {
+    fn new(sim_cfg: &SimConfig, input: InputSize) -> Eye {
+        Eye { camera: camera_for(&sim_cfg.camera, input), renderer: None }
+    }
+
+    fn render(&mut self, sim: &Simulator) -> oil_sim::render::RgbImage {
+        let camera = &self.camera;
+        self.renderer.get_or_insert_with(|| SceneRenderer::for_simulator(sim, camera.clone())).render(sim)
+    }
+}
+
+/// Runs the scoring protocol for `policy` on `track`: from ground-truth
+/// waypoints, or from those `perception` predicts from each rendered frame;
+/// with `keep`, every `keep.every`-th frame is kept with its ground-truth
+/// waypoints. Keeping views does not change the flight.
+pub fn fly(
+    track: &Track,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    perception: Option<&PerceptionModel>,
+    keep: Option<KeepViews>,
+) -> Flight {
+    let mut model_eye = perception.map(|m| Eye::new(sim_cfg, m.input()));
+    // A kept view at the model's size is the frame the model saw.
+    let same_size = matches!((perception, keep), (Some(m), Some(k)) if m.input() == k.input);
+    let mut keep_eye = keep.filter(|_| !same_size).map(|k| Eye::new(sim_cfg, k.input));
+    let every = keep.map(|k| k.every.max(1));
+    let (mut samples, mut failures, mut first_failure, mut step) = (Vec::new(), 0u64, None, 0usize);
+    let mut observe = |sim: &Simulator| -> Observation {
+        let mut obs = sim.observe();
+        let keeping = every.is_some_and(|e| step % e == 0);
+        step += 1;
+        let seen = model_eye.as_mut().map(|eye| eye.render(sim));
+        if keeping {
+            // Its own eye, or (same size) the frame the model saw.
+            let rgb = match keep_eye.as_mut() {
+                Some(eye) => Some(eye.render(sim).data),
+                None => seen.as_ref().map(|frame| frame.data.clone()),
+            };
+            samples.extend(rgb.map(|rgb| Sample { rgb, waypoints: obs.waypoints }));
+        }
+        if let (Some(model), Some(frame)) = (perception, seen) {
+            match model.predict_rgb(&frame.data, frame.width, frame.height) {
+                Ok(w) => obs.waypoints = w,
+                Err(e) => {
+                    failures += 1;
+                    first_failure.get_or_insert_with(|| e.to_string());
+                    obs.waypoints.0.iter_mut().for_each(|w| w.x = f32::NAN);
+                }
+            }
+        }
+        obs
+    };
+    let result = evaluate_with(track, sim_cfg, protocol, policy, &mut observe);
+    Flight { result, samples, perception_failures: failures, first_failure }
+}
