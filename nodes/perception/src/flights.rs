@@ -18,12 +18,27 @@ use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
 
 /// Which frames of a flight to keep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KeepViews {
     /// Rendered at this size.
     pub input: InputSize,
     /// Every this many control steps (the first step included); 0 is read as 1.
     pub every: usize,
+    /// Only while the first ground-truth waypoint lies within this many
+    /// degrees of straight ahead: a vehicle spun round or sliding sideways
+    /// (a crash on its way) shows no road ahead to read waypoints from.
+    pub max_angle_deg: f32,
+}
+
+impl KeepViews {
+    /// Wide enough for every pose [`crate::DatasetConfig`] samples (under
+    /// 55 degrees with the defaults), narrow enough to drop spins.
+    pub const DEFAULT_MAX_ANGLE_DEG: f32 = 60.0;
+
+    /// Every `every`-th frame at `input`, within the default angle.
+    pub fn every(input: InputSize, every: usize) -> KeepViews {
+        KeepViews { input, every, max_angle_deg: Self::DEFAULT_MAX_ANGLE_DEG }
+    }
 }
 
 /// A flight: the protocol's result and the kept views.
@@ -31,6 +46,8 @@ pub struct Flight {
     pub result: EpisodeResult,
     /// In the order flown; labels are ground truth whatever the driver saw.
     pub samples: Vec<Sample>,
+    /// Frames due to be kept but dropped, the vehicle facing away from the line.
+    pub facing_away: u64,
     /// Frames the perception model could not use (the policy then got
     /// non-finite waypoints, hence its safe command).
     pub perception_failures: u64,
@@ -72,11 +89,18 @@ pub fn fly(
     let same_size = matches!((perception, keep), (Some(m), Some(k)) if m.input() == k.input);
     let mut keep_eye = keep.filter(|_| !same_size).map(|k| Eye::new(sim_cfg, k.input));
     let every = keep.map(|k| k.every.max(1));
-    let (mut samples, mut failures, mut first_failure, mut step) = (Vec::new(), 0u64, None, 0usize);
+    let max_angle = keep.map_or(0.0, |k| k.max_angle_deg.to_radians());
+    let (mut samples, mut failures, mut first_failure, mut step, mut facing_away) = (Vec::new(), 0u64, None, 0usize, 0u64);
     let mut observe = |sim: &Simulator| -> Observation {
         let mut obs = sim.observe();
-        let keeping = every.is_some_and(|e| step % e == 0);
+        let mut keeping = every.is_some_and(|e| step % e == 0);
         step += 1;
+        let ahead = obs.waypoints.0[0];
+        let off_ahead = ahead.y.atan2(ahead.x).abs();
+        if keeping && (off_ahead > max_angle || off_ahead.is_nan()) {
+            facing_away += 1;
+            keeping = false;
+        }
         let seen = model_eye.as_mut().map(|eye| eye.render(sim));
         if keeping {
             // Its own eye, or (same size) the frame the model saw.
@@ -99,5 +123,5 @@ pub fn fly(
         obs
     };
     let result = evaluate_with(track, sim_cfg, protocol, policy, &mut observe);
-    Flight { result, samples, perception_failures: failures, first_failure }
+    Flight { result, samples, facing_away, perception_failures: failures, first_failure }
 }

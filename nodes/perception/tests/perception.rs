@@ -249,7 +249,7 @@ impl Policy for Pursuit {
 fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
     let protocol = ProtocolConfig::default();
-    let keep = KeepViews { input: TINY, every: 25 };
+    let keep = KeepViews::every(TINY, 25);
     let flight = fly(&track, &sim, &protocol, &mut Pursuit, None, Some(keep));
     let plain = evaluate(&track, &sim, &protocol, &mut Pursuit);
     assert_eq!((flight.result.score.clone(), flight.result.steps), (plain.score, plain.steps), "keeping views changes nothing");
@@ -274,7 +274,7 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
     assert!(seen.result.score != flight.result.score, "an untrained network drives otherwise than ground truth");
     assert_eq!((&seen.samples[0].rgb, seen.samples[0].waypoints), (&frame.data, start.observe().waypoints));
     let bigger = InputSize { height: 70, width: 112 };
-    let other = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(KeepViews { input: bigger, every: 25 }));
+    let other = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(KeepViews::every(bigger, 25)));
     assert_eq!(other.result.score, seen.result.score, "a view of another size is rendered apart, the flight is the same");
     assert!(other.samples.iter().all(|s| s.rgb.len() == bigger.pixels()));
     assert_eq!(other.samples.len(), seen.samples.len());
@@ -284,7 +284,7 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
 fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused() {
     let d = dir("flights");
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
-    let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut Pursuit, None, Some(KeepViews { input: TINY, every: 50 }));
+    let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut Pursuit, None, Some(KeepViews::every(TINY, 50)));
     let path = d.path().join("flights.mcap");
     let mut w = DatasetWriter::create(&path, VehicleKind::Car, TINY).unwrap();
     for s in &flight.samples {
@@ -309,4 +309,39 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
         .unwrap();
     let err = DatasetReader::open_all(&[&sampled, &small]).err().expect("two input sizes").to_string();
     assert!(err.contains("small.mcap holds car 61x61 images") && err.contains("car 64x96"), "{err}");
+}
+
+/// Full throttle, full left lock: circles, facing every way in turn.
+#[derive(Clone)]
+struct Circler;
+
+impl Policy for Circler {
+    fn name(&self) -> &str {
+        "circler"
+    }
+    fn vehicle(&self) -> VehicleKind {
+        VehicleKind::Car
+    }
+    fn act(&mut self, _obs: &Observation, _dt: f32) -> Command {
+        Command::Car(CarCommand { throttle: 0.5, steering: 1.0 })
+    }
+    fn boxed_clone(&self) -> oil_core::BoxedPolicy {
+        Box::new(self.clone())
+    }
+}
+
+#[test]
+fn views_facing_away_from_the_line_are_dropped() {
+    let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
+    let protocol = ProtocolConfig { car_checkpoint_timeout_s: 4.0, ..ProtocolConfig::default() };
+    let strict = fly(&track, &sim, &protocol, &mut Circler, None, Some(KeepViews::every(TINY, 10)));
+    assert!(strict.facing_away > 0, "a circling car faces away from the line");
+    for s in &strict.samples {
+        let w = s.waypoints.0[0];
+        assert!(w.y.atan2(w.x).abs().to_degrees() <= KeepViews::DEFAULT_MAX_ANGLE_DEG, "kept a view facing {w:?}");
+    }
+    let all = fly(&track, &sim, &protocol, &mut Circler, None, Some(KeepViews { max_angle_deg: 180.0, ..KeepViews::every(TINY, 10) }));
+    assert_eq!(all.facing_away, 0);
+    assert_eq!(all.samples.len() as u64, strict.samples.len() as u64 + strict.facing_away, "the same flight, all its views");
+    assert_eq!(all.result.steps.div_ceil(10), all.samples.len() as u64);
 }

@@ -68,6 +68,10 @@ pub struct FlightArgs {
     /// With --flights: keep every K-th control step's frame.
     #[arg(long, default_value_t = 5, requires = "flights")]
     flight_every: usize,
+    /// With --flights: keep a frame only while the line's first waypoint is
+    /// within this many degrees of straight ahead (drops spins and crashes).
+    #[arg(long, default_value_t = oil_perception::KeepViews::DEFAULT_MAX_ANGLE_DEG, requires = "flights")]
+    flight_max_angle: f32,
 }
 
 /// The kept views of every (driver, track) flight, in that order, flown in
@@ -87,7 +91,10 @@ fn flight_views(
         }
     }
     let policies = setup.policies(spec)?;
-    let keep = oil_perception::KeepViews { input, every: a.flight_every.max(1) };
+    if !(a.flight_max_angle.is_finite() && a.flight_max_angle > 0.0) {
+        bail!("--flight-max-angle {}: a positive number of degrees", a.flight_max_angle);
+    }
+    let keep = oil_perception::KeepViews { input, every: a.flight_every.max(1), max_angle_deg: a.flight_max_angle };
     let jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
     let pb = bar(jobs.len() as u64, "flights");
     let flights = jobs
@@ -95,6 +102,14 @@ fn flight_views(
         .map(|(mut policy, track)| {
             let flight = oil_perception::fly(track, &setup.sim, &setup.protocol, policy.as_mut(), perception.as_ref(), Some(keep));
             super::eval::warn_perception_failures(&flight, track);
+            if flight.facing_away > 0 {
+                tracing::info!(
+                    policy = policy.name(),
+                    track = track.name(),
+                    views = flight.facing_away,
+                    "views dropped: the vehicle faced more than --flight-max-angle away from the line"
+                );
+            }
             pb.inc(1);
             (policy.name().to_string(), track.name().to_string(), flight)
         })
@@ -145,6 +160,8 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
                 ("flight_every".to_string(), a.flights.flight_every.max(1).to_string()),
                 ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
                 ("flown".to_string(), flights.iter().map(|(p, t, f)| format!("{p}@{t}:{}", f.samples.len())).collect::<Vec<_>>().join(",")),
+                ("flight_max_angle_deg".to_string(), a.flights.flight_max_angle.to_string()),
+                ("facing_away".to_string(), flights.iter().map(|(_, _, f)| f.facing_away).sum::<u64>().to_string()),
             ]))?
         }
     };
