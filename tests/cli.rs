@@ -252,5 +252,11 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(v["source"].as_str().unwrap().contains("teacher:1's flights") && out.contains("teacher1@car_test_1"), "{out}");
     let lone = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flight-every", "3"]);
     assert!(String::from_utf8_lossy(&lone.stderr).contains("--flights"), "{}", String::from_utf8_lossy(&lone.stderr));
+    let never = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-every", "0"]);
+    assert!(String::from_utf8_lossy(&never.stderr).contains("--flight-every"), "{}", String::from_utf8_lossy(&never.stderr));
+    let uav_model =
+        common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-perception", &model]);
+    let err = String::from_utf8_lossy(&uav_model.stderr);
+    assert!(err.contains("--flight-perception") && err.contains("the perception model is for the car, not the uav"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

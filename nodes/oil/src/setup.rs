@@ -67,6 +67,17 @@ impl VehicleArgs {
 }
 
 impl Setup {
+    /// The perception model at `path` (`--perception` and the like), refused
+    /// when it predicts another vehicle's waypoints.
+    pub fn perception_model(&self, path: Option<&std::path::Path>) -> Result<Option<oil_perception::PerceptionModel>> {
+        let Some(path) = path else { return Ok(None) };
+        let m = oil_perception::PerceptionModel::from_file(path)?;
+        if m.vehicle() != self.vehicle {
+            bail!("the perception model is for the {}, not the {} ({})", m.vehicle(), self.vehicle, path.display());
+        }
+        Ok(Some(m))
+    }
+
     /// The parameters of node `name`, with `-p name.param:=value` overrides applied.
     pub fn node_params(&self, name: &str) -> Result<Params> {
         let mut p = self.file.params_for(&format!("/{name}"));

@@ -64,12 +64,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
     let tracks = load_tracks(setup.vehicle, &a.tracks, if a.train { Split::Train } else { Split::Test })?;
     let policies = setup.policies(&a.policy)?;
-    let perception = a.perception.as_ref().map(|p| PerceptionModel::from_file(p)).transpose()?;
-    if let Some(m) = &perception {
-        if m.vehicle() != setup.vehicle {
-            anyhow::bail!("the perception model is for the {}, not the {}", m.vehicle(), setup.vehicle);
-        }
-    }
+    let perception = setup.perception_model(a.perception.as_deref())?;
     let jobs: Vec<(usize, usize)> = (0..policies.len()).flat_map(|p| (0..tracks.len()).map(move |t| (p, t))).collect();
     let bar = ProgressBar::new(jobs.len() as u64).with_style(
         ProgressStyle::with_template("{spinner} eval {pos}/{len} runs [{elapsed_precise}] {wide_bar}")

@@ -66,8 +66,8 @@ pub struct FlightArgs {
     #[arg(long, requires = "flights")]
     flight_perception: Option<PathBuf>,
     /// With --flights: keep every K-th control step's frame.
-    #[arg(long, default_value_t = 5, requires = "flights")]
-    flight_every: usize,
+    #[arg(long, default_value_t = 5, requires = "flights", value_parser = clap::value_parser!(u32).range(1..))]
+    flight_every: u32,
     /// With --flights: keep a frame only while the line's first waypoint is
     /// within this many degrees of straight ahead (drops spins and crashes).
     #[arg(long, default_value_t = oil_perception::KeepViews::DEFAULT_MAX_ANGLE_DEG, requires = "flights")]
@@ -84,17 +84,12 @@ fn flight_views(
     input: InputSize,
 ) -> Result<Vec<(String, String, oil_perception::Flight)>> {
     use rayon::prelude::*;
-    let perception = a.flight_perception.as_ref().map(|p| PerceptionModel::from_file(p)).transpose()?;
-    if let Some(m) = &perception {
-        if m.vehicle() != setup.vehicle {
-            bail!("--flight-perception is a {} model, the flights are the {}'s", m.vehicle(), setup.vehicle);
-        }
-    }
+    let perception = setup.perception_model(a.flight_perception.as_deref()).context("--flight-perception")?;
     let policies = setup.policies(spec)?;
     if !(a.flight_max_angle.is_finite() && a.flight_max_angle > 0.0) {
         bail!("--flight-max-angle {}: a positive number of degrees", a.flight_max_angle);
     }
-    let keep = oil_perception::KeepViews { input, every: a.flight_every.max(1), max_angle_deg: a.flight_max_angle };
+    let keep = oil_perception::KeepViews { input, every: a.flight_every as usize, max_angle_deg: a.flight_max_angle };
     let jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
     let pb = bar(jobs.len() as u64, "flights");
     let flights = jobs
@@ -157,7 +152,7 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
                 ("source".to_string(), "flights".to_string()),
                 ("flights".to_string(), spec.clone()),
                 ("flight_perception".to_string(), perception.unwrap_or_else(|| "ground truth".to_string())),
-                ("flight_every".to_string(), a.flights.flight_every.max(1).to_string()),
+                ("flight_every".to_string(), a.flights.flight_every.to_string()),
                 ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
                 ("flown".to_string(), flights.iter().map(|(p, t, f)| format!("{p}@{t}:{}", f.samples.len())).collect::<Vec<_>>().join(",")),
                 ("flight_max_angle_deg".to_string(), a.flights.flight_max_angle.to_string()),
@@ -399,8 +394,8 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let source = match &a.flights.flights {
         None => "sampled poses".to_string(),
         Some(spec) => format!(
-            "{spec}'s flights (every {}th step, {})",
-            a.flights.flight_every.max(1),
+            "{spec}'s flights (every {} steps a view, {})",
+            a.flights.flight_every,
             a.flights.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into())
         ),
     };

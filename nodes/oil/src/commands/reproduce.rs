@@ -78,10 +78,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     if let Some(s) = a.steps {
         base.max_env_steps = s;
     }
-    let perception = a.perception.as_ref().map(|p| oil_perception::PerceptionModel::from_file(p)).transpose()?;
-    if let Some(m) = &perception {
-        anyhow::ensure!(m.vehicle() == vehicle, "the perception model is for the {}, not the {vehicle}", m.vehicle());
-    }
+    let perception = setup.perception_model(a.perception.as_deref())?;
     let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
     let train_tracks = load_tracks(vehicle, &[], Split::Train)?;
     let test_tracks = load_tracks(vehicle, &[], Split::Test)?;
