@@ -221,28 +221,40 @@ fn wrong_images_and_models_are_clear_errors() {
     assert!(PerceptionTrainer::new(InputSize { height: 40, width: 40 }, 10, PerceptionTrainConfig::default()).is_err());
 }
 
-/// Steers at the second waypoint with a steady throttle; brakes when the
-/// waypoints are not finite (a frame perception could not use).
+/// A car driver given by a function of the observation.
 #[derive(Clone)]
-struct Pursuit;
+struct Driver(&'static str, fn(&Observation) -> Command);
 
-impl Policy for Pursuit {
+impl Policy for Driver {
     fn name(&self) -> &str {
-        "pursuit"
+        self.0
     }
     fn vehicle(&self) -> VehicleKind {
         VehicleKind::Car
     }
     fn act(&mut self, obs: &Observation, _dt: f32) -> Command {
+        (self.1)(obs)
+    }
+    fn boxed_clone(&self) -> oil_core::BoxedPolicy {
+        Box::new(self.clone())
+    }
+}
+
+/// Steers at the second waypoint with a steady throttle; brakes when the
+/// waypoints are not finite (a frame perception could not use).
+fn pursuit() -> Driver {
+    Driver("pursuit", |obs| {
         let w = obs.waypoints.0[1];
         if !obs.waypoints.is_finite() {
             return Command::Car(CarCommand::SAFE);
         }
         Command::Car(CarCommand { throttle: 0.4, steering: (1.5 * w.y.atan2(w.x)).clamp(-1.0, 1.0) })
-    }
-    fn boxed_clone(&self) -> oil_core::BoxedPolicy {
-        Box::new(self.clone())
-    }
+    })
+}
+
+/// Half throttle, full left lock: circles, facing every way in turn.
+fn circler() -> Driver {
+    Driver("circler", |_| Command::Car(CarCommand { throttle: 0.5, steering: 1.0 }))
 }
 
 #[test]
@@ -250,8 +262,8 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
     let protocol = ProtocolConfig::default();
     let keep = KeepViews::every(TINY, 25);
-    let flight = fly(&track, &sim, &protocol, &mut Pursuit, None, Some(keep));
-    let plain = evaluate(&track, &sim, &protocol, &mut Pursuit);
+    let flight = fly(&track, &sim, &protocol, &mut pursuit(), None, Some(keep));
+    let plain = evaluate(&track, &sim, &protocol, &mut pursuit());
     assert_eq!((flight.result.score.clone(), flight.result.steps), (plain.score, plain.steps), "keeping views changes nothing");
     assert!(flight.result.steps > 100, "a real flight: {} steps", flight.result.steps);
     assert_eq!(flight.samples.len() as u64, flight.result.steps.div_ceil(25), "one view every 25 steps, the first included");
@@ -260,21 +272,21 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
     let start = Simulator::new(&track, sim.clone());
     let frame = SceneRenderer::for_simulator(&start, camera_for(&sim.camera, TINY)).render(&start);
     assert_eq!((&flight.samples[0].rgb, flight.samples[0].waypoints), (&frame.data, start.observe().waypoints));
-    let again = fly(&track, &sim, &protocol, &mut Pursuit, None, Some(keep));
+    let again = fly(&track, &sim, &protocol, &mut pursuit(), None, Some(keep));
     assert!(again.samples == flight.samples, "the same flight, the same views");
 
     // From perception (an untrained network): the views follow its flight,
     // labelled with ground truth, at the size asked for.
     let net = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
     let model = PerceptionModel::from_bytes(&net.to_onnx(VehicleKind::Car, "untrained").unwrap()).unwrap();
-    let seen = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(keep));
-    let unkept = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), None);
+    let seen = fly(&track, &sim, &protocol, &mut pursuit(), Some(&model), Some(keep));
+    let unkept = fly(&track, &sim, &protocol, &mut pursuit(), Some(&model), None);
     assert_eq!((seen.result.score.clone(), seen.result.steps), (unkept.result.score, unkept.result.steps));
     assert!(unkept.samples.is_empty());
     assert!(seen.result.score != flight.result.score, "an untrained network drives otherwise than ground truth");
     assert_eq!((&seen.samples[0].rgb, seen.samples[0].waypoints), (&frame.data, start.observe().waypoints));
     let bigger = InputSize { height: 70, width: 112 };
-    let other = fly(&track, &sim, &protocol, &mut Pursuit, Some(&model), Some(KeepViews::every(bigger, 25)));
+    let other = fly(&track, &sim, &protocol, &mut pursuit(), Some(&model), Some(KeepViews::every(bigger, 25)));
     assert_eq!(other.result.score, seen.result.score, "a view of another size is rendered apart, the flight is the same");
     assert!(other.samples.iter().all(|s| s.rgb.len() == bigger.pixels()));
     assert_eq!(other.samples.len(), seen.samples.len());
@@ -284,7 +296,7 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
 fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused() {
     let d = dir("flights");
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
-    let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut Pursuit, None, Some(KeepViews::every(TINY, 50)));
+    let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut pursuit(), None, Some(KeepViews::every(TINY, 50)));
     let path = d.path().join("flights.mcap");
     let mut w = DatasetWriter::create(&path, VehicleKind::Car, TINY).unwrap();
     for s in &flight.samples {
@@ -311,36 +323,17 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     assert!(err.contains("small.mcap holds car 61x61 images") && err.contains("car 64x96"), "{err}");
 }
 
-/// Full throttle, full left lock: circles, facing every way in turn.
-#[derive(Clone)]
-struct Circler;
-
-impl Policy for Circler {
-    fn name(&self) -> &str {
-        "circler"
-    }
-    fn vehicle(&self) -> VehicleKind {
-        VehicleKind::Car
-    }
-    fn act(&mut self, _obs: &Observation, _dt: f32) -> Command {
-        Command::Car(CarCommand { throttle: 0.5, steering: 1.0 })
-    }
-    fn boxed_clone(&self) -> oil_core::BoxedPolicy {
-        Box::new(self.clone())
-    }
-}
-
 #[test]
 fn views_facing_away_from_the_line_are_dropped() {
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
     let protocol = ProtocolConfig { car_checkpoint_timeout_s: 4.0, ..ProtocolConfig::default() };
-    let strict = fly(&track, &sim, &protocol, &mut Circler, None, Some(KeepViews::every(TINY, 10)));
+    let strict = fly(&track, &sim, &protocol, &mut circler(), None, Some(KeepViews::every(TINY, 10)));
     assert!(strict.facing_away > 0, "a circling car faces away from the line");
     for s in &strict.samples {
         let w = s.waypoints.0[0];
         assert!(w.y.atan2(w.x).abs().to_degrees() <= KeepViews::DEFAULT_MAX_ANGLE_DEG, "kept a view facing {w:?}");
     }
-    let all = fly(&track, &sim, &protocol, &mut Circler, None, Some(KeepViews { max_angle_deg: 180.0, ..KeepViews::every(TINY, 10) }));
+    let all = fly(&track, &sim, &protocol, &mut circler(), None, Some(KeepViews { max_angle_deg: 180.0, ..KeepViews::every(TINY, 10) }));
     assert_eq!(all.facing_away, 0);
     assert_eq!(all.samples.len() as u64, strict.samples.len() as u64 + strict.facing_away, "the same flight, all its views");
     assert_eq!(all.result.steps.div_ceil(10), all.samples.len() as u64);
