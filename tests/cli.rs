@@ -105,6 +105,13 @@ fn benchmarks_run_and_report_rates() {
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96", "--runs", "5", "--steps", "1"]);
     assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
+    for layer in ["conv0", "conv4", "fc0", "out"] {
+        let timed = |l: &str| {
+            let v: Vec<&str> = l.split_whitespace().collect();
+            v.len() == 4 && v[0] == layer && v[1..].iter().all(|x| x.parse::<f64>().is_ok_and(|x| x > 0.0))
+        };
+        assert!(out.lines().any(timed), "no {layer} row with tract and onnxruntime times: {out}");
+    }
     let out = common::oil_ok(&["bench", "bag", "--frames", "10", "--graph-seconds", "0"]);
     assert!(out.matches("MB/s").count() >= 4, "{out}");
 }

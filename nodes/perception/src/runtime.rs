@@ -91,6 +91,42 @@ impl PerceptionModel {
         Ok(view.iter().copied().collect())
     }
 
+    /// Where one image's time goes: the mean milliseconds of each layer of
+    /// the file (a node's name up to its first `.`, so `conv0` sums tract's
+    /// im2col, matrix product and fused Relu of that convolution) over `runs`
+    /// runs after a warm-up, in the plan's order.
+    pub fn layer_times(&self, x: &[f32], runs: usize) -> Result<Vec<(String, f64)>, PerceptionError> {
+        use std::time::Instant;
+        let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
+        let t = tract_onnx::prelude::Tensor::from_shape(&[1, 3, self.input.height, self.input.width], x).map_err(err)?;
+        let mut state = tract_onnx::tract_core::plan::SimpleState::new(&self.plan).map_err(err)?;
+        let mut layers: Vec<(String, f64)> = Vec::new();
+        let mut of_node: Vec<Option<usize>> = vec![None; self.plan.model().nodes().len()];
+        let inputs: Vec<usize> = self.plan.model().inputs.iter().map(|o| o.node).collect();
+        for node in self.plan.model().nodes().iter().filter(|n| !inputs.contains(&n.id)) {
+            let layer = node.name.split('.').next().unwrap_or(&node.name);
+            of_node[node.id] = Some(layers.iter().position(|(l, _)| l == layer).unwrap_or_else(|| {
+                layers.push((layer.to_string(), 0.0));
+                layers.len() - 1
+            }));
+        }
+        state.run(tvec!(t.clone().into())).map_err(err)?;
+        for _ in 0..runs {
+            state
+                .run_plan_with_eval(tvec!(t.clone().into()), |ctx, st, node, inputs| {
+                    let start = Instant::now();
+                    let out = tract_onnx::tract_core::plan::eval(ctx, st, node, inputs);
+                    if let Some(i) = of_node.get(node.id).copied().flatten() {
+                        layers[i].1 += start.elapsed().as_secs_f64() * 1e3;
+                    }
+                    out
+                })
+                .map_err(err)?;
+        }
+        let n = runs.max(1) as f64;
+        Ok(layers.into_iter().map(|(l, ms)| (l, ms / n)).collect())
+    }
+
     /// Waypoints from an rgb8 frame of `width` x `height`.
     pub fn predict_rgb(&self, rgb: &[u8], width: u32, height: u32) -> Result<Waypoints, PerceptionError> {
         if (height as usize, width as usize) != (self.input.height, self.input.width) {

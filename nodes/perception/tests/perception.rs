@@ -203,6 +203,18 @@ fn a_fresh_network_passes_the_image_through_all_eight_layers() {
 }
 
 #[test]
+fn tracts_time_is_told_layer_by_layer_under_the_files_layer_names() {
+    let t = PerceptionTrainer::new(TINY, 10, PerceptionTrainConfig::default()).unwrap();
+    let model = PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Car, "layers").unwrap()).unwrap();
+    let x: Vec<f32> = (0..TINY.pixels()).map(|i| (i % 255) as f32 / 255.0).collect();
+    let layers = model.layer_times(&x, 3).unwrap();
+    let names: Vec<&str> = layers.iter().map(|(l, _)| l.as_str()).collect();
+    // tract folds Flatten into fc0's input: nothing of its own is left to time
+    assert_eq!(names, ["conv0", "conv1", "conv2", "conv3", "conv4", "fc0", "fc1", "fc2", "out"], "{layers:?}");
+    assert!(layers.iter().all(|(_, ms)| ms.is_finite() && *ms > 0.0), "{layers:?}");
+}
+
+#[test]
 fn wrong_images_and_models_are_clear_errors() {
     let t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Uav), PerceptionTrainConfig::default()).unwrap();
     let model = PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Uav, "uav").unwrap()).unwrap();

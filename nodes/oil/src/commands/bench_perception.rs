@@ -1,7 +1,9 @@
 //! `oil bench perception`: the perception CNN's cost at the small preset and
 //! the paper's 180x320 — training images/s (burn, batch 16) and single-image
 //! inference p50/p99 with tract-onnx against onnxruntime on the same ONNX
-//! file (one thread each), with their ratio. onnxruntime runs through the
+//! file (one thread each), with their ratio and where each spends its time
+//! layer by layer (tract timed node by node, onnxruntime by its own
+//! profiler). onnxruntime runs through the
 //! interop Python (`OIL_PYTHON`, default `.venv/bin/python`); without it only
 //! tract is reported, and the bench says so.
 
@@ -76,10 +78,12 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
             (a.steps * batch) as f64 / train_s,
             1e3 * train_s / a.steps.max(1) as f64
         );
+        let tract_layers = model.layer_times(one, a.runs)?;
         let py = python();
         let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
         std::fs::write(&script, ORT_LATENCY)?;
-        match std::process::Command::new(&py).arg(&script).arg(&file).arg(a.runs.to_string()).output() {
+        let mut ort_layers = serde_json::Map::new();
+        match std::process::Command::new(&py).arg(&script).arg(&file).arg(a.runs.to_string()).arg("--layers").output() {
             Ok(out) if out.status.success() => {
                 let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
                 let (o50, o99) = (v["p50_ms"].as_f64().unwrap_or(f64::NAN), v["p99_ms"].as_f64().unwrap_or(f64::NAN));
@@ -89,12 +93,33 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
                     p50 / o50,
                     p99 / o99
                 );
+                if let Some(m) = v["layers_ms"].as_object() {
+                    ort_layers = m.clone();
+                }
             }
             Ok(out) => println!("  onnxruntime failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")),
             Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
         }
+        print_layers(&tract_layers, &ort_layers);
         std::fs::remove_file(&file).ok();
         std::fs::remove_file(&script).ok();
     }
     Ok(())
+}
+
+/// Mean milliseconds per layer, tract beside onnxruntime's profiler (each
+/// profiled in its own runs, so the sums sit a little above the p50s); a
+/// layer only one runtime has (onnxruntime's layout reorders) gets a dash.
+fn print_layers(tract: &[(String, f64)], ort: &serde_json::Map<String, serde_json::Value>) {
+    let mut names: Vec<&str> = tract.iter().map(|(l, _)| l.as_str()).collect();
+    names.extend(ort.keys().map(String::as_str).filter(|k| !tract.iter().any(|(l, _)| l == k)));
+    println!("  per layer, mean ms:");
+    println!("    {:<14} {:>8} {:>12} {:>6}", "layer", "tract", "onnxruntime", "ratio");
+    let fmt = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    for name in names {
+        let t = tract.iter().find(|(l, _)| l == name).map(|(_, ms)| *ms);
+        let o = ort.get(name).and_then(|v| v.as_f64());
+        let ratio = t.zip(o).map(|(t, o)| format!("{:.2}", t / o)).unwrap_or_else(|| "-".into());
+        println!("    {:<14} {:>8} {:>12} {:>6}", name, fmt(t), fmt(o), ratio);
+    }
 }
