@@ -109,6 +109,13 @@ impl BagWriter<BufWriter<File>> {
 }
 
 impl<W: Write + Seek> BagWriter<W> {
+    /// The file name the bag's embedded rosbag2 metadata gives for it (a bag
+    /// written under a temporary name and renamed when done names the final one).
+    pub fn with_file_name(mut self, name: &str) -> Self {
+        self.file_name = name.to_string();
+        self
+    }
+
     /// A bag on `w`.
     pub fn new(w: W, opts: &BagOptions) -> Result<Self, BagError> {
         let compression = match opts.compression {

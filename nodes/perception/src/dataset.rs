@@ -9,7 +9,9 @@
 //! `/camera/image_raw` and a nav_msgs/Path of the waypoints (heading frame)
 //! on `/waypoints` with the same stamp (the sample's index in ms), and an
 //! `oil_dataset` metadata record (vehicle, input size, seed, sample count).
-//! Foxglove shows it; [`DatasetReader`] reads it back chunk by chunk.
+//! Foxglove shows it; [`DatasetReader`] reads it back chunk by chunk. A bag
+//! is written as `NAME.partial` and renamed to `NAME` once complete, so a
+//! run that is stopped leaves no half dataset under the name training reads.
 
 use crate::architecture::InputSize;
 use crate::labels::{image_input, label};
@@ -28,7 +30,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// How poses are sampled.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -158,7 +160,10 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
 /// Writes labelled samples to a dataset bag, one Image and one Path per
 /// sample with the same stamp (the sample's index in ms).
 pub struct DatasetWriter {
-    bag: BagWriter<std::io::BufWriter<std::fs::File>>,
+    /// `None` once finished.
+    bag: Option<BagWriter<std::io::BufWriter<std::fs::File>>>,
+    out: PathBuf,
+    partial: PathBuf,
     images: u16,
     paths: u16,
     vehicle: VehicleKind,
@@ -167,14 +172,35 @@ pub struct DatasetWriter {
 }
 
 impl DatasetWriter {
-    /// Creates the bag at `out` for `vehicle`'s images of size `input`.
+    /// Starts the bag for `out` (as `out.partial`, renamed by [`finish`](Self::finish))
+    /// for `vehicle`'s images of size `input`. A `.partial` file already there
+    /// is refused: another writer is on it, or one was stopped before the end.
     pub fn create(out: &Path, vehicle: VehicleKind, input: InputSize) -> Result<DatasetWriter, PerceptionError> {
         input.conv_output()?;
-        let mut bag = BagWriter::create(out, &BagOptions::default())?;
+        let name = out.file_name().ok_or_else(|| PerceptionError::Dataset(format!("{}: not a file name", out.display())))?;
+        let mut partial_name = name.to_os_string();
+        partial_name.push(".partial");
+        let partial = out.with_file_name(partial_name);
+        let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&partial).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                PerceptionError::Dataset(format!(
+                    "{} exists: another `oil dataset` is writing {}, or one was stopped before it finished (remove the file to start again)",
+                    partial.display(),
+                    out.display()
+                ))
+            } else {
+                PerceptionError::Dataset(format!("{}: {e}", partial.display()))
+            }
+        })?;
+        let mut bag = BagWriter::new(std::io::BufWriter::new(file), &BagOptions::default())?.with_file_name(&name.to_string_lossy());
         let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
         let images = bag.add_topic::<Image>("/camera/image_raw", &qos)?;
         let paths = bag.add_topic::<PathMsg>("/waypoints", &qos)?;
-        Ok(DatasetWriter { bag, images, paths, vehicle, input, n: 0 })
+        Ok(DatasetWriter { bag: Some(bag), out: out.to_path_buf(), partial, images, paths, vehicle, input, n: 0 })
+    }
+
+    fn bag(&mut self) -> Result<&mut BagWriter<std::io::BufWriter<std::fs::File>>, PerceptionError> {
+        self.bag.as_mut().ok_or_else(|| PerceptionError::Dataset("the dataset is already finished".into()))
     }
 
     /// Appends a sample; an image of another size is refused.
@@ -191,8 +217,9 @@ impl DatasetWriter {
         let (n, input) = (self.n, self.input);
         let stamp = Time::from_nanos(n as i64 * 1_000_000);
         let img = Image::rgb8(Header::new(stamp, "camera"), input.width as u32, input.height as u32, s.rgb.clone());
-        self.bag.write(self.images, &img, n * 1_000_000, n * 1_000_000)?;
-        self.bag.write(self.paths, &path_msg(&s.waypoints, stamp), n * 1_000_000 + 1, n * 1_000_000 + 1)?;
+        let (images, paths) = (self.images, self.paths);
+        self.bag()?.write(images, &img, n * 1_000_000, n * 1_000_000)?;
+        self.bag()?.write(paths, &path_msg(&s.waypoints, stamp), n * 1_000_000 + 1, n * 1_000_000 + 1)?;
         self.n += 1;
         Ok(())
     }
@@ -208,16 +235,33 @@ impl DatasetWriter {
     }
 
     /// Writes the `oil_dataset` metadata record (vehicle, input size, sample
-    /// count, and `extra`: how the samples were made) and closes the bag.
+    /// count, and `extra`: how the samples were made), closes the bag and
+    /// gives it its name.
     pub fn finish(mut self, extra: BTreeMap<String, String>) -> Result<u64, PerceptionError> {
         let mut meta = extra;
         meta.insert("vehicle".to_string(), self.vehicle.as_str().to_string());
         meta.insert("height".to_string(), self.input.height.to_string());
         meta.insert("width".to_string(), self.input.width.to_string());
         meta.insert("samples".to_string(), self.n.to_string());
-        self.bag.write_metadata("oil_dataset", meta)?;
-        self.bag.finish()?;
+        let mut bag = self.bag.take().ok_or_else(|| PerceptionError::Dataset("the dataset is already finished".into()))?;
+        bag.write_metadata("oil_dataset", meta)?;
+        bag.finish()?;
+        std::fs::rename(&self.partial, &self.out)
+            .map_err(|e| PerceptionError::Dataset(format!("renaming {} to {}: {e}", self.partial.display(), self.out.display())))?;
         Ok(self.n)
+    }
+}
+
+impl Drop for DatasetWriter {
+    /// A writer dropped before [`finish`](Self::finish) (an error on the way)
+    /// removes its partial file, so the next run can start.
+    fn drop(&mut self) {
+        if let Some(bag) = self.bag.take() {
+            drop(bag);
+            if let Err(e) = std::fs::remove_file(&self.partial) {
+                tracing::warn!("could not remove the unfinished dataset {}: {e}", self.partial.display());
+            }
+        }
     }
 }
 

@@ -310,6 +310,7 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
     let flight = fly(&track, &sim, &ProtocolConfig::default(), &mut pursuit(), None, Some(KeepViews::every(TINY, 50)));
     let path = d.path().join("flights.mcap");
+    let partial = d.path().join("flights.mcap.partial");
     let mut w = DatasetWriter::create(&path, VehicleKind::Car, TINY).unwrap();
     for s in &flight.samples {
         w.write(s).unwrap();
@@ -317,7 +318,21 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     let wrong = Sample { rgb: vec![0; 10], waypoints: flight.samples[0].waypoints };
     let err = w.write(&wrong).unwrap_err().to_string();
     assert!(err.contains("10 bytes") && err.contains("64x96"), "{err}");
+    // Until it is finished the bag is only the partial file, and a second writer is refused.
+    assert!(partial.exists() && !path.exists());
+    let err = DatasetWriter::create(&path, VehicleKind::Car, TINY).err().expect("a second writer").to_string();
+    assert!(err.contains("flights.mcap.partial exists") && err.contains("stopped before it finished"), "{err}");
     assert_eq!(w.finish(Default::default()).unwrap(), flight.samples.len() as u64, "the refused sample is not written");
+    assert!(path.exists() && !partial.exists());
+    let rosbag2 = oil_bag::BagReader::open(&path).unwrap().metadata("rosbag2").unwrap().expect("rosbag2 metadata");
+    let yaml = rosbag2.values().cloned().collect::<String>();
+    assert!(yaml.contains("flights.mcap") && !yaml.contains("partial"), "the bag names its final file: {yaml}");
+    // A writer given up on (an error on the way) takes its partial file with it.
+    let gone = d.path().join("gone.mcap");
+    let mut w = DatasetWriter::create(&gone, VehicleKind::Car, TINY).unwrap();
+    w.write(&flight.samples[0]).unwrap();
+    drop(w);
+    assert!(!gone.exists() && !d.path().join("gone.mcap.partial").exists());
     let sampled = d.path().join("sampled.mcap");
     let cfg = DatasetConfig { input: TINY, samples_per_track: 4, ..DatasetConfig::default() };
     generate(VehicleKind::Car, std::slice::from_ref(&track), &sim, &cfg, &sampled, &mut |_| {}).unwrap();
