@@ -234,8 +234,18 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     // Views from flights: a teacher driving from this model's waypoints on a
     // test track, every 40th frame kept with its ground truth ...
     let model = d("model/perception.onnx");
-    let flight =
-        ["--track", "params/tracks/car/test_1.yaml", "--flights", "teacher:1", "--flight-perception", &model, "--flight-every", "40"];
+    let flight = [
+        "--track",
+        "params/tracks/car/test_1.yaml",
+        "--flights",
+        "teacher:1",
+        "--flight-perception",
+        &model,
+        "--flight-every",
+        "40",
+        "--flight-turn-every",
+        "10",
+    ];
     let flights_bag = d("flights.mcap");
     let flights = [&["dataset", "--vehicle", "car", "--out", &flights_bag, "--input", "64x96"][..], &flight[..]].concat();
     let out = common::oil_ok(&flights);
@@ -261,6 +271,10 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(String::from_utf8_lossy(&lone.stderr).contains("--flights"), "{}", String::from_utf8_lossy(&lone.stderr));
     let never = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-every", "0"]);
     assert!(String::from_utf8_lossy(&never.stderr).contains("--flight-every"), "{}", String::from_utf8_lossy(&never.stderr));
+    let flat = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-turn-angle", "0"]);
+    let err = String::from_utf8_lossy(&flat.stderr);
+    assert!(err.contains("--flight-turn-angle 0: a positive number of degrees"), "{err}");
+    assert!(!std::path::Path::new(&d("x.mcap")).exists() && !std::path::Path::new(&d("x.mcap.partial")).exists(), "nothing written");
     let uav_model =
         common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-perception", &model]);
     let err = String::from_utf8_lossy(&uav_model.stderr);

@@ -28,16 +28,38 @@ pub struct KeepViews {
     /// degrees of straight ahead: a vehicle spun round or sliding sideways
     /// (a crash on its way) shows no road ahead to read waypoints from.
     pub max_angle_deg: f32,
+    /// Where the line turns — its last waypoint at least `turn_angle_deg`
+    /// off straight ahead — every this many steps instead (0 is read as 1):
+    /// the corners, where a driver from perception misses gates, are a small
+    /// share of a flight's frames.
+    pub turn_every: usize,
+    /// See `turn_every`.
+    pub turn_angle_deg: f32,
 }
 
 impl KeepViews {
     /// Wide enough for every pose [`crate::DatasetConfig`] samples (under
     /// 55 degrees with the defaults), narrow enough to drop spins.
     pub const DEFAULT_MAX_ANGLE_DEG: f32 = 60.0;
+    /// A corner: the line 20 m ahead is about 7 m to the side.
+    pub const DEFAULT_TURN_ANGLE_DEG: f32 = 20.0;
 
-    /// Every `every`-th frame at `input`, within the default angle.
+    /// Every `every`-th frame at `input`, within the default angle, corners no denser.
     pub fn every(input: InputSize, every: usize) -> KeepViews {
-        KeepViews { input, every, max_angle_deg: Self::DEFAULT_MAX_ANGLE_DEG }
+        KeepViews {
+            input,
+            every,
+            max_angle_deg: Self::DEFAULT_MAX_ANGLE_DEG,
+            turn_every: every,
+            turn_angle_deg: Self::DEFAULT_TURN_ANGLE_DEG,
+        }
+    }
+
+    /// Whether the frame of control step `step` with these ground-truth waypoints is due.
+    fn due(&self, step: usize, waypoints: &oil_core::Waypoints) -> bool {
+        let last = waypoints.0[waypoints.0.len() - 1];
+        let turning = last.y.atan2(last.x).abs() >= self.turn_angle_deg.to_radians();
+        step % if turning { self.turn_every.max(1) } else { self.every.max(1) } == 0
     }
 }
 
@@ -74,8 +96,9 @@ impl Eye {
 
 /// Runs the scoring protocol for `policy` on `track`: from ground-truth
 /// waypoints, or from those `perception` predicts from each rendered frame;
-/// with `keep`, every `keep.every`-th frame is kept with its ground-truth
-/// waypoints. Keeping views does not change the flight.
+/// with `keep`, every `keep.every`-th frame (`keep.turn_every`-th in
+/// corners) is kept with its ground-truth waypoints. Keeping views does not
+/// change the flight.
 pub fn fly(
     track: &Track,
     sim_cfg: &SimConfig,
@@ -88,12 +111,11 @@ pub fn fly(
     // A kept view at the model's size is the frame the model saw.
     let same_size = matches!((perception, keep), (Some(m), Some(k)) if m.input() == k.input);
     let mut keep_eye = keep.filter(|_| !same_size).map(|k| Eye::new(sim_cfg, k.input));
-    let every = keep.map(|k| k.every.max(1));
     let max_angle = keep.map_or(0.0, |k| k.max_angle_deg.to_radians());
     let (mut samples, mut failures, mut first_failure, mut step, mut facing_away) = (Vec::new(), 0u64, None, 0usize, 0u64);
     let mut observe = |sim: &Simulator| -> Observation {
         let mut obs = sim.observe();
-        let mut keeping = every.is_some_and(|e| step % e == 0);
+        let mut keeping = keep.is_some_and(|k| k.due(step, &obs.waypoints));
         step += 1;
         let ahead = obs.waypoints.0[0];
         let off_ahead = ahead.y.atan2(ahead.x).abs();

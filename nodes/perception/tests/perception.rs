@@ -365,3 +365,24 @@ fn views_facing_away_from_the_line_are_dropped() {
     assert_eq!(all.samples.len() as u64, strict.samples.len() as u64 + strict.facing_away, "the same flight, all its views");
     assert_eq!(all.result.steps.div_ceil(10), all.samples.len() as u64);
 }
+
+#[test]
+fn corners_are_kept_more_densely_when_asked_and_the_rest_as_before() {
+    let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
+    let protocol = ProtocolConfig::default();
+    let angle = 10.0;
+    let corner = |s: &Sample| {
+        let w = s.waypoints.0[s.waypoints.0.len() - 1];
+        w.y.atan2(w.x).abs().to_degrees() >= angle
+    };
+    let plain = KeepViews { turn_angle_deg: angle, ..KeepViews::every(TINY, 10) };
+    let even = fly(&track, &sim, &protocol, &mut pursuit(), None, Some(plain));
+    let dense = fly(&track, &sim, &protocol, &mut pursuit(), None, Some(KeepViews { turn_every: 1, ..plain }));
+    assert_eq!(even.result.steps, dense.result.steps, "keeping views does not change the flight");
+    let (even_corners, dense_corners) =
+        (even.samples.iter().filter(|s| corner(s)).count(), dense.samples.iter().filter(|s| corner(s)).count());
+    eprintln!("{} views, {even_corners} in corners; every corner frame: {dense_corners}", even.samples.len());
+    assert!(even_corners > 0 && dense_corners >= 8 * even_corners, "{even_corners} -> {dense_corners} corner views");
+    let straight = |f: &oil_perception::Flight| f.samples.iter().filter(|s| !corner(s)).map(|s| s.waypoints).collect::<Vec<_>>();
+    assert_eq!(straight(&even), straight(&dense), "elsewhere the same frames");
+}

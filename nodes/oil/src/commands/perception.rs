@@ -72,6 +72,42 @@ pub struct FlightArgs {
     /// within this many degrees of straight ahead (drops spins and crashes).
     #[arg(long, default_value_t = oil_perception::KeepViews::DEFAULT_MAX_ANGLE_DEG, requires = "flights")]
     flight_max_angle: f32,
+    /// With --flights: in corners (the line's last waypoint at least
+    /// --flight-turn-angle off straight ahead) keep every K-th frame instead
+    /// (default: --flight-every), so the corners weigh more.
+    #[arg(long, requires = "flights", value_parser = clap::value_parser!(u32).range(1..))]
+    flight_turn_every: Option<u32>,
+    /// With --flights: what counts as a corner for --flight-turn-every, degrees.
+    #[arg(long, default_value_t = oil_perception::KeepViews::DEFAULT_TURN_ANGLE_DEG, requires = "flights")]
+    flight_turn_angle: f32,
+}
+
+impl FlightArgs {
+    /// The views to keep at `input`; an angle that is not a positive number of degrees is refused.
+    fn keep(&self, input: InputSize) -> Result<oil_perception::KeepViews> {
+        for (flag, deg) in [("--flight-max-angle", self.flight_max_angle), ("--flight-turn-angle", self.flight_turn_angle)] {
+            if !(deg.is_finite() && deg > 0.0) {
+                bail!("{flag} {deg}: a positive number of degrees");
+            }
+        }
+        Ok(oil_perception::KeepViews {
+            input,
+            every: self.flight_every as usize,
+            max_angle_deg: self.flight_max_angle,
+            turn_every: self.flight_turn_every.unwrap_or(self.flight_every) as usize,
+            turn_angle_deg: self.flight_turn_angle,
+        })
+    }
+
+    /// How the views were kept, for a dataset's metadata.
+    fn metadata(&self) -> [(String, String); 4] {
+        [
+            ("flight_every".to_string(), self.flight_every.to_string()),
+            ("flight_max_angle_deg".to_string(), self.flight_max_angle.to_string()),
+            ("flight_turn_every".to_string(), self.flight_turn_every.unwrap_or(self.flight_every).to_string()),
+            ("flight_turn_angle_deg".to_string(), self.flight_turn_angle.to_string()),
+        ]
+    }
 }
 
 /// The kept views of every (driver, track) flight, in that order, flown in
@@ -86,10 +122,7 @@ fn flight_views(
     use rayon::prelude::*;
     let perception = setup.perception_model(a.flight_perception.as_deref()).context("--flight-perception")?;
     let policies = setup.policies(spec)?;
-    if !(a.flight_max_angle.is_finite() && a.flight_max_angle > 0.0) {
-        bail!("--flight-max-angle {}: a positive number of degrees", a.flight_max_angle);
-    }
-    let keep = oil_perception::KeepViews { input, every: a.flight_every as usize, max_angle_deg: a.flight_max_angle };
+    let keep = a.keep(input)?;
     let jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
     let pb = bar(jobs.len() as u64, "flights");
     let flights = jobs
@@ -148,16 +181,16 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
                 }
             }
             let perception = a.flights.flight_perception.as_ref().map(|p| p.display().to_string());
-            w.finish(BTreeMap::from([
+            let mut meta = BTreeMap::from([
                 ("source".to_string(), "flights".to_string()),
                 ("flights".to_string(), spec.clone()),
                 ("flight_perception".to_string(), perception.unwrap_or_else(|| "ground truth".to_string())),
-                ("flight_every".to_string(), a.flights.flight_every.to_string()),
                 ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
                 ("flown".to_string(), flights.iter().map(|(p, t, f)| format!("{p}@{t}:{}", f.samples.len())).collect::<Vec<_>>().join(",")),
-                ("flight_max_angle_deg".to_string(), a.flights.flight_max_angle.to_string()),
                 ("facing_away".to_string(), flights.iter().map(|(_, _, f)| f.facing_away).sum::<u64>().to_string()),
-            ]))?
+            ]);
+            meta.extend(a.flights.metadata());
+            w.finish(meta)?
         }
     };
     let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
@@ -394,8 +427,12 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let source = match &a.flights.flights {
         None => "sampled poses".to_string(),
         Some(spec) => format!(
-            "{spec}'s flights (every {} steps a view, {})",
+            "{spec}'s flights (every {} steps a view{}, {})",
             a.flights.flight_every,
+            match a.flights.flight_turn_every {
+                Some(k) if k != a.flights.flight_every => format!(", every {k} in corners"),
+                _ => String::new(),
+            },
             a.flights.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into())
         ),
     };
