@@ -192,7 +192,10 @@ impl DatasetWriter {
                 PerceptionError::Dataset(format!("{}: {e}", partial.display()))
             }
         })?;
-        let mut bag = BagWriter::new(std::io::BufWriter::new(file), &BagOptions::default())?.with_file_name(&name.to_string_lossy());
+        // Chunks close by size only (not also after a second, as a live
+        // recording's do): the same samples give the same bytes however fast they come.
+        let opts = BagOptions { flush_every: std::time::Duration::MAX, ..BagOptions::default() };
+        let mut bag = BagWriter::new(std::io::BufWriter::new(file), &opts)?.with_file_name(&name.to_string_lossy());
         let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
         let images = bag.add_topic::<Image>("/camera/image_raw", &qos)?;
         let paths = bag.add_topic::<PathMsg>("/waypoints", &qos)?;

@@ -67,6 +67,16 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
         (r.read_all().unwrap(), r.metadata("oil_dataset").unwrap())
     };
     assert!(content(&a) == content(&b), "the same seed gives the same dataset");
+    // Byte for byte, even when writing pauses (a slow renderer): chunks close by size only.
+    std::fs::create_dir_all(d.path().join("slow")).unwrap();
+    let slow = d.path().join("slow").join("a.mcap");
+    generate(VehicleKind::Car, &tracks, &sim, &cfg, &slow, &mut |k| {
+        if k == 3 {
+            std::thread::sleep(std::time::Duration::from_millis(1100));
+        }
+    })
+    .unwrap();
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&slow).unwrap(), "the same dataset, the same bytes");
     let other = d.path().join("c.mcap");
     generate(VehicleKind::Car, &tracks, &sim, &DatasetConfig { seed: 4, ..cfg.clone() }, &other, &mut |_| {}).unwrap();
     assert!(content(&a).0 != content(&other).0, "another seed, other samples");

@@ -110,40 +110,50 @@ impl FlightArgs {
     }
 }
 
-/// The kept views of every (driver, track) flight, in that order, flown in
-/// parallel; a progress bar counts flights.
-fn flight_views(
+/// Flies every (driver, track) pair and hands each flight with its kept
+/// views to `sink` in that order, as (driver, track, flight). Flights run in
+/// parallel a batch of one per thread at a time, so only one batch's images
+/// are in memory (a flights dataset at 180x320 is gigabytes); a progress
+/// bar counts flights.
+fn for_each_flight(
     setup: &crate::setup::Setup,
     tracks: &[oil_sim::Track],
     a: &FlightArgs,
     spec: &str,
     input: InputSize,
-) -> Result<Vec<(String, String, oil_perception::Flight)>> {
+    sink: &mut dyn FnMut(&str, &str, oil_perception::Flight) -> Result<()>,
+) -> Result<()> {
     use rayon::prelude::*;
     let perception = setup.perception_model(a.flight_perception.as_deref()).context("--flight-perception")?;
     let policies = setup.policies(spec)?;
     let keep = a.keep(input)?;
-    let jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
+    let mut jobs: Vec<_> = policies.iter().flat_map(|p| tracks.iter().map(move |t| (p.boxed_clone(), t))).collect();
     let pb = bar(jobs.len() as u64, "flights");
-    let flights = jobs
-        .into_par_iter()
-        .map(|(mut policy, track)| {
-            let flight = oil_perception::fly(track, &setup.sim, &setup.protocol, policy.as_mut(), perception.as_ref(), Some(keep));
-            super::eval::warn_perception_failures(&flight, track);
-            if flight.facing_away > 0 {
-                tracing::info!(
-                    policy = policy.name(),
-                    track = track.name(),
-                    views = flight.facing_away,
-                    "views dropped: the vehicle faced more than --flight-max-angle away from the line"
-                );
-            }
-            pb.inc(1);
-            (policy.name().to_string(), track.name().to_string(), flight)
-        })
-        .collect();
+    while !jobs.is_empty() {
+        let batch: Vec<_> = jobs.drain(..rayon::current_num_threads().clamp(1, jobs.len())).collect();
+        let flown: Vec<_> = batch
+            .into_par_iter()
+            .map(|(mut policy, track)| {
+                let flight = oil_perception::fly(track, &setup.sim, &setup.protocol, policy.as_mut(), perception.as_ref(), Some(keep));
+                super::eval::warn_perception_failures(&flight, track);
+                if flight.facing_away > 0 {
+                    tracing::info!(
+                        policy = policy.name(),
+                        track = track.name(),
+                        views = flight.facing_away,
+                        "views dropped: the vehicle faced more than --flight-max-angle away from the line"
+                    );
+                }
+                pb.inc(1);
+                (policy.name().to_string(), track.name().to_string(), flight)
+            })
+            .collect();
+        for (policy, track, flight) in flown {
+            sink(&policy, &track, flight)?;
+        }
+    }
     pb.finish_and_clear();
-    Ok(flights)
+    Ok(())
 }
 
 fn split(s: &str) -> Result<Split> {
@@ -173,21 +183,24 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
         }
         Some(spec) => {
             check_tracks(setup.vehicle, &tracks)?;
-            let flights = flight_views(&setup, &tracks, &a.flights, spec, cfg.input)?;
             let mut w = DatasetWriter::create(&a.out, setup.vehicle, cfg.input)?;
-            for (_, _, f) in &flights {
-                for s in &f.samples {
+            let (mut flown, mut facing_away) = (Vec::new(), 0u64);
+            for_each_flight(&setup, &tracks, &a.flights, spec, cfg.input, &mut |policy, track, flight| {
+                for s in &flight.samples {
                     w.write(s)?;
                 }
-            }
+                flown.push(format!("{policy}@{track}:{}", flight.samples.len()));
+                facing_away += flight.facing_away;
+                Ok(())
+            })?;
             let perception = a.flights.flight_perception.as_ref().map(|p| p.display().to_string());
             let mut meta = BTreeMap::from([
                 ("source".to_string(), "flights".to_string()),
                 ("flights".to_string(), spec.clone()),
                 ("flight_perception".to_string(), perception.unwrap_or_else(|| "ground truth".to_string())),
                 ("tracks".to_string(), tracks.iter().map(|t| t.name()).collect::<Vec<_>>().join(",")),
-                ("flown".to_string(), flights.iter().map(|(p, t, f)| format!("{p}@{t}:{}", f.samples.len())).collect::<Vec<_>>().join(",")),
-                ("facing_away".to_string(), flights.iter().map(|(_, _, f)| f.facing_away).sum::<u64>().to_string()),
+                ("flown".to_string(), flown.join(",")),
+                ("facing_away".to_string(), facing_away.to_string()),
             ]);
             meta.extend(a.flights.metadata());
             w.finish(meta)?
@@ -394,14 +407,8 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let mut per_track = Vec::new();
     let mut n = 0usize;
     let mut latency = Vec::new();
-    let groups: Vec<(String, Vec<oil_perception::Sample>)> = match &a.flights.flights {
-        None => tracks.iter().enumerate().map(|(i, t)| (t.name().to_string(), track_samples(t, &setup.sim, &cfg, i))).collect(),
-        Some(spec) => flight_views(&setup, &tracks, &a.flights, spec, model.input())?
-            .into_iter()
-            .map(|(policy, track, f)| (format!("{policy}@{track}"), f.samples))
-            .collect(),
-    };
-    for (name, samples) in &groups {
+    // One group of views (a track's sampled poses, or one flight) at a time.
+    let mut score = |name: String, samples: &[oil_perception::Sample]| -> Result<()> {
         let mut sum = 0.0f64;
         for s in samples {
             let t = Instant::now();
@@ -419,6 +426,17 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
             n += 1;
         }
         per_track.push(serde_json::json!({ "track": name, "views": samples.len(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
+        Ok(())
+    };
+    match &a.flights.flights {
+        None => {
+            for (i, t) in tracks.iter().enumerate() {
+                score(t.name().to_string(), &track_samples(t, &setup.sim, &cfg, i))?;
+            }
+        }
+        Some(spec) => for_each_flight(&setup, &tracks, &a.flights, spec, model.input(), &mut |policy, track, flight| {
+            score(format!("{policy}@{track}"), &flight.samples)
+        })?,
     }
     let per_index: Vec<f64> = per_index.iter().map(|e| e / n.max(1) as f64).collect();
     let per_axis = per_axis.map(|a| a.map(|e| e / n.max(1) as f64));
