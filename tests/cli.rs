@@ -206,7 +206,7 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     );
     let missing = common::oil(&["train-perception", "--data", &d("nope.mcap"), "--out", &d("m2")]);
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
-    // Training goes on from the exported network; one of another size is refused.
+    // Training goes on from the exported network (here with the shape loss); one of another size is refused.
     common::oil_ok(&[
         "train-perception",
         "--data",
@@ -217,8 +217,12 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
         "1",
         "--init",
         &d("model/perception.onnx"),
+        "--shape-weight",
+        "0.5",
     ]);
     assert!(dir.join("m4/perception.onnx").exists());
+    let config: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m4/perception.json")).unwrap()).unwrap();
+    assert_eq!(config["config"]["shape_weight"], 0.5, "{config}");
     common::oil_ok(&["dataset", "--vehicle", "car", "--out", &d("small.mcap"), "--samples-per-track", "1", "--input", "61x61"]);
     let other = common::oil(&["train-perception", "--data", &d("small.mcap"), "--out", &d("m5"), "--init", &d("model/perception.onnx")]);
     assert!(
@@ -230,6 +234,8 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
     let scale = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m6"), "--label-scale", "log"]);
     assert!(String::from_utf8_lossy(&scale.stderr).contains("--label-scale log: standardise or uniform"));
+    let shape = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m8"), "--shape-weight", "nan"]);
+    assert!(String::from_utf8_lossy(&shape.stderr).contains("--shape-weight NaN: a weight of zero or more"));
 
     // Views from flights: a teacher driving from this model's waypoints on a
     // test track, every 40th frame kept with its ground truth ...

@@ -1,7 +1,9 @@
 //! Training the perception CNN with burn on the CPU (`flex` backend with
 //! autodiff): L2 loss on the waypoint labels in a [`LabelScale`]'s units
-//! (one scale for all, or each value standardised), Adam, dropout 0.5 in the
-//! fully connected layers, a constant or cosine-decayed learning rate.
+//! (one scale for all, or each value standardised) — optionally plus a
+//! weighted L2 loss on the path's shape, its second differences in metres —
+//! Adam, dropout 0.5 in the fully connected layers, a constant or
+//! cosine-decayed learning rate.
 //! Initial weights, dropout masks and minibatch order come from the
 //! trainer's own seeded generator.
 
@@ -28,12 +30,42 @@ pub struct PerceptionTrainConfig {
     /// 0: a constant learning rate. N > 0: a half cosine from
     /// `learning_rate` down to 1% of it over N updates (then 1%).
     pub cosine_updates: u64,
+    /// Weight of the shape loss: the mean squared error (m²) of the
+    /// horizontal path's second differences, vehicle to last waypoint — how
+    /// much it bends, which a driver's corner speed reads. 0 (the paper's
+    /// loss): positions only, and L2 on positions alone regresses a sharp
+    /// corner towards the mean, gentler than it is.
+    pub shape_weight: f32,
 }
 
 impl Default for PerceptionTrainConfig {
     fn default() -> Self {
-        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0, cosine_updates: 0 }
+        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0, cosine_updates: 0, shape_weight: 0.0 }
     }
+}
+
+/// The linear map from a label error in the scale's units ([outputs]) to
+/// the error of the horizontal path's second differences in metres: for
+/// each waypoint i, x and y of `p[i+1] - 2 p[i] + p[i-1]` over the path
+/// vehicle (the origin), waypoint 1, ..., waypoint 5, as an [outputs, 2 x
+/// (waypoints - 1)] row-major matrix.
+pub fn shape_matrix(scale: &LabelScale, outputs: usize) -> Vec<f32> {
+    let n = oil_core::NUM_WAYPOINTS;
+    let c = outputs / n;
+    let cols = 2 * (n - 1);
+    let mut m = vec![0.0f32; outputs * cols];
+    for i in 0..n - 1 {
+        for axis in 0..2 {
+            let col = 2 * i + axis;
+            let mut add = |wp: usize, w: f32| m[(wp * c + axis) * cols + col] += w * scale.std[wp * c + axis];
+            add(i + 1, 1.0);
+            add(i, -2.0);
+            if i > 0 {
+                add(i - 1, 1.0);
+            }
+        }
+    }
+    m
 }
 
 impl PerceptionTrainConfig {
@@ -183,9 +215,16 @@ impl PerceptionTrainer {
         let keep = self.masks(n);
         let Some(model) = self.model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
         let diff = model.forward(x, keep.as_deref()) - y;
-        let squared = diff.clone() * diff;
+        let squared = diff.clone() * diff.clone();
         let value = (squared.clone().detach() * spread2).mean().into_scalar::<f32>();
-        let loss = squared.mean();
+        let mut loss = squared.mean();
+        if self.cfg.shape_weight > 0.0 {
+            let cols = 2 * (oil_core::NUM_WAYPOINTS - 1);
+            let m = shape_matrix(&self.scale, self.outputs);
+            let m: Tensor<2> = Tensor::from_data(TensorData::new(m, [self.outputs, cols]), &self.device);
+            let bend = diff.matmul(m);
+            loss = loss + (bend.clone() * bend).mean() * self.cfg.shape_weight;
+        }
         let grads = GradientsParams::from_grads(loss.backward(), &model);
         self.model = Some(self.optim.step(self.cfg.learning_rate_at(self.updates), model, grads));
         self.updates += 1;
@@ -212,6 +251,31 @@ impl PerceptionTrainer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shape_matrix_gives_the_paths_second_differences_in_metres() {
+        // UAV layout (x, y, z per waypoint), a standardised scale.
+        let scale = LabelScale { mean: vec![0.0; 15], std: (0..15).map(|k| 0.5 + k as f32 * 0.1).collect() };
+        let m = shape_matrix(&scale, 15);
+        let bend = |e: &[f32; 15]| -> Vec<f32> { (0..8).map(|j| (0..15).map(|k| e[k] * m[k * 8 + j]).sum()).collect() };
+        // An error (in the scale's units) that moves waypoint 3 one metre left:
+        // y of p[i+1] - 2 p[i] + p[i-1] centred on waypoints 2, 3, 4 is +1, -2, +1 m; nothing in x.
+        let mut e = [0.0f32; 15];
+        e[2 * 3 + 1] = 1.0 / scale.std[2 * 3 + 1];
+        let got = bend(&e);
+        for (b, x) in got.iter().zip([0.0, 0.0, 0.0, 1.0, 0.0, -2.0, 0.0, 1.0]) {
+            assert!((b - x).abs() < 1e-5, "{got:?}");
+        }
+        // Height is no part of the shape.
+        let mut up = [0.0f32; 15];
+        (0..5).for_each(|i| up[i * 3 + 2] = 1.0);
+        assert!(bend(&up).iter().all(|b| *b == 0.0));
+        // An even shift of the whole path bends it only at the vehicle (the origin stays put).
+        let mut left = [0.0f32; 15];
+        (0..5).for_each(|i| left[i * 3 + 1] = 1.0 / scale.std[i * 3 + 1]);
+        let got = bend(&left);
+        assert!((got[1] + 1.0).abs() < 1e-5 && got[2..].iter().all(|b| b.abs() < 1e-5), "{got:?}");
+    }
 
     #[test]
     fn the_cosine_schedule_falls_from_the_peak_to_one_percent() {

@@ -135,7 +135,7 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
     let data = DatasetReader::open(&path).unwrap();
     let all: Vec<usize> = (0..data.len()).collect();
     let (x, y) = data.batch(&all).unwrap();
-    let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5, cosine_updates: 0 };
+    let train = PerceptionTrainConfig { learning_rate: 3e-4, batch_size: 8, dropout: 0.0, seed: 5, ..PerceptionTrainConfig::default() };
     // Each waypoint coordinate standardised (the default of `oil train-perception`).
     let scale = LabelScale::fit(data.labels(), 10).unwrap();
     let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train.clone()).unwrap().with_label_scale(scale.clone()).unwrap();
@@ -145,6 +145,16 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
         last = t.step(x.clone(), y.clone(), data.len()).unwrap();
     }
     assert!(last < 0.05 * first, "loss {first} -> {last}");
+    // With the shape loss it overfits too, to other weights (the loss is wired in).
+    let shaped = PerceptionTrainConfig { shape_weight: 1.0, ..train.clone() };
+    let mut s = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), shaped).unwrap().with_label_scale(scale.clone()).unwrap();
+    let shaped_first = s.step(x.clone(), y.clone(), data.len()).unwrap();
+    assert_eq!(shaped_first, first, "the same network, the same position error before its first step");
+    let mut shaped_last = shaped_first;
+    for _ in 0..150 {
+        shaped_last = s.step(x.clone(), y.clone(), data.len()).unwrap();
+    }
+    assert!(shaped_last < 0.05 * first && shaped_last != last, "with the shape loss: {first} -> {shaped_last} (without: {last})");
 
     let bytes = t.to_onnx(VehicleKind::Car, "test").unwrap();
     let model = PerceptionModel::from_bytes(&bytes).unwrap();

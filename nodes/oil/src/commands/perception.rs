@@ -246,6 +246,12 @@ pub struct TrainPerceptionArgs {
     /// scale is kept.
     #[arg(long, default_value = "standardise")]
     label_scale: String,
+    /// Add this times the squared error (m²) of the path's bends — the
+    /// horizontal second differences from the vehicle through the waypoints,
+    /// which a driver's corner speed reads — to the loss. 0: the paper's L2
+    /// on positions alone, which predicts sharp corners gentler than they are.
+    #[arg(long, default_value_t = 0.0)]
+    shape_weight: f32,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Go on training this network (a perception.onnx written by
@@ -286,7 +292,17 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         "cosine" => (a.epochs * data.len().div_ceil(batch_size)) as u64,
         other => bail!("--lr-schedule {other}: constant or cosine"),
     };
-    let cfg = PerceptionTrainConfig { learning_rate: a.learning_rate, batch_size, dropout: a.dropout, seed: a.seed, cosine_updates };
+    if !(a.shape_weight.is_finite() && a.shape_weight >= 0.0) {
+        bail!("--shape-weight {}: a weight of zero or more", a.shape_weight);
+    }
+    let cfg = PerceptionTrainConfig {
+        learning_rate: a.learning_rate,
+        batch_size,
+        dropout: a.dropout,
+        seed: a.seed,
+        cosine_updates,
+        shape_weight: a.shape_weight,
+    };
     let mut trainer = match &a.init {
         None => {
             let fresh = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
