@@ -149,12 +149,17 @@ fn record_a_drive(domain: u16, steps: u64, bag: &FsPath, extra: &[&str]) -> (Val
     args.extend(extra);
     let recorder = oil_on(domain).args(&args).spawn().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
+    // The simulator first: in lockstep it holds its first frame (sent again
+    // every watchdog period) until a command comes, and the recorder, which
+    // subscribes to a topic once discovery shows it, has a second to do so
+    // before the drive starts (started together, it once missed two frames).
+    let max = format!("max_steps:={steps}");
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", &max, "-p", "track:=car_test_1"]).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
     let teacher =
         oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=3", "-r", "/teacher_1/cmd:=/cmd"])
             .spawn()
             .unwrap();
-    let max = format!("max_steps:={steps}");
-    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", &max, "-p", "track:=car_test_1"]).spawn().unwrap();
     let summary = finish(sim, Duration::from_secs(120), "simulator");
     finish(teacher, Duration::from_secs(30), "teacher");
     std::thread::sleep(Duration::from_millis(500));
