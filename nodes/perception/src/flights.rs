@@ -57,10 +57,21 @@ impl KeepViews {
 
     /// Whether the frame of control step `step` with these ground-truth waypoints is due.
     fn due(&self, step: usize, waypoints: &oil_core::Waypoints) -> bool {
-        let last = waypoints.0[waypoints.0.len() - 1];
-        let turning = last.y.atan2(last.x).abs() >= self.turn_angle_deg.to_radians();
+        let turning = off_ahead(&waypoints.0[waypoints.0.len() - 1]) >= self.turn_angle_deg.to_radians();
         step % if turning { self.turn_every.max(1) } else { self.every.max(1) } == 0
     }
+
+    /// Whether a due frame is dropped: its first waypoint more than
+    /// `max_angle_deg` off straight ahead, or not a direction at all.
+    fn facing_away(&self, waypoints: &oil_core::Waypoints) -> bool {
+        let off = off_ahead(&waypoints.0[0]);
+        off > self.max_angle_deg.to_radians() || off.is_nan()
+    }
+}
+
+/// How far `w` lies off straight ahead, radians (0 to pi).
+fn off_ahead(w: &oil_core::Waypoint) -> f32 {
+    w.y.atan2(w.x).abs()
 }
 
 /// A flight: the protocol's result and the kept views.
@@ -111,15 +122,12 @@ pub fn fly(
     // A kept view at the model's size is the frame the model saw.
     let same_size = matches!((perception, keep), (Some(m), Some(k)) if m.input() == k.input);
     let mut keep_eye = keep.filter(|_| !same_size).map(|k| Eye::new(sim_cfg, k.input));
-    let max_angle = keep.map_or(0.0, |k| k.max_angle_deg.to_radians());
     let (mut samples, mut failures, mut first_failure, mut step, mut facing_away) = (Vec::new(), 0u64, None, 0usize, 0u64);
     let mut observe = |sim: &Simulator| -> Observation {
         let mut obs = sim.observe();
         let mut keeping = keep.is_some_and(|k| k.due(step, &obs.waypoints));
         step += 1;
-        let ahead = obs.waypoints.0[0];
-        let off_ahead = ahead.y.atan2(ahead.x).abs();
-        if keeping && (off_ahead > max_angle || off_ahead.is_nan()) {
+        if keeping && keep.is_some_and(|k| k.facing_away(&obs.waypoints)) {
             facing_away += 1;
             keeping = false;
         }

@@ -83,6 +83,11 @@ pub struct FlightArgs {
 }
 
 impl FlightArgs {
+    /// Every how many steps a corner's frame is kept.
+    fn turn_every(&self) -> u32 {
+        self.flight_turn_every.unwrap_or(self.flight_every)
+    }
+
     /// The views to keep at `input`; an angle that is not a positive number of degrees is refused.
     fn keep(&self, input: InputSize) -> Result<oil_perception::KeepViews> {
         for (flag, deg) in [("--flight-max-angle", self.flight_max_angle), ("--flight-turn-angle", self.flight_turn_angle)] {
@@ -94,7 +99,7 @@ impl FlightArgs {
             input,
             every: self.flight_every as usize,
             max_angle_deg: self.flight_max_angle,
-            turn_every: self.flight_turn_every.unwrap_or(self.flight_every) as usize,
+            turn_every: self.turn_every() as usize,
             turn_angle_deg: self.flight_turn_angle,
         })
     }
@@ -104,7 +109,7 @@ impl FlightArgs {
         [
             ("flight_every".to_string(), self.flight_every.to_string()),
             ("flight_max_angle_deg".to_string(), self.flight_max_angle.to_string()),
-            ("flight_turn_every".to_string(), self.flight_turn_every.unwrap_or(self.flight_every).to_string()),
+            ("flight_turn_every".to_string(), self.turn_every().to_string()),
             ("flight_turn_angle_deg".to_string(), self.flight_turn_angle.to_string()),
         ]
     }
@@ -463,8 +468,8 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
         Some(spec) => format!(
             "{spec}'s flights (every {} steps a view{}, {})",
             a.flights.flight_every,
-            match a.flights.flight_turn_every {
-                Some(k) if k != a.flights.flight_every => format!(", every {k} in corners"),
+            match a.flights.turn_every() {
+                k if k != a.flights.flight_every => format!(", every {k} in corners"),
                 _ => String::new(),
             },
             a.flights.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into())
