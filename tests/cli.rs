@@ -103,8 +103,10 @@ fn benchmarks_run_and_report_rates() {
     assert!(out.contains("teacher5") && out.contains("every teacher:") && out.matches(" m ").count() >= 6, "{out}");
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
-    let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96", "--runs", "5", "--steps", "1"]);
+    // 61x260: wide enough for the first convolution one colour channel at a time, timed against the file's graph
+    let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);
     assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
+    assert_eq!(out.matches("first convolution as written (im2col)").count(), 1, "only the wide image: {out}");
     for layer in ["conv0", "conv4", "fc0", "out"] {
         let timed = |l: &str| {
             let v: Vec<&str> = l.split_whitespace().collect();
@@ -253,11 +255,12 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
         "10",
     ];
     let flights_bag = d("flights.mcap");
-    let flights = [&["dataset", "--vehicle", "car", "--out", &flights_bag, "--input", "64x96"][..], &flight[..]].concat();
+    // (no --input: the views come at the size the flights' model takes)
+    let flights = [&["dataset", "--vehicle", "car", "--out", &flights_bag][..], &flight[..]].concat();
     let out = common::oil_ok(&flights);
     let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     let flown = v["samples"].as_u64().unwrap();
-    assert!(flown > 5, "{out}");
+    assert!(flown > 5 && v["input"] == "64x96", "{out}");
     // ... trained on beside the sampled views ...
     common::oil_ok(&["train-perception", "--data", &d("train.mcap"), "--data", &flights_bag, "--out", &d("m7"), "--epochs", "1"]);
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m7/perception.json")).unwrap()).unwrap();
@@ -268,6 +271,9 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
         "{}",
         String::from_utf8_lossy(&mixed.stderr)
     );
+    // ... timed as a file of one's own ...
+    let out = common::oil_ok(&["bench", "perception", "--model", &model, "--runs", "3"]);
+    assert!(out.contains("perception.onnx (64x96") && out.contains("tract / onnxruntime") && !out.contains("training"), "{out}");
     // ... and the error measured on the views the driver flies through.
     let out = common::oil_ok(&[&["perception", "eval", "--model", &model][..], &flight[..]].concat());
     let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();

@@ -65,8 +65,10 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
     let py = python();
     assert!(py.exists(), "the interop peer is missing: {} (run .ci/run, or set OIL_PYTHON)", py.display());
-    let input = InputSize { height: 64, width: 96 };
-    for vehicle in VehicleKind::ALL {
+    // 61x260: wide enough that tract runs the first convolution one colour channel at a time
+    let wide = InputSize { height: 61, width: 260 };
+    for (vehicle, input) in VehicleKind::ALL.into_iter().map(|v| (v, InputSize { height: 64, width: 96 })).chain([(VehicleKind::Uav, wide)])
+    {
         let t = PerceptionTrainer::new(
             input,
             oil_perception::architecture::outputs(vehicle),
@@ -75,6 +77,7 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
         .unwrap();
         let bytes = t.to_onnx(vehicle, "interop").unwrap();
         let model = PerceptionModel::from_bytes(&bytes).unwrap();
+        assert_eq!(model.first_conv_per_channel(), input == wide);
         let (h, w) = (input.height, input.width);
         let mut images = Vec::new();
         let mut outputs = Vec::new();
@@ -85,7 +88,7 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
                 (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect();
             images.push(nested);
         }
-        let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}-{input}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
         std::fs::write(dir.join("cases.json"), serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
@@ -98,7 +101,7 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
             .unwrap();
         assert!(
             out.status.success(),
-            "onnxruntime disagrees with tract on the {vehicle} perception model: {}{}",
+            "onnxruntime disagrees with tract on the {vehicle} perception model at {input}: {}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );

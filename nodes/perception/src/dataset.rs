@@ -61,7 +61,7 @@ pub struct DatasetConfig {
 impl Default for DatasetConfig {
     fn default() -> Self {
         DatasetConfig {
-            input: InputSize::SMALL,
+            input: InputSize::PAPER,
             samples_per_track: 500,
             centre_share: 0.3,
             car_lateral_share: 0.7,

@@ -11,11 +11,13 @@
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
 //! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
 //! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
-//! ([`runtime`]). Labels are the waypoints' (x, y) in the heading frame for
+//! ([`runtime`]; on wide images its first layer one colour channel at a
+//! time, [`first_conv`]). Labels are the waypoints' (x, y) in the heading frame for
 //! the car and (x, y, z) for the UAV ([`labels`]).
 
 pub mod architecture;
 pub mod dataset;
+pub mod first_conv;
 pub mod flights;
 pub mod labels;
 pub mod net;

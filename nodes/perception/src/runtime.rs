@@ -1,7 +1,9 @@
 //! The perception network from an ONNX file, run with tract-onnx (an
 //! optimised plan for one image): camera image in, waypoints out. The input
 //! size and the vehicle come from the file (input shape, number of outputs);
-//! an image of another size or encoding is refused, saying why.
+//! an image of another size or encoding is refused, saying why. On a wide
+//! image the first convolution is handed to tract one colour channel at a
+//! time ([`crate::first_conv`]), which it runs without im2col.
 
 use crate::architecture::{outputs, InputSize};
 use crate::labels::{image_input, waypoints};
@@ -20,6 +22,7 @@ pub struct PerceptionModel {
     vehicle: VehicleKind,
     input: InputSize,
     plan: Arc<TypedRunnableModel>,
+    first_conv_per_channel: bool,
 }
 
 fn dim(v: &pb::ValueInfoProto, i: usize) -> Option<i64> {
@@ -40,7 +43,17 @@ impl PerceptionModel {
 
     /// Loads ONNX bytes: input [N, 3, H, W], output [N, 10] (car) or [N, 15] (UAV).
     pub fn from_bytes(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
-        let proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
+        PerceptionModel::load(bytes, true)
+    }
+
+    /// Loads ONNX bytes without rewriting the first convolution for tract
+    /// (the baseline `oil bench perception` measures the rewrite against).
+    pub fn from_bytes_as_written(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
+        PerceptionModel::load(bytes, false)
+    }
+
+    fn load(bytes: &[u8], rewrite: bool) -> Result<PerceptionModel, PerceptionError> {
+        let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
         let graph = proto.graph.as_ref().ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
         let (input, output) = match (graph.input.first(), graph.output.first()) {
             (Some(i), Some(o)) => (i, o),
@@ -59,9 +72,13 @@ impl PerceptionModel {
             ))
         })?;
         let input = InputSize { height: h, width: w };
+        let first_conv_per_channel = rewrite && crate::first_conv::split_per_channel(&mut proto, w)?;
+        if first_conv_per_channel {
+            tracing::debug!("{input} input: the first convolution runs one colour channel at a time (tract's direct convolution)");
+        }
         let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
         let plan = tract_onnx::onnx()
-            .model_for_read(&mut std::io::Cursor::new(bytes))
+            .model_for_proto_model(&proto)
             .map_err(err)?
             .with_input_fact(0, f32::fact([1, 3, h, w]).into())
             .map_err(err)?
@@ -69,12 +86,19 @@ impl PerceptionModel {
             .map_err(err)?
             .into_runnable()
             .map_err(err)?;
-        Ok(PerceptionModel { vehicle, input, plan })
+        Ok(PerceptionModel { vehicle, input, plan, first_conv_per_channel })
     }
 
     /// The vehicle the model predicts waypoints for.
     pub fn vehicle(&self) -> VehicleKind {
         self.vehicle
+    }
+
+    /// Whether tract runs the first convolution one colour channel at a
+    /// time (on images whose first layer's output rows are at least
+    /// [`crate::first_conv::MIN_DIRECT_ROW`] wide).
+    pub fn first_conv_per_channel(&self) -> bool {
+        self.first_conv_per_channel
     }
 
     /// The image size it takes.

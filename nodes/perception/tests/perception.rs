@@ -1,7 +1,8 @@
 //! The perception pipeline on real renders: labels agree with the camera's
 //! geometry, datasets are deterministic and read back, a tiny network
 //! overfits a tiny dataset, the ONNX export run by tract equals burn's
-//! forward pass, a wrong image is a clear error, and views kept from flights
+//! forward pass (on wide images also with its first layer split per colour
+//! channel), a wrong image is a clear error, and views kept from flights
 //! (ground truth or perception in the loop) are the frames flown.
 
 use nalgebra::Vector3;
@@ -232,6 +233,31 @@ fn tracts_time_is_told_layer_by_layer_under_the_files_layer_names() {
     // tract folds Flatten into fc0's input: nothing of its own is left to time
     assert_eq!(names, ["conv0", "conv1", "conv2", "conv3", "conv4", "fc0", "fc1", "fc2", "out"], "{layers:?}");
     assert!(layers.iter().all(|(_, ms)| ms.is_finite() && *ms > 0.0), "{layers:?}");
+}
+
+#[test]
+fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
+    // 61x260: the first layer's output rows are 128 wide, the narrowest tract runs directly
+    let wide = InputSize { height: 61, width: 260 };
+    let t = PerceptionTrainer::new(wide, outputs(VehicleKind::Uav), PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
+    let bytes = t.to_onnx(VehicleKind::Uav, "wide").unwrap();
+    let split = PerceptionModel::from_bytes(&bytes).unwrap();
+    let whole = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
+    assert!(split.first_conv_per_channel() && !whole.first_conv_per_channel());
+    for i in 0..3 {
+        let x: Vec<f32> = (0..wide.pixels()).map(|k| ((k * 37 + i * 101) % 251) as f32 / 251.0).collect();
+        let (a, b) = (split.run(&x).unwrap(), whole.run(&x).unwrap());
+        let worst = a.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "per channel {a:?}\nwhole {b:?}");
+    }
+    // its parts are still timed as the file's first layer
+    let x = vec![0.5; wide.pixels()];
+    let names: Vec<String> = split.layer_times(&x, 1).unwrap().into_iter().map(|(l, _)| l).collect();
+    assert_eq!(names[..2], ["conv0", "conv1"], "{names:?}");
+    // one pixel narrower rows (127) stay one convolution: three im2col ones would cost more
+    let narrow = InputSize { height: 61, width: 258 };
+    let t = PerceptionTrainer::new(narrow, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
+    assert!(!PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Car, "narrow").unwrap()).unwrap().first_conv_per_channel());
 }
 
 #[test]

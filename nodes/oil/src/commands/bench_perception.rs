@@ -3,18 +3,21 @@
 //! inference p50/p99 with tract-onnx against onnxruntime on the same ONNX
 //! file (one thread each), with their ratio and where each spends its time
 //! layer by layer (tract timed node by node, onnxruntime by its own
-//! profiler). onnxruntime runs through the
+//! profiler). Where tract runs the first convolution one colour channel at
+//! a time (wide images), the file's own graph is timed too, as the baseline
+//! of that rewrite. `--model FILE` times a model file of one's own instead
+//! (no training). onnxruntime runs through the
 //! interop Python (`OIL_PYTHON`, default `.venv/bin/python`); without it only
 //! tract is reported, and the bench says so.
 
 use super::bench_graph::percentile;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
 use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use rand::{Rng, SeedableRng};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Args)]
@@ -28,6 +31,10 @@ pub struct PerceptionBenchArgs {
     /// Input sizes (small, paper or HxW).
     #[arg(long, value_delimiter = ',', default_value = "small,paper")]
     sizes: Vec<String>,
+    /// Time these ONNX files instead (repeatable): inference only, at each
+    /// file's own input size, no training.
+    #[arg(long = "model")]
+    models: Vec<PathBuf>,
 }
 
 /// The onnxruntime timing script (shipped in the binary, so the bench runs from any folder).
@@ -38,6 +45,19 @@ fn python() -> PathBuf {
 }
 
 pub fn run(a: PerceptionBenchArgs) -> Result<()> {
+    if !a.models.is_empty() {
+        println!("oil bench perception — the given files, inference on one thread");
+        for file in &a.models {
+            let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+            let model = PerceptionModel::from_bytes(&bytes).with_context(|| file.display().to_string())?;
+            let input = model.input();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+            let x: Vec<f32> = (0..input.pixels()).map(|_| rng.random::<f32>()).collect();
+            let label = format!("{} ({input}, {:.1} MB)", file.display(), bytes.len() as f64 / 1e6);
+            time_inference(&label, &model, &bytes, file, &x, a.runs)?;
+        }
+        return Ok(());
+    }
     println!(
         "oil bench perception — car outputs, batch 16 training on {} rayon threads, inference on one thread",
         rayon::current_num_threads()
@@ -60,50 +80,88 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         let file = std::env::temp_dir().join(format!("oil-bench-perception-{}-{input}.onnx", std::process::id()));
         std::fs::write(&file, &bytes)?;
         let model = PerceptionModel::from_bytes(&bytes)?;
-        let one = &x[..input.pixels()];
-        for _ in 0..5 {
-            model.run(one)?;
-        }
-        let mut times: Vec<f64> = (0..a.runs)
-            .map(|_| {
-                let t = Instant::now();
-                let _ = model.run(one);
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        let (p50, p99) = (percentile(&mut times, 0.5), percentile(&mut times, 0.99));
-        println!(
-            "{input}: {:.1} MB ONNX; training {:.1} images/s ({:.0} ms per step); tract p50 {p50:.2} ms, p99 {p99:.2} ms",
+        let label = format!(
+            "{input}: {:.1} MB ONNX; training {:.1} images/s ({:.0} ms per step)",
             bytes.len() as f64 / 1e6,
             (a.steps * batch) as f64 / train_s,
             1e3 * train_s / a.steps.max(1) as f64
         );
-        let tract_layers = model.layer_times(one, a.runs)?;
-        let py = python();
-        let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
-        std::fs::write(&script, ORT_LATENCY)?;
-        let mut ort_layers = serde_json::Map::new();
-        match std::process::Command::new(&py).arg(&script).arg(&file).arg(a.runs.to_string()).arg("--layers").output() {
-            Ok(out) if out.status.success() => {
-                let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
-                let (o50, o99) = (v["p50_ms"].as_f64().unwrap_or(f64::NAN), v["p99_ms"].as_f64().unwrap_or(f64::NAN));
-                println!(
-                    "  onnxruntime {} p50 {o50:.2} ms, p99 {o99:.2} ms; tract / onnxruntime = {:.2} (p50), {:.2} (p99)",
-                    v["version"].as_str().unwrap_or("?"),
-                    p50 / o50,
-                    p99 / o99
-                );
-                if let Some(m) = v["layers_ms"].as_object() {
-                    ort_layers = m.clone();
-                }
-            }
-            Ok(out) => println!("  onnxruntime failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")),
-            Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
-        }
-        print_layers(&tract_layers, &ort_layers);
+        let timed = time_inference(&label, &model, &bytes, &file, &x[..input.pixels()], a.runs);
         std::fs::remove_file(&file).ok();
-        std::fs::remove_file(&script).ok();
+        timed?;
     }
+    Ok(())
+}
+
+/// tract's p50 and p99 milliseconds for each of `models` on the image `one`,
+/// after a warm-up; the models take turns run by run, so a slow spell of
+/// the machine falls on all of them alike.
+fn tract_latency(models: &[&PerceptionModel], one: &[f32], runs: usize) -> Result<Vec<(f64, f64)>> {
+    for m in models {
+        for _ in 0..5 {
+            m.run(one)?;
+        }
+    }
+    let mut times = vec![Vec::with_capacity(runs); models.len()];
+    for _ in 0..runs {
+        for (m, t) in models.iter().zip(&mut times) {
+            let start = Instant::now();
+            m.run(one)?;
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    Ok(times.iter_mut().map(|t| (percentile(t, 0.5), percentile(t, 0.99))).collect())
+}
+
+/// Times `model` (loaded from `bytes`, the contents of `file`) on the image
+/// `one`: tract's p50/p99 (and, where tract runs the first convolution per
+/// colour channel, the file's own graph's as the baseline, in turns with
+/// it) and per layer, then onnxruntime's on the same file, printed under
+/// `label`.
+fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
+    let as_written = match model.first_conv_per_channel() {
+        true => Some(PerceptionModel::from_bytes_as_written(bytes)?),
+        false => None,
+    };
+    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(as_written.as_ref()).collect();
+    let timed = tract_latency(&models, one, runs)?;
+    let (p50, p99) = timed[0];
+    println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms");
+    if let (Some(whole), Some(&(w50, w99))) = (&as_written, timed.get(1)) {
+        let first = |m: &PerceptionModel| -> Result<f64> { Ok(m.layer_times(one, runs)?.first().map(|(_, ms)| *ms).unwrap_or(f64::NAN)) };
+        println!(
+            "  tract, first convolution as written (im2col): p50 {w50:.2} ms, p99 {w99:.2} ms; per colour channel {:.2}x faster (p50), {:.2}x (p99); the layer alone {:.3} -> {:.3} ms",
+            w50 / p50,
+            w99 / p99,
+            first(whole)?,
+            first(model)?
+        );
+    }
+    let tract_layers = model.layer_times(one, runs)?;
+    let py = python();
+    let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
+    std::fs::write(&script, ORT_LATENCY)?;
+    let mut ort_layers = serde_json::Map::new();
+    let ran = std::process::Command::new(&py).arg(&script).arg(file).arg(runs.to_string()).arg("--layers").output();
+    std::fs::remove_file(&script).ok();
+    match ran {
+        Ok(out) if out.status.success() => {
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+            let (o50, o99) = (v["p50_ms"].as_f64().unwrap_or(f64::NAN), v["p99_ms"].as_f64().unwrap_or(f64::NAN));
+            println!(
+                "  onnxruntime {} p50 {o50:.2} ms, p99 {o99:.2} ms; tract / onnxruntime = {:.2} (p50), {:.2} (p99)",
+                v["version"].as_str().unwrap_or("?"),
+                p50 / o50,
+                p99 / o99
+            );
+            if let Some(m) = v["layers_ms"].as_object() {
+                ort_layers = m.clone();
+            }
+        }
+        Ok(out) => println!("  onnxruntime failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")),
+        Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
+    }
+    print_layers(&tract_layers, &ort_layers);
     Ok(())
 }
 

@@ -43,13 +43,26 @@ pub struct DatasetArgs {
     /// Samples per track.
     #[arg(long, default_value_t = 500)]
     samples_per_track: usize,
-    /// Image size: small (90x160), paper (180x320) or HxW.
-    #[arg(long, default_value = "small")]
-    input: String,
+    /// Image size: paper (180x320, the default; with --flight-perception
+    /// the model's own), small (90x160, for fast runs) or HxW.
+    #[arg(long)]
+    input: Option<String>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     #[command(flatten)]
     flights: FlightArgs,
+}
+
+impl DatasetArgs {
+    /// The image size asked for: `--input`, else the size the flights'
+    /// perception model takes (its views go with its own data), else the paper's.
+    fn input(&self) -> Result<InputSize> {
+        Ok(match (&self.input, &self.flights.flight_perception) {
+            (Some(size), _) => InputSize::parse(size)?,
+            (None, Some(model)) => PerceptionModel::from_file(model)?.input(),
+            (None, None) => InputSize::PAPER,
+        })
+    }
 }
 
 /// Views from flights instead of sampled poses.
@@ -172,12 +185,7 @@ fn split(s: &str) -> Result<Split> {
 pub fn dataset(a: DatasetArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
     let tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
-    let cfg = DatasetConfig {
-        input: InputSize::parse(&a.input)?,
-        samples_per_track: a.samples_per_track,
-        seed: a.seed,
-        ..DatasetConfig::default()
-    };
+    let cfg = DatasetConfig { input: a.input()?, samples_per_track: a.samples_per_track, seed: a.seed, ..DatasetConfig::default() };
     let start = Instant::now();
     let n = match &a.flights.flights {
         None => {
