@@ -287,6 +287,19 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     let err = String::from_utf8_lossy(&flat.stderr);
     assert!(err.contains("--flight-turn-angle 0: a positive number of degrees"), "{err}");
     assert!(!std::path::Path::new(&d("x.mcap")).exists() && !std::path::Path::new(&d("x.mcap.partial")).exists(), "nothing written");
+    let missing = common::oil(&[
+        "dataset",
+        "--vehicle",
+        "car",
+        "--out",
+        &d("x.mcap"),
+        "--flights",
+        "teacher:1",
+        "--flight-perception",
+        &d("none.onnx"),
+    ]);
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(err.contains("--flight-perception") && err.contains("none.onnx"), "{err}");
     let uav_model =
         common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-perception", &model]);
     let err = String::from_utf8_lossy(&uav_model.stderr);
