@@ -3,7 +3,8 @@
 //! drives exactly as the same teacher does in process; a Cyclone DDS peer
 //! (PyPI `cyclonedds`) receives our Odometry, Path and Image with the right
 //! fields; a Cyclone camera drives our perception node through a remap and
-//! the waypoints that come back equal our own inference; bad arguments are
+//! the waypoints that come back equal our own inference (also from a
+//! camera's larger bgr8 frames, fitted to the model); bad arguments are
 //! clear errors. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by tests/setup.sh); without
 //! it the test fails, it is never skipped.
@@ -350,20 +351,34 @@ fn a_teacher_drives_from_the_perception_node_over_dds() {
 
 #[test]
 fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
+    cyclone_camera_drives_perception(79, (96, 64, "rgb8"), false);
+}
+
+#[test]
+fn a_real_cameras_larger_bgr_frames_are_fitted_to_the_model() {
+    // twice the model's size, blue first: what a USB camera driver may publish
+    cyclone_camera_drives_perception(86, (192, 128, "bgr8"), true);
+}
+
+/// A Cyclone DDS camera publishes `frames` (width, height, encoding) on its
+/// own topic; our perception node (64x96 car model, `fit_frames` as given)
+/// is remapped onto it and must answer each with the waypoints the model
+/// predicts for that frame here.
+fn cyclone_camera_drives_perception(domain: u16, (width, height, encoding): (u32, u32, &str), fit: bool) {
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
-    let domain = 79u16;
     let input = InputSize { height: 64, width: 96 };
     let t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
     let bytes = t.to_onnx(VehicleKind::Car, "cyclone camera").unwrap();
-    let model_file = std::env::temp_dir().join(format!("oil-cyclone-camera-{}.onnx", std::process::id()));
+    let model_file = std::env::temp_dir().join(format!("oil-cyclone-camera-{}-{domain}.onnx", std::process::id()));
     std::fs::write(&model_file, &bytes).unwrap();
-    let m = format!("model:={}", model_file.display());
-    let node = oil_node(domain, &["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=6", "-r", "/camera/image_raw:=/real_cam/image"])
-        .spawn()
-        .unwrap();
+    let (m, f) = (format!("model:={}", model_file.display()), format!("fit_frames:={fit}"));
+    let args = ["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=6", "-p", &f, "-r", "/camera/image_raw:=/real_cam/image"];
+    let node = oil_node(domain, &args).spawn().unwrap();
     let frames = 5;
-    let peer =
-        cyclone_peer("cyclone_camera.py", &[domain.to_string(), frames.to_string(), input.width.to_string(), input.height.to_string()]);
+    let peer = cyclone_peer(
+        "cyclone_camera.py",
+        &[domain.to_string(), frames.to_string(), width.to_string(), height.to_string(), encoding.to_string()],
+    );
     let seen = finish(peer, Duration::from_secs(90), "cyclone camera");
     let p = finish(node, Duration::from_secs(30), "perception");
     let got = seen["frames"].as_object().unwrap();
@@ -371,8 +386,9 @@ fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
     let model = PerceptionModel::from_bytes(&bytes).unwrap();
     for (k, poses) in got {
         let k: usize = k.parse().unwrap();
-        let rgb: Vec<u8> = (0..input.pixels()).map(|i| ((31 * i + 17 * k) % 251) as u8).collect();
-        let want = model.predict_rgb(&rgb, input.width as u32, input.height as u32).unwrap();
+        let data: Vec<u8> = (0..(width * height * 3) as usize).map(|i| ((31 * i + 17 * k) % 251) as u8).collect();
+        let frame = oil_msgs::sensor_msgs::Image { width, height, encoding: encoding.into(), step: width * 3, data, ..Default::default() };
+        let want = if fit { model.predict_camera_frame(&frame) } else { model.predict_image(&frame) }.unwrap();
         let poses = poses.as_array().unwrap();
         assert_eq!(poses.len(), 5);
         for (w, q) in want.0.iter().zip(poses) {

@@ -1,12 +1,12 @@
 """A Cyclone DDS peer standing in for a real camera: publishes
-sensor_msgs/Image (rgb8) on its own topic rt/real_cam/image — our perception
+sensor_msgs/Image (rgb8, or the encoding given) on its own topic rt/real_cam/image — our perception
 node is remapped onto it — and collects the nav_msgs/Path waypoints that come
 back on rt/perception/waypoints.
 
 Frame k (stamp k s) has data[i] = (31 i + 17 k) mod 251, so the Rust side can
 compute the same image and the waypoints it must predict.
 
-Usage: cyclone_camera.py DOMAIN FRAMES WIDTH HEIGHT  (CYCLONEDDS_URI keeps it on loopback)
+Usage: cyclone_camera.py DOMAIN FRAMES WIDTH HEIGHT [ENCODING]  (3 bytes a pixel; CYCLONEDDS_URI keeps it on loopback)
 """
 import json
 import sys
@@ -20,7 +20,7 @@ from cyclonedds.topic import Topic
 from ros_idl import Header, Image, Path, Time
 
 
-def main(domain, frames, width, height):
+def main(domain, frames, width, height, encoding="rgb8"):
     frames, width, height = int(frames), int(width), int(height)
     dp = DomainParticipant(int(domain))
     sensor = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5))
@@ -36,7 +36,7 @@ def main(domain, frames, width, height):
         sent = 0.0
         while time.time() < deadline and k not in got:
             if time.time() - sent > 0.3:  # best effort: send again until answered
-                image_w.write(Image(Header(Time(k, 0), "camera"), height, width, "rgb8", 0, width * 3, data))
+                image_w.write(Image(Header(Time(k, 0), "camera"), height, width, encoding, 0, width * 3, data))
                 sent = time.time()
             for p in path_r.take(N=10):
                 if isinstance(p, Path):

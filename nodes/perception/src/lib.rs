@@ -12,10 +12,12 @@
 //! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
 //! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
 //! ([`runtime`]; on wide images its first layer one colour channel at a
-//! time, [`first_conv`]). Labels are the waypoints' (x, y) in the heading frame for
+//! time, [`first_conv`]; a real camera's frames scaled to the network's
+//! size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
 //! the car and (x, y, z) for the UAV ([`labels`]).
 
 pub mod architecture;
+pub mod camera_frame;
 pub mod dataset;
 pub mod first_conv;
 pub mod flights;

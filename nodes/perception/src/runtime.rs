@@ -164,6 +164,14 @@ impl PerceptionModel {
         waypoints(self.vehicle, &self.run(&x)?)
     }
 
+    /// Waypoints from a frame of another camera: any encoding and resolution
+    /// [`crate::camera_frame::fit`] takes (the model's aspect ratio), scaled
+    /// to the model's size.
+    pub fn predict_camera_frame(&self, img: &Image) -> Result<Waypoints, PerceptionError> {
+        let rgb = crate::camera_frame::fit(img, self.input)?;
+        self.predict_rgb(&rgb, self.input.width as u32, self.input.height as u32)
+    }
+
     /// Waypoints from a sensor_msgs/Image (rgb8, the model's size, rows without padding).
     pub fn predict_image(&self, img: &Image) -> Result<Waypoints, PerceptionError> {
         img.check(Some((self.input.width as u32, self.input.height as u32, "rgb8"))).map_err(|e| PerceptionError::Image(e.to_string()))?;

@@ -8,7 +8,10 @@
 //!
 //! Own parameters: `model` (perception.onnx; its input size and vehicle come
 //! from the file), `max_idle_s` (exit after this long without images; 0 =
-//! never). An image of the wrong size or encoding is dropped with a warning
+//! never), `fit_frames` (for a real camera: take bgr8, rgba8, bgra8 and
+//! mono8 too, at any resolution with the model's aspect ratio, scaled to its
+//! size; default false: rgb8 of the model's size only, as the simulator
+//! sends). An image of the wrong size or encoding is dropped with a warning
 //! (at most one a second) and the node keeps running.
 
 use super::{shutdown_flag, stopping, NodeSetup};
@@ -19,7 +22,7 @@ use oil_perception::PerceptionModel;
 use oil_ros::{convert, qos, RosNode};
 use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["model", "max_idle_s"];
+const OWN: &[&str] = &["model", "max_idle_s", "fit_frames"];
 
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
@@ -31,11 +34,12 @@ pub fn run(args: &[String]) -> Result<()> {
         bail!("model:={file} is a {} model, the node was told vehicle:={}", model.vehicle(), ns.setup.vehicle);
     }
     let max_idle: f64 = ns.get("max_idle_s", 0.0)?;
+    let fit_frames: bool = ns.get("fit_frames", false)?;
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("perception", ns.ros.clone())?;
     let images = node.subscription::<Image>("/camera/image_raw", qos::sensor_data())?;
     let out = node.publisher::<Path>("/perception/waypoints", qos::lockstep())?;
-    tracing::info!(input = %model.input(), vehicle = %model.vehicle(), "perception running");
+    tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames, "perception running");
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);
     let (mut published, mut dropped) = (0u64, 0u64);
     let mut latency_ms = Vec::new();
@@ -57,7 +61,8 @@ pub fn run(args: &[String]) -> Result<()> {
         };
         last_input = Instant::now();
         let t = Instant::now();
-        match model.predict_image(&img) {
+        let predicted = if fit_frames { model.predict_camera_frame(&img) } else { model.predict_image(&img) };
+        match predicted {
             Ok(w) => {
                 latency_ms.push(t.elapsed().as_secs_f64() * 1e3);
                 if let Err(e) = out.publish(convert::path(&w, model.vehicle(), img.header.stamp)) {
