@@ -115,6 +115,14 @@ impl PerceptionModel {
         Ok(view.iter().copied().collect())
     }
 
+    /// The operators tract runs for one layer of the file (nodes named
+    /// `layer` or `layer.*`), in the plan's order: what the optimiser made
+    /// of it (e.g. `DirectSpatialConv`, or an im2col and a matrix product).
+    pub fn layer_ops(&self, layer: &str) -> Vec<String> {
+        let of_layer = |name: &str| name.split('.').next() == Some(layer);
+        self.plan.model().nodes().iter().filter(|n| of_layer(&n.name)).map(|n| n.op().name().to_string()).collect()
+    }
+
     /// Where one image's time goes: the mean milliseconds of each layer of
     /// the file (a node's name up to its first `.`, so `conv0` sums tract's
     /// im2col, matrix product and fused Relu of that convolution) over `runs`

@@ -244,6 +244,9 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     let split = PerceptionModel::from_bytes(&bytes).unwrap();
     let whole = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
     assert!(split.first_conv_per_channel() && !whole.first_conv_per_channel());
+    // tract runs each part as its direct convolution (an upgrade that stops doing so fails here)
+    let direct = |m: &PerceptionModel| m.layer_ops("conv0").iter().filter(|op| *op == "DirectSpatialConv").count();
+    assert_eq!((direct(&split), direct(&whole)), (3, 0), "{:?} / {:?}", split.layer_ops("conv0"), whole.layer_ops("conv0"));
     for i in 0..3 {
         let x: Vec<f32> = (0..wide.pixels()).map(|k| ((k * 37 + i * 101) % 251) as f32 / 251.0).collect();
         let (a, b) = (split.run(&x).unwrap(), whole.run(&x).unwrap());
