@@ -107,6 +107,7 @@ fn benchmarks_run_and_report_rates() {
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);
     assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
     assert_eq!(out.matches("first convolution as written (im2col)").count(), 1, "only the wide image: {out}");
+    assert_eq!(out.matches("fit_frames:").count(), 2, "a camera frame fitted to each size (or why not): {out}");
     for layer in ["conv0", "conv4", "fc0", "out"] {
         let timed = |l: &str| {
             let v: Vec<&str> = l.split_whitespace().collect();

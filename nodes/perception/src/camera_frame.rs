@@ -2,7 +2,9 @@
 //! the simulator's: any of sensor_msgs' rgb8, bgr8, rgba8, bgra8 and mono8
 //! encodings, rows padded or not, at any resolution with the network's
 //! aspect ratio (within 1%), converted to packed rgb8 and scaled to the
-//! network's size with an area-weighted (triangle) filter. What the network
+//! network's size by area: a whole number of pixels per pixel (1280x720 to
+//! 160x90) is averaged in one pass from the frame's own encoding, any other
+//! ratio goes through image's triangle filter. What the network
 //! sees must still be the view it learned: the same field of view and
 //! mounting as the simulated camera — scaling fixes the resolution, not the
 //! lens.
@@ -32,34 +34,68 @@ pub fn fit(img: &Image, input: InputSize) -> Result<Vec<u8>, PerceptionError> {
             input.width, input.height
         )));
     }
-    let rgb = packed_rgb(img)?;
-    if (w, h) == (input.width, input.height) {
-        return Ok(rgb);
+    let layout = layout(&img.encoding)?;
+    let k = w / input.width;
+    if k == 1 && (w, h) == (input.width, input.height) {
+        return Ok(packed_rgb(img, layout));
     }
+    if k * input.width == w && k * input.height == h {
+        return Ok(average_blocks(img, layout, k));
+    }
+    let rgb = packed_rgb(img, layout);
     let frame: ImageBuffer<Rgb<u8>, Vec<u8>> = ImageBuffer::from_raw(w as u32, h as u32, rgb)
         .ok_or_else(|| PerceptionError::Image(format!("{w}x{h} image: wrong number of bytes")))?;
     Ok(resize(&frame, input.width as u32, input.height as u32, FilterType::Triangle).into_raw())
 }
 
-/// The frame's pixels as packed rgb8 rows (a checked image: sizes agree).
-fn packed_rgb(img: &Image) -> Result<Vec<u8>, PerceptionError> {
-    let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
-    // (bytes per pixel, where red, green and blue sit in it)
-    let (bpp, [r, g, b]) = match img.encoding.as_str() {
+/// Bytes per pixel and where red, green and blue sit in one.
+type Layout = (usize, [usize; 3]);
+
+fn layout(encoding: &str) -> Result<Layout, PerceptionError> {
+    Ok(match encoding {
         "rgb8" => (3, [0, 1, 2]),
         "bgr8" => (3, [2, 1, 0]),
         "rgba8" => (4, [0, 1, 2]),
         "bgra8" => (4, [2, 1, 0]),
         "mono8" => (1, [0, 0, 0]),
         other => return Err(PerceptionError::Image(format!("encoding `{other}`: rgb8, bgr8, rgba8, bgra8 or mono8"))),
-    };
+    })
+}
+
+/// Packed rgb8, each pixel the mean (rounded) of a k x k block of the
+/// frame's (a checked image whose sides are k times the output's).
+fn average_blocks(img: &Image, (bpp, rgb): Layout, k: usize) -> Vec<u8> {
+    let (ow, oh, step) = (img.width as usize / k, img.height as usize / k, img.step as usize);
+    let (n, mut sums) = ((k * k) as u32, vec![0u32; ow * 3]);
+    let mut out = Vec::with_capacity(ow * oh * 3);
+    for block_row in img.data.chunks(step * k).take(oh) {
+        sums.iter_mut().for_each(|s| *s = 0);
+        for row in block_row.chunks(step) {
+            for (sum, pixels) in sums.chunks_exact_mut(3).zip(row[..ow * k * bpp].chunks_exact(k * bpp)) {
+                let mut block = [0u32; 3];
+                for px in pixels.chunks_exact(bpp) {
+                    block[0] += px[rgb[0]] as u32;
+                    block[1] += px[rgb[1]] as u32;
+                    block[2] += px[rgb[2]] as u32;
+                }
+                sum.iter_mut().zip(block).for_each(|(s, b)| *s += b);
+            }
+        }
+        out.extend(sums.iter().map(|s| ((s + n / 2) / n) as u8));
+    }
+    out
+}
+
+/// The frame's pixels as packed rgb8 rows (a checked image: sizes agree).
+fn packed_rgb(img: &Image, (bpp, [r, g, b]): Layout) -> Vec<u8> {
+    let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
     let mut out = Vec::with_capacity(w * h * 3);
     for row in img.data.chunks(step).take(h) {
         for px in row[..w * bpp].chunks_exact(bpp) {
             out.extend_from_slice(&[px[r], px[g], px[b]]);
         }
     }
-    Ok(out)
+    out
 }
 
 #[cfg(test)]
@@ -91,17 +127,21 @@ mod tests {
 
     #[test]
     fn a_larger_frame_is_scaled_down_by_area() {
-        // 8x4 in 2x2 blocks of one colour each -> the block colours at 4x2
+        // 8x4 in 2x2 blocks of one colour each -> exactly the block colours at 4x2
         let block = |x: usize, y: usize| [(x / 2 * 60) as u8, (y / 2 * 200) as u8, 5];
         let data: Vec<u8> = (0..4).flat_map(|y| (0..8).flat_map(move |x| block(x, y))).collect();
-        let out = fit(&image(8, 4, "rgb8", 24, data), SMALL).unwrap();
         let want: Vec<u8> = (0..2).flat_map(|y| (0..4).flat_map(move |x| block(2 * x, 2 * y))).collect();
-        assert_eq!(out.len(), want.len());
-        let worst = out.iter().zip(&want).map(|(a, b)| (*a as i32 - *b as i32).abs()).max().unwrap();
-        assert!(worst <= 40, "{out:?} vs {want:?}");
-        // a flat frame stays flat at any scale
-        let flat = fit(&image(16, 8, "bgr8", 48, [30u8, 20, 10].repeat(128)), SMALL).unwrap();
-        assert!(flat.chunks(3).all(|p| p == [10, 20, 30]), "{flat:?}");
+        assert_eq!(fit(&image(8, 4, "rgb8", 24, data), SMALL).unwrap(), want);
+        // a block is its pixels' rounded mean, read through the encoding and the row padding
+        let bgra = vec![10, 0, 1, 255, 20, 0, 2, 255, 7, 7, 13, 0, 0, 0, 3, 255, 9, 9, 9, 9, 9, 9, 9, 9];
+        assert_eq!(fit(&image(2, 2, "bgra8", 12, bgra), InputSize { height: 1, width: 1 }).unwrap(), [4, 2, 10]);
+        // 6x3 to 4x2 (1.5 pixels a pixel) through the filter: a flat frame stays flat
+        let flat = fit(&image(6, 3, "bgr8", 18, [30u8, 20, 10].repeat(18)), SMALL).unwrap();
+        assert!(flat.len() == 24 && flat.chunks(3).all(|p| p == [10, 20, 30]), "{flat:?}");
+        // a left-to-right ramp stays one, at any scale
+        let ramp: Vec<u8> = (0..3).flat_map(|_| (0..6).flat_map(|x| [(x * 40) as u8; 3])).collect();
+        let out = fit(&image(6, 3, "rgb8", 18, ramp), SMALL).unwrap();
+        assert!(out[..12].chunks(3).zip(out[3..12].chunks(3)).all(|(a, b)| a[0] < b[0]), "{out:?}");
     }
 
     #[test]

@@ -89,6 +89,7 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         let timed = time_inference(&label, &model, &bytes, &file, &x[..input.pixels()], a.runs);
         std::fs::remove_file(&file).ok();
         timed?;
+        time_fit(input, a.runs)?;
     }
     Ok(())
 }
@@ -162,6 +163,41 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
         Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
     }
     print_layers(&tract_layers, &ort_layers);
+    Ok(())
+}
+
+/// p50/p99 of fitting a 1280x720 bgr8 frame (a common real camera's) to
+/// `input` (`fit_frames:=true` on the perception node), against converting
+/// a frame of the model's own size (the same run).
+fn time_fit(input: InputSize, runs: usize) -> Result<()> {
+    use oil_msgs::sensor_msgs::Image;
+    let frame = |w: usize, h: usize| Image {
+        width: w as u32,
+        height: h as u32,
+        encoding: "bgr8".into(),
+        step: 3 * w as u32,
+        data: (0..w * h * 3).map(|i| (i * 31 % 251) as u8).collect(),
+        ..Default::default()
+    };
+    let (hd, own) = (frame(1280, 720), frame(input.width, input.height));
+    let mut p = Vec::new();
+    for img in [&hd, &own] {
+        let mut times: Vec<f64> = (0..runs.max(1))
+            .map(|_| {
+                let t = Instant::now();
+                let _ = oil_perception::camera_frame::fit(img, input);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        p.push((percentile(&mut times, 0.5), percentile(&mut times, 0.99)));
+    }
+    match oil_perception::camera_frame::fit(&hd, input) {
+        Ok(_) => println!(
+            "  fit_frames: a 1280x720 bgr8 frame to {input} p50 {:.2} ms, p99 {:.2} ms (a {input} one {:.3} / {:.3} ms)",
+            p[0].0, p[0].1, p[1].0, p[1].1
+        ),
+        Err(e) => println!("  fit_frames: 1280x720 not timed at {input}: {e}"),
+    }
     Ok(())
 }
 
