@@ -35,10 +35,10 @@ pub fn fit(img: &Image, input: InputSize) -> Result<Vec<u8>, PerceptionError> {
         )));
     }
     let layout = layout(&img.encoding)?;
-    let k = w / input.width;
-    if k == 1 && (w, h) == (input.width, input.height) {
+    if (w, h) == (input.width, input.height) {
         return Ok(packed_rgb(img, layout));
     }
+    let k = w / input.width;
     if k * input.width == w && k * input.height == h {
         return Ok(average_blocks(img, layout, k));
     }

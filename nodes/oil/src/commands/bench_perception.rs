@@ -128,17 +128,17 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
     let timed = tract_latency(&models, one, runs)?;
     let (p50, p99) = timed[0];
     println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms");
+    let tract_layers = model.layer_times(one, runs)?;
     if let (Some(whole), Some(&(w50, w99))) = (&as_written, timed.get(1)) {
-        let first = |m: &PerceptionModel| -> Result<f64> { Ok(m.layer_times(one, runs)?.first().map(|(_, ms)| *ms).unwrap_or(f64::NAN)) };
+        let first = |layers: &[(String, f64)]| layers.first().map(|(_, ms)| *ms).unwrap_or(f64::NAN);
         println!(
             "  tract, first convolution as written (im2col): p50 {w50:.2} ms, p99 {w99:.2} ms; per colour channel {:.2}x faster (p50), {:.2}x (p99); the layer alone {:.3} -> {:.3} ms",
             w50 / p50,
             w99 / p99,
-            first(whole)?,
-            first(model)?
+            first(&whole.layer_times(one, runs)?),
+            first(&tract_layers)
         );
     }
-    let tract_layers = model.layer_times(one, runs)?;
     let py = python();
     let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
     std::fs::write(&script, ORT_LATENCY)?;
@@ -180,6 +180,10 @@ fn time_fit(input: InputSize, runs: usize) -> Result<()> {
         ..Default::default()
     };
     let (hd, own) = (frame(1280, 720), frame(input.width, input.height));
+    if let Err(e) = oil_perception::camera_frame::fit(&hd, input) {
+        println!("  fit_frames: 1280x720 not timed at {input}: {e}");
+        return Ok(());
+    }
     let mut p = Vec::new();
     for img in [&hd, &own] {
         let mut times: Vec<f64> = (0..runs.max(1))
@@ -191,13 +195,10 @@ fn time_fit(input: InputSize, runs: usize) -> Result<()> {
             .collect();
         p.push((percentile(&mut times, 0.5), percentile(&mut times, 0.99)));
     }
-    match oil_perception::camera_frame::fit(&hd, input) {
-        Ok(_) => println!(
-            "  fit_frames: a 1280x720 bgr8 frame to {input} p50 {:.2} ms, p99 {:.2} ms (a {input} one {:.3} / {:.3} ms)",
-            p[0].0, p[0].1, p[1].0, p[1].1
-        ),
-        Err(e) => println!("  fit_frames: 1280x720 not timed at {input}: {e}"),
-    }
+    println!(
+        "  fit_frames: a 1280x720 bgr8 frame to {input} p50 {:.2} ms, p99 {:.2} ms (a {input} one {:.3} / {:.3} ms)",
+        p[0].0, p[0].1, p[1].0, p[1].1
+    );
     Ok(())
 }
 
