@@ -34,6 +34,28 @@ fn dim(v: &pb::ValueInfoProto, i: usize) -> Option<i64> {
     }
 }
 
+/// The vehicle (from the number of outputs) and input size a model file declares.
+fn header(proto: &pb::ModelProto) -> Result<(VehicleKind, InputSize), PerceptionError> {
+    let graph = proto.graph.as_ref().ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
+    let (input, output) = match (graph.input.first(), graph.output.first()) {
+        (Some(i), Some(o)) => (i, o),
+        _ => return Err(PerceptionError::Onnx("the graph has no input or output".into())),
+    };
+    let (c, h, w) = (dim(input, 1), dim(input, 2), dim(input, 3));
+    let Some((3, h, w)) = c.zip(h).zip(w).map(|((c, h), w)| (c, h as usize, w as usize)) else {
+        return Err(PerceptionError::Onnx(format!("input `{}` is not [N, 3, H, W] with fixed H and W", input.name)));
+    };
+    let n_out = dim(output, 1).unwrap_or(0) as usize;
+    let vehicle = VehicleKind::ALL.into_iter().find(|v| outputs(*v) == n_out).ok_or_else(|| {
+        PerceptionError::Onnx(format!(
+            "{n_out} outputs: a car model has {}, a UAV model {}",
+            outputs(VehicleKind::Car),
+            outputs(VehicleKind::Uav)
+        ))
+    })?;
+    Ok((vehicle, InputSize { height: h, width: w }))
+}
+
 impl PerceptionModel {
     /// Loads an ONNX file.
     pub fn from_file(path: &Path) -> Result<PerceptionModel, PerceptionError> {
@@ -52,26 +74,19 @@ impl PerceptionModel {
         PerceptionModel::load(bytes, false)
     }
 
+    /// The vehicle and input size of an ONNX file, read from its graph
+    /// without building tract's plan (a dataset sizes its views by it).
+    pub fn file_header(path: &Path) -> Result<(VehicleKind, InputSize), PerceptionError> {
+        let bytes = std::fs::read(path).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))?;
+        let proto = pb::ModelProto::decode(bytes.as_slice())
+            .map_err(|e| PerceptionError::Onnx(format!("{}: not an ONNX model: {e}", path.display())))?;
+        header(&proto).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
+    }
+
     fn load(bytes: &[u8], rewrite: bool) -> Result<PerceptionModel, PerceptionError> {
         let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
-        let graph = proto.graph.as_ref().ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
-        let (input, output) = match (graph.input.first(), graph.output.first()) {
-            (Some(i), Some(o)) => (i, o),
-            _ => return Err(PerceptionError::Onnx("the graph has no input or output".into())),
-        };
-        let (c, h, w) = (dim(input, 1), dim(input, 2), dim(input, 3));
-        let Some((3, h, w)) = c.zip(h).zip(w).map(|((c, h), w)| (c, h as usize, w as usize)) else {
-            return Err(PerceptionError::Onnx(format!("input `{}` is not [N, 3, H, W] with fixed H and W", input.name)));
-        };
-        let n_out = dim(output, 1).unwrap_or(0) as usize;
-        let vehicle = VehicleKind::ALL.into_iter().find(|v| outputs(*v) == n_out).ok_or_else(|| {
-            PerceptionError::Onnx(format!(
-                "{n_out} outputs: a car model has {}, a UAV model {}",
-                outputs(VehicleKind::Car),
-                outputs(VehicleKind::Uav)
-            ))
-        })?;
-        let input = InputSize { height: h, width: w };
+        let (vehicle, input) = header(&proto)?;
+        let (h, w) = (input.height, input.width);
         let first_conv_per_channel = rewrite && crate::first_conv::split_per_channel(&mut proto, w)?;
         if first_conv_per_channel {
             tracing::debug!("{input} input: the first convolution runs one colour channel at a time (tract's direct convolution)");

@@ -59,7 +59,7 @@ impl DatasetArgs {
     fn input(&self) -> Result<InputSize> {
         Ok(match (&self.input, &self.flights.flight_perception) {
             (Some(size), _) => InputSize::parse(size)?,
-            (None, Some(model)) => PerceptionModel::from_file(model).context("--flight-perception")?.input(),
+            (None, Some(model)) => PerceptionModel::file_header(model).context("--flight-perception")?.1,
             (None, None) => InputSize::PAPER,
         })
     }
