@@ -28,14 +28,6 @@ fn ints(node: &pb::NodeProto, name: &str) -> Option<Vec<usize>> {
     a.ints.iter().map(|v| usize::try_from(*v).ok()).collect()
 }
 
-fn floats(t: &pb::TensorProto) -> Vec<f32> {
-    if !t.float_data.is_empty() {
-        t.float_data.clone()
-    } else {
-        t.raw_data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
-    }
-}
-
 /// Rewrites the convolution of `model`'s input image, `width` pixels wide,
 /// as one convolution per input channel plus a sum, where tract runs those
 /// directly and not the whole; returns whether it did. A graph it does not
@@ -70,7 +62,7 @@ pub fn split_per_channel(model: &mut pb::ModelProto, width: usize) -> Result<boo
     if (dh, dw) != (kh, kw) || channels < 2 || channels * taps <= MAX_DIRECT_INPUTS || outputs % 4 != 0 || !direct_alone {
         return Ok(false);
     }
-    let w = floats(&graph.initializer[w_at]);
+    let w = crate::onnx::tensor_floats(&graph.initializer[w_at]);
     if w.len() != outputs * channels * taps {
         return Err(PerceptionError::Onnx(format!("`{weight_name}` holds {} values for its shape {dims:?}", w.len())));
     }
