@@ -65,7 +65,7 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
     let py = python();
     assert!(py.exists(), "the interop peer is missing: {} (run .ci/run, or set OIL_PYTHON)", py.display());
-    // 61x260: wide enough that tract runs the first convolution one colour channel at a time
+    // 61x260: wide enough that tract's kernels run the first convolution one colour channel at a time
     let wide = InputSize { height: 61, width: 260 };
     for (vehicle, input) in VehicleKind::ALL.into_iter().map(|v| (v, InputSize { height: 64, width: 96 })).chain([(VehicleKind::Uav, wide)])
     {
@@ -77,7 +77,12 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
         .unwrap();
         let bytes = t.to_onnx(vehicle, "interop").unwrap();
         let model = PerceptionModel::from_bytes(&bytes).unwrap();
-        assert_eq!(model.first_conv_per_channel(), input == wide);
+        // with AVX-512 or AVX2 the convolutions run on our direct kernel (checked here against
+        // onnxruntime); without, the wide image's first one per colour channel on tract's
+        match oil_perception::direct_conv::Isa::detect() {
+            Some(_) => assert!(model.direct_layers().iter().any(|l| l == "conv0"), "{:?}", model.direct_layers()),
+            None => assert_eq!(model.first_conv_per_channel(), input == wide),
+        }
         let (h, w) = (input.height, input.width);
         let mut images = Vec::new();
         let mut outputs = Vec::new();

@@ -111,7 +111,7 @@ fn a_truncated_bag_gives_back_every_finished_chunk() {
     let out = d.path().join("recovered.mcap");
     let report = recover(&path, &out, &BagOptions::default()).expect("recover");
     assert!(report.stopped.is_some());
-    assert!(report.messages >= 40 && report.messages % 10 == 0, "{} messages", report.messages);
+    assert!(report.messages >= 40 && report.messages.is_multiple_of(10), "{} messages", report.messages);
     let got: Vec<CarControl> =
         BagReader::open(&out).expect("open").read_all().expect("read").iter().map(|m| m.decode().expect("decode")).collect();
     assert_eq!(got, (0..report.messages as u32).map(command).collect::<Vec<_>>(), "a prefix, in order");

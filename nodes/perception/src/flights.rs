@@ -58,7 +58,7 @@ impl KeepViews {
     /// Whether the frame of control step `step` with these ground-truth waypoints is due.
     fn due(&self, step: usize, waypoints: &oil_core::Waypoints) -> bool {
         let turning = off_ahead(&waypoints.0[waypoints.0.len() - 1]) >= self.turn_angle_deg.to_radians();
-        step % if turning { self.turn_every.max(1) } else { self.every.max(1) } == 0
+        step.is_multiple_of(if turning { self.turn_every.max(1) } else { self.every.max(1) })
     }
 
     /// Whether a due frame is dropped: its first waypoint more than

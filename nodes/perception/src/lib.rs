@@ -11,14 +11,18 @@
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
 //! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
 //! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
-//! ([`runtime`]; on wide images its first layer one colour channel at a
-//! time, [`first_conv`]; a real camera's frames scaled to the network's
-//! size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
+//! ([`runtime`]; on CPUs with AVX-512 or AVX2 its wide convolutions by a
+//! direct kernel of ours inside tract's plan, [`direct_conv`],
+//! [`direct_conv_op`]; elsewhere, on wide images, its first layer one colour
+//! channel at a time, [`first_conv`]; a real camera's frames scaled to the
+//! network's size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
 //! the car and (x, y, z) for the UAV ([`labels`]).
 
 pub mod architecture;
 pub mod camera_frame;
 pub mod dataset;
+pub mod direct_conv;
+pub mod direct_conv_op;
 pub mod first_conv;
 pub mod flights;
 pub mod labels;
@@ -31,7 +35,7 @@ pub use architecture::InputSize;
 pub use dataset::{DatasetConfig, DatasetReader, DatasetWriter, Sample};
 pub use flights::{fly, Flight, KeepViews};
 pub use labels::LabelScale;
-pub use runtime::PerceptionModel;
+pub use runtime::{ConvPath, PerceptionModel};
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
 
 /// What can go wrong in this crate.

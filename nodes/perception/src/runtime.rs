@@ -1,11 +1,15 @@
 //! The perception network from an ONNX file, run with tract-onnx (an
 //! optimised plan for one image): camera image in, waypoints out. The input
 //! size and the vehicle come from the file (input shape, number of outputs);
-//! an image of another size or encoding is refused, saying why. On a wide
-//! image the first convolution is handed to tract one colour channel at a
-//! time ([`crate::first_conv`]), which it runs without im2col.
+//! an image of another size or encoding is refused, saying why. On a CPU
+//! with AVX-512 or AVX2 and FMA the convolutions with wide output rows run
+//! on our direct kernel inside tract's plan ([`crate::direct_conv_op`]);
+//! elsewhere, on a wide image, the first convolution is handed to tract one
+//! colour channel at a time ([`crate::first_conv`]), which it runs without
+//! im2col.
 
 use crate::architecture::{outputs, InputSize};
+use crate::direct_conv::Isa;
 use crate::labels::{image_input, waypoints};
 use crate::PerceptionError;
 use oil_core::{VehicleKind, Waypoints};
@@ -16,6 +20,20 @@ use std::sync::Arc;
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
 
+/// How a loaded model's convolutions run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConvPath {
+    /// Those with wide output rows on our direct kernel where the CPU has
+    /// AVX-512 or AVX2 ([`crate::direct_conv_op`]), the rest on tract's;
+    /// without either, as [`ConvPath::TractKernels`]. The default.
+    Fastest,
+    /// tract's kernels only, the first convolution of a wide image one
+    /// colour channel at a time ([`crate::first_conv`]).
+    TractKernels,
+    /// The file's graph as written, on tract's kernels.
+    AsWritten,
+}
+
 /// A loaded perception model.
 #[derive(Clone)]
 pub struct PerceptionModel {
@@ -23,6 +41,7 @@ pub struct PerceptionModel {
     input: InputSize,
     plan: Arc<TypedRunnableModel>,
     first_conv_per_channel: bool,
+    direct_layers: Vec<String>,
 }
 
 fn dim(v: &pb::ValueInfoProto, i: usize) -> Option<i64> {
@@ -65,13 +84,18 @@ impl PerceptionModel {
 
     /// Loads ONNX bytes: input [N, 3, H, W], output [N, 10] (car) or [N, 15] (UAV).
     pub fn from_bytes(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
-        PerceptionModel::load(bytes, true)
+        PerceptionModel::from_bytes_with(bytes, ConvPath::Fastest)
     }
 
-    /// Loads ONNX bytes without rewriting the first convolution for tract
-    /// (the baseline `oil bench perception` measures the rewrite against).
+    /// Loads ONNX bytes as written, on tract's kernels alone (the baseline
+    /// `oil bench perception` measures the rewrites against).
     pub fn from_bytes_as_written(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
-        PerceptionModel::load(bytes, false)
+        PerceptionModel::from_bytes_with(bytes, ConvPath::AsWritten)
+    }
+
+    /// Loads ONNX bytes with the convolutions run as `path` says.
+    pub fn from_bytes_with(bytes: &[u8], path: ConvPath) -> Result<PerceptionModel, PerceptionError> {
+        PerceptionModel::load(bytes, path)
     }
 
     /// The vehicle and input size of an ONNX file, read from its graph
@@ -83,25 +107,34 @@ impl PerceptionModel {
         header(&proto).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
     }
 
-    fn load(bytes: &[u8], rewrite: bool) -> Result<PerceptionModel, PerceptionError> {
+    fn load(bytes: &[u8], path: ConvPath) -> Result<PerceptionModel, PerceptionError> {
         let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
         let (vehicle, input) = header(&proto)?;
         let (h, w) = (input.height, input.width);
-        let first_conv_per_channel = rewrite && crate::first_conv::split_per_channel(&mut proto, w)?;
+        let isa = if path == ConvPath::Fastest { Isa::detect() } else { None };
+        let first_conv_per_channel = path != ConvPath::AsWritten && isa.is_none() && crate::first_conv::split_per_channel(&mut proto, w)?;
         if first_conv_per_channel {
             tracing::debug!("{input} input: the first convolution runs one colour channel at a time (tract's direct convolution)");
         }
         let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
-        let plan = tract_onnx::onnx()
+        let mut model = tract_onnx::onnx()
             .model_for_proto_model(&proto)
             .map_err(err)?
             .with_input_fact(0, f32::fact([1, 3, h, w]).into())
             .map_err(err)?
-            .into_optimized()
+            .into_typed()
             .map_err(err)?
-            .into_runnable()
+            .into_decluttered()
             .map_err(err)?;
-        Ok(PerceptionModel { vehicle, input, plan, first_conv_per_channel })
+        let direct_layers = match isa {
+            Some(isa) => crate::direct_conv_op::replace_convolutions(&mut model, isa)?,
+            None => Vec::new(),
+        };
+        if !direct_layers.is_empty() {
+            tracing::debug!("{input} input: {} on our direct convolution ({isa:?})", direct_layers.join(", "));
+        }
+        let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
+        Ok(PerceptionModel { vehicle, input, plan, first_conv_per_channel, direct_layers })
     }
 
     /// The vehicle the model predicts waypoints for.
@@ -114,6 +147,12 @@ impl PerceptionModel {
     /// [`crate::first_conv::MIN_DIRECT_ROW`] wide).
     pub fn first_conv_per_channel(&self) -> bool {
         self.first_conv_per_channel
+    }
+
+    /// The convolutions that run on our direct kernel ([`crate::direct_conv`]),
+    /// by their names in the file; none on a CPU without AVX-512 or AVX2.
+    pub fn direct_layers(&self) -> &[String] {
+        &self.direct_layers
     }
 
     /// The image size it takes.

@@ -9,8 +9,9 @@ use nalgebra::Vector3;
 use oil_core::{CarCommand, Command, Observation, Policy, VehicleKind};
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
+use oil_perception::direct_conv::Isa;
 use oil_perception::{
-    fly, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, LabelScale, PerceptionModel, PerceptionTrainConfig,
+    fly, ConvPath, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, LabelScale, PerceptionModel, PerceptionTrainConfig,
     PerceptionTrainer, Sample,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
@@ -241,9 +242,10 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     let wide = InputSize { height: 61, width: 260 };
     let t = PerceptionTrainer::new(wide, outputs(VehicleKind::Uav), PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
     let bytes = t.to_onnx(VehicleKind::Uav, "wide").unwrap();
-    let split = PerceptionModel::from_bytes(&bytes).unwrap();
+    let split = PerceptionModel::from_bytes_with(&bytes, ConvPath::TractKernels).unwrap();
     let whole = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
     assert!(split.first_conv_per_channel() && !whole.first_conv_per_channel());
+    assert!(split.direct_layers().is_empty() && whole.direct_layers().is_empty());
     // tract runs each part as its direct convolution (an upgrade that stops doing so fails here)
     let direct = |m: &PerceptionModel| m.layer_ops("conv0").iter().filter(|op| *op == "DirectSpatialConv").count();
     assert_eq!((direct(&split), direct(&whole)), (3, 0), "{:?} / {:?}", split.layer_ops("conv0"), whole.layer_ops("conv0"));
@@ -260,7 +262,44 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     // one pixel narrower rows (127) stay one convolution: three im2col ones would cost more
     let narrow = InputSize { height: 61, width: 258 };
     let t = PerceptionTrainer::new(narrow, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
-    assert!(!PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Car, "narrow").unwrap()).unwrap().first_conv_per_channel());
+    let narrow = PerceptionModel::from_bytes_with(&t.to_onnx(VehicleKind::Car, "narrow").unwrap(), ConvPath::TractKernels).unwrap();
+    assert!(!narrow.first_conv_per_channel());
+}
+
+#[test]
+fn wide_convolutions_run_on_our_direct_kernel_with_the_files_outputs() {
+    let Some(isa) = Isa::detect() else {
+        eprintln!("no AVX-512 or AVX2 here: the network runs on tract's kernels alone");
+        return;
+    };
+    // AVX-512: at 90x160 the third layer's rows (17 outputs) fill 17 of 32 lanes and stay on
+    // tract's kernels; at 61x260 every layer's rows fill at least 78%
+    for (input, direct) in [
+        (InputSize::SMALL, vec!["conv0", "conv1", "conv3", "conv4"]),
+        (InputSize { height: 61, width: 260 }, vec!["conv0", "conv1", "conv2", "conv3", "conv4"]),
+    ] {
+        let t = PerceptionTrainer::new(input, outputs(VehicleKind::Uav), PerceptionTrainConfig { seed: 4, ..Default::default() }).unwrap();
+        let bytes = t.to_onnx(VehicleKind::Uav, "direct").unwrap();
+        let ours = PerceptionModel::from_bytes(&bytes).unwrap();
+        let tracts = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
+        match isa {
+            Isa::Avx512 => assert_eq!(ours.direct_layers(), direct, "{input}"),
+            Isa::Avx2 => assert_eq!(ours.direct_layers()[..2], ["conv0", "conv1"], "{input}"),
+        }
+        assert!(!ours.first_conv_per_channel(), "no per-channel split beside our kernel");
+        // one operator per layer: the ReLU that follows is fused (its zero may stay, for other layers)
+        let ops: Vec<String> = ours.layer_ops("conv0").into_iter().filter(|op| op != "Const").collect();
+        assert_eq!(ops, ["DirectConv"], "{input}");
+        assert!(!tracts.layer_ops("conv0").iter().any(|op| op == "DirectConv"));
+        for i in 0..3 {
+            let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 29 + i * 97) % 253) as f32 / 253.0).collect();
+            let (a, b) = (ours.run(&x).unwrap(), tracts.run(&x).unwrap());
+            let worst = a.iter().zip(&b).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(worst < 1e-4, "{input}: ours {a:?}\ntract's {b:?}");
+        }
+        let names: Vec<String> = ours.layer_times(&vec![0.5; input.pixels()], 1).unwrap().into_iter().map(|(l, _)| l).collect();
+        assert_eq!(names[..5], ["conv0", "conv1", "conv2", "conv3", "conv4"], "{names:?}");
+    }
 }
 
 #[test]

@@ -147,7 +147,7 @@ impl Recorder<'_> {
         if let Some(reason) = info.reason {
             self.terminals.push((sim.time(), reason));
         }
-        if self.steps % self.protocol.trajectory_stride.max(1) as u64 == 0 || self.pending_reset {
+        if self.steps.is_multiple_of(self.protocol.trajectory_stride.max(1) as u64) || self.pending_reset {
             self.trajectory.push(TrajectorySample {
                 t: sim.time(),
                 position: sim.position(),

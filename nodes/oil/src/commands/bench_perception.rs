@@ -15,7 +15,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
-use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{ConvPath, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,28 +115,46 @@ fn tract_latency(models: &[&PerceptionModel], one: &[f32], runs: usize) -> Resul
 }
 
 /// Times `model` (loaded from `bytes`, the contents of `file`) on the image
-/// `one`: tract's p50/p99 (and, where tract runs the first convolution per
-/// colour channel, the file's own graph's as the baseline, in turns with
-/// it) and per layer, then onnxruntime's on the same file, printed under
-/// `label`.
+/// `one`: tract's p50/p99 and per layer, and, where `model` rewrites
+/// convolutions (our direct kernel, or tract's kernels with the first
+/// convolution per colour channel), the file's graph on tract's kernels
+/// alone as the baseline, in turns with it; then onnxruntime's on the same
+/// file, printed under `label`.
 fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
-    let as_written = match model.first_conv_per_channel() {
-        true => Some(PerceptionModel::from_bytes_as_written(bytes)?),
-        false => None,
-    };
-    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(as_written.as_ref()).collect();
+    let mut baselines: Vec<(&str, PerceptionModel)> = Vec::new();
+    if !model.direct_layers().is_empty() {
+        let tract_only = PerceptionModel::from_bytes_with(bytes, ConvPath::TractKernels)?;
+        if tract_only.first_conv_per_channel() {
+            baselines.push(("tract's kernels alone, first convolution per colour channel", tract_only));
+        }
+    }
+    if !model.direct_layers().is_empty() || model.first_conv_per_channel() {
+        baselines.push(("tract's kernels alone, the graph as written (im2col)", PerceptionModel::from_bytes_as_written(bytes)?));
+    }
+    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(baselines.iter().map(|(_, m)| m)).collect();
     let timed = tract_latency(&models, one, runs)?;
     let (p50, p99) = timed[0];
-    println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms");
+    let how = match (model.direct_layers(), model.first_conv_per_channel()) {
+        ([], true) => " (first convolution per colour channel)".to_string(),
+        ([], false) => String::new(),
+        (direct, _) => format!(" ({} on our direct convolution)", direct.join(", ")),
+    };
+    println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms{how}");
     let tract_layers = model.layer_times(one, runs)?;
-    if let (Some(whole), Some(&(w50, w99))) = (&as_written, timed.get(1)) {
-        let first = |layers: &[(String, f64)]| layers.first().map(|(_, ms)| *ms).unwrap_or(f64::NAN);
+    let layer_ms = |layers: &[(String, f64)], name: &str| layers.iter().find(|(l, _)| l == name).map(|(_, ms)| *ms).unwrap_or(f64::NAN);
+    for ((what, baseline), &(b50, b99)) in baselines.iter().zip(&timed[1..]) {
+        let base_layers = baseline.layer_times(one, runs)?;
+        let rewritten: Vec<String> = match model.direct_layers() {
+            [] => vec!["conv0".to_string()],
+            direct => direct.to_vec(),
+        };
+        let per_layer: Vec<String> =
+            rewritten.iter().map(|l| format!("{l} {:.3} -> {:.3} ms", layer_ms(&base_layers, l), layer_ms(&tract_layers, l))).collect();
         println!(
-            "  tract, first convolution as written (im2col): p50 {w50:.2} ms, p99 {w99:.2} ms; per colour channel {:.2}x faster (p50), {:.2}x (p99); the layer alone {:.3} -> {:.3} ms",
-            w50 / p50,
-            w99 / p99,
-            first(&whole.layer_times(one, runs)?),
-            first(&tract_layers)
+            "  {what}: p50 {b50:.2} ms, p99 {b99:.2} ms; this plan {:.2}x faster (p50), {:.2}x (p99); {}",
+            b50 / p50,
+            b99 / p99,
+            per_layer.join(", ")
         );
     }
     let py = python();
