@@ -267,6 +267,10 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     let c = finish(control, Duration::from_secs(30), "control");
     let published = s["models_published"].as_u64().unwrap();
     assert!(published >= 2 && s["env_steps"].as_u64().unwrap() >= 40_000, "{s}");
+    // It waited for the control node's answer to its last model before leaving: without
+    // that, a busy control node could drop the last model's fragments after the writer
+    // had gone (seen once in CI: models_loaded 2 of 3 published).
+    assert_eq!(s["last_model_taken"], true, "{s}");
     assert_eq!(s["advantages"].as_array().unwrap().len() as u64, published, "one OilStatus per model: {s}");
     // Models are latched with depth 1: a model superseded before the control
     // node took it is skipped (only the newest matters); it ends on the last.

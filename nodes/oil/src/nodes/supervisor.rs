@@ -16,7 +16,9 @@
 //!
 //! Own parameters: `vehicle`, `teachers` (all, best or a list like 1,3,4),
 //! `max_env_steps` (default: the `supervisor` section), `rollouts`,
-//! `publish_every` (default 50000, in_process), `timeout_s` (graph: how long
+//! `publish_every` (default 50000, in_process), `hold_s` (in_process: how
+//! long to wait at the end for a control node to answer the last model on
+//! `/control/model_status`, default 5), `timeout_s` (graph: how long
 //! to wait for a node's answer, default 30), `seed`, `bag` (a ROS 2 MCAP file
 //! that gets every model and status it publishes, flushed as it goes,
 //! finished on exit: the training's history, which `oil bag play` can push to
@@ -30,11 +32,11 @@ use crate::setup::load_tracks;
 use anyhow::{bail, Context, Result};
 use oil_bag::{BagOptions, BagWriter, QosDescription};
 use oil_core::{BoxedPolicy, VehicleKind};
-use oil_msgs::oil_msgs::{ControlModel, OilStatus};
+use oil_msgs::oil_msgs::{ControlModel, ModelStatus, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_ros::{qos, NodeClock, RosNode};
 use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
-use ros2_client::Publisher;
+use ros2_client::{Publisher, Subscription};
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::BufWriter;
@@ -43,7 +45,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag", "rollouts", "timeout_s"];
+const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag", "rollouts", "timeout_s", "hold_s"];
 
 /// The supervisor's own bag: its two topics.
 struct History {
@@ -127,15 +129,18 @@ pub fn run(args: &[String]) -> Result<()> {
     } else {
         let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
         let run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
-        in_process(&mut shell, vehicle, cfg, run, every)
+        let hold = Duration::from_secs_f64(ns.get("hold_s", 5.0f64)?.max(0.0));
+        in_process(&mut shell, vehicle, cfg, run, every, hold)
     };
     // The bag is finished whether the run succeeded or not: what it holds stays readable.
     if let Some(h) = shell.history.borrow_mut().take() {
         h.writer.finish()?;
     }
     let summary = summary?;
-    // Give late subscribers of the latched model a moment before leaving.
-    std::thread::sleep(Duration::from_millis(500));
+    if rollouts == "graph" {
+        // Give late subscribers of the latched model a moment before leaving.
+        std::thread::sleep(Duration::from_millis(500));
+    }
     println!("{summary}");
     Ok(())
 }
@@ -181,9 +186,19 @@ fn over_graph(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, plan: Gra
 }
 
 /// OIL on the supervisor's own simulator copies; the network and the latest
-/// round's status go out every `every` environment steps.
-fn in_process(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, mut run: OilRun, every: u64) -> Result<serde_json::Value> {
+/// round's status go out every `every` environment steps; at the end it
+/// waits up to `hold` for a control node to answer the last network.
+fn in_process(
+    shell: &mut Shell,
+    vehicle: VehicleKind,
+    cfg: RunConfig,
+    mut run: OilRun,
+    every: u64,
+    hold: Duration,
+) -> Result<serde_json::Value> {
     let models = shell.node.publisher::<ControlModel>("/control_model", qos::latched())?;
+    // Control nodes answer every model they receive; the last one is waited for (see below).
+    let answers = shell.node.subscription::<ModelStatus>("/control/model_status", qos::latched())?;
     let (mut version, mut advantages) = (0u32, Vec::new());
     while !stopping(&shell.stop) && run.env_steps < cfg.max_env_steps {
         run.run_until(run.env_steps + every, &mut |_| {})?;
@@ -222,9 +237,29 @@ fn in_process(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, mut run: 
         }
         tracing::info!(version, env_steps = run.env_steps, rounds = run.rounds, "model published");
     }
+    let last_model_taken = version > 0 && last_model_answered(&answers, version, hold, &shell.stop);
     Ok(
-        serde_json::json!({ "node": shell.node.name(), "rollouts": "in_process", "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen }),
+        serde_json::json!({ "node": shell.node.name(), "rollouts": "in_process", "models_published": version, "env_steps": run.env_steps, "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "last_model_taken": last_model_taken }),
     )
+}
+
+/// Waits up to `hold` for a control node's answer to model `version` on
+/// `/control/model_status`. The last model is published just before the
+/// supervisor leaves, and a reliable writer that has gone cannot resend
+/// what a busy reader dropped: waiting for the answer (not a fixed pause)
+/// is what makes the last model reach the control node. True if one came.
+fn last_model_answered(answers: &Subscription<ModelStatus>, version: u32, hold: Duration, stop: &AtomicBool) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < hold && !stopping(stop) {
+        while let Ok(Some((status, _))) = answers.take() {
+            if status.version == version {
+                return true;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    tracing::warn!(version, hold_s = hold.as_secs_f64(), "no control node answered the last model");
+    false
 }
 
 /// The OilStatus message of one phase.
