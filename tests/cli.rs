@@ -104,14 +104,14 @@ fn benchmarks_run_and_report_rates() {
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
     // 61x260: wide enough for the first convolution one colour channel at a time on tract's kernels;
-    // with AVX-512 or AVX2 both sizes run convolutions on ours, each timed against the file's graph
+    // with AVX-512 or AVX2 both sizes run layers on ours, each timed against the file's graph
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);
     assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
     let direct = oil_perception::direct_conv::Isa::detect().is_some();
     let (as_written, per_channel) = if direct { (2, 1) } else { (1, 0) };
     assert_eq!(out.matches("the graph as written (im2col)").count(), as_written, "{out}");
     assert_eq!(out.matches("tract's kernels alone, first convolution per colour channel").count(), per_channel, "{out}");
-    assert_eq!(out.matches("on our direct convolution)").count(), if direct { 2 } else { 0 }, "{out}");
+    assert_eq!(out.matches("on our kernels)").count(), if direct { 2 } else { 0 }, "{out}");
     assert_eq!(out.matches("fit_frames:").count(), 2, "a camera frame fitted to each size (or why not): {out}");
     for layer in ["conv0", "conv4", "fc0", "out"] {
         let timed = |l: &str| {

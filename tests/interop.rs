@@ -77,10 +77,12 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
         .unwrap();
         let bytes = t.to_onnx(vehicle, "interop").unwrap();
         let model = PerceptionModel::from_bytes(&bytes).unwrap();
-        // with AVX-512 or AVX2 the convolutions run on our direct kernel (checked here against
-        // onnxruntime); without, the wide image's first one per colour channel on tract's
+        // with AVX-512 or AVX2 the layers run on our kernels (checked here against onnxruntime);
+        // without, the wide image's first convolution per colour channel on tract's
         match oil_perception::direct_conv::Isa::detect() {
-            Some(_) => assert!(model.direct_layers().iter().any(|l| l == "conv0"), "{:?}", model.direct_layers()),
+            Some(_) => {
+                assert!(["conv0", "fc0", "out"].iter().all(|l| model.direct_layers().iter().any(|d| d == l)), "{:?}", model.direct_layers())
+            }
             None => assert_eq!(model.first_conv_per_channel(), input == wide),
         }
         let (h, w) = (input.height, input.width);

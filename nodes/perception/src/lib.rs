@@ -11,10 +11,10 @@
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
 //! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
 //! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
-//! ([`runtime`]; on CPUs with AVX-512 or AVX2 its wide convolutions by a
-//! direct kernel of ours inside tract's plan, [`direct_conv`],
-//! [`direct_conv_op`]; elsewhere, on wide images, its first layer one colour
-//! channel at a time, [`first_conv`]; a real camera's frames scaled to the
+//! ([`runtime`]; on CPUs with AVX-512 or AVX2 its convolutions and fully
+//! connected layers by kernels of ours inside tract's plan, [`direct_conv`],
+//! [`direct_dense`], [`direct_ops`]; elsewhere, on wide images, its first
+//! layer one colour channel at a time, [`first_conv`]; a real camera's frames scaled to the
 //! network's size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
 //! the car and (x, y, z) for the UAV ([`labels`]).
 
@@ -22,7 +22,8 @@ pub mod architecture;
 pub mod camera_frame;
 pub mod dataset;
 pub mod direct_conv;
-pub mod direct_conv_op;
+pub mod direct_dense;
+pub mod direct_ops;
 pub mod first_conv;
 pub mod flights;
 pub mod labels;

@@ -2,8 +2,9 @@
 //! optimised plan for one image): camera image in, waypoints out. The input
 //! size and the vehicle come from the file (input shape, number of outputs);
 //! an image of another size or encoding is refused, saying why. On a CPU
-//! with AVX-512 or AVX2 and FMA the convolutions with wide output rows run
-//! on our direct kernel inside tract's plan ([`crate::direct_conv_op`]);
+//! with AVX-512 or AVX2 and FMA the convolutions with wide output rows and
+//! the fully connected layers run on our kernels inside tract's plan
+//! ([`crate::direct_ops`]);
 //! elsewhere, on a wide image, the first convolution is handed to tract one
 //! colour channel at a time ([`crate::first_conv`]), which it runs without
 //! im2col.
@@ -16,16 +17,17 @@ use oil_core::{VehicleKind, Waypoints};
 use oil_msgs::sensor_msgs::Image;
 use prost::Message;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
 
-/// How a loaded model's convolutions run.
+/// How a loaded model's layers run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ConvPath {
-    /// Those with wide output rows on our direct kernel where the CPU has
-    /// AVX-512 or AVX2 ([`crate::direct_conv_op`]), the rest on tract's;
-    /// without either, as [`ConvPath::TractKernels`]. The default.
+    /// Convolutions with wide output rows and fully connected layers on our
+    /// kernels where the CPU has AVX-512 or AVX2 ([`crate::direct_ops`]),
+    /// the rest on tract's; without either, as [`ConvPath::TractKernels`].
+    /// The default.
     Fastest,
     /// tract's kernels only, the first convolution of a wide image one
     /// colour channel at a time ([`crate::first_conv`]).
@@ -40,6 +42,9 @@ pub struct PerceptionModel {
     vehicle: VehicleKind,
     input: InputSize,
     plan: Arc<TypedRunnableModel>,
+    /// Run states kept between images (a fresh one per image costs tenths
+    /// of a millisecond at 90x160); one per thread running at once.
+    states: Arc<Mutex<Vec<TypedSimpleState>>>,
     first_conv_per_channel: bool,
     direct_layers: Vec<String>,
 }
@@ -127,14 +132,14 @@ impl PerceptionModel {
             .into_decluttered()
             .map_err(err)?;
         let direct_layers = match isa {
-            Some(isa) => crate::direct_conv_op::replace_convolutions(&mut model, isa)?,
+            Some(isa) => crate::direct_ops::replace_layers(&mut model, isa)?,
             None => Vec::new(),
         };
         if !direct_layers.is_empty() {
-            tracing::debug!("{input} input: {} on our direct convolution ({isa:?})", direct_layers.join(", "));
+            tracing::debug!("{input} input: {} on our kernels ({isa:?})", direct_layers.join(", "));
         }
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
-        Ok(PerceptionModel { vehicle, input, plan, first_conv_per_channel, direct_layers })
+        Ok(PerceptionModel { vehicle, input, plan, states: Arc::default(), first_conv_per_channel, direct_layers })
     }
 
     /// The vehicle the model predicts waypoints for.
@@ -149,8 +154,9 @@ impl PerceptionModel {
         self.first_conv_per_channel
     }
 
-    /// The convolutions that run on our direct kernel ([`crate::direct_conv`]),
-    /// by their names in the file; none on a CPU without AVX-512 or AVX2.
+    /// The layers that run on our kernels ([`crate::direct_conv`],
+    /// [`crate::direct_dense`]), by their names in the file; none on a CPU
+    /// without AVX-512 or AVX2.
     pub fn direct_layers(&self) -> &[String] {
         &self.direct_layers
     }
@@ -164,7 +170,15 @@ impl PerceptionModel {
     pub fn run(&self, x: &[f32]) -> Result<Vec<f32>, PerceptionError> {
         let err = |e: TractError| PerceptionError::Onnx(format!("{e:#}"));
         let t = tract_onnx::prelude::Tensor::from_shape(&[1, 3, self.input.height, self.input.width], x).map_err(err)?;
-        let out = self.plan.run(tvec!(t.into())).map_err(err)?;
+        let kept = self.states.lock().ok().and_then(|mut s| s.pop());
+        let mut state = match kept {
+            Some(state) => state,
+            None => self.plan.spawn().map_err(err)?,
+        };
+        let out = state.run(tvec!(t.into())).map_err(err)?;
+        if let Ok(mut states) = self.states.lock() {
+            states.push(state);
+        }
         let view = out[0].to_plain_array_view::<f32>().map_err(err)?;
         Ok(view.iter().copied().collect())
     }

@@ -266,31 +266,44 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     assert!(!narrow.first_conv_per_channel());
 }
 
+/// `bytes` with every bias set to small values of both signs (a fresh
+/// network's are zero, which tract's optimiser removes).
+fn with_biases(bytes: &[u8]) -> Vec<u8> {
+    use prost::Message;
+    let mut proto = tract_onnx::pb::ModelProto::decode(bytes).unwrap();
+    for t in proto.graph.as_mut().unwrap().initializer.iter_mut().filter(|t| t.name.ends_with(".bias")) {
+        let n = t.dims.iter().product::<i64>() as usize;
+        t.raw_data.clear();
+        t.float_data = (0..n).map(|i| ((i % 7) as f32 - 3.0) * 0.05).collect();
+    }
+    proto.encode_to_vec()
+}
+
 #[test]
-fn wide_convolutions_run_on_our_direct_kernel_with_the_files_outputs() {
+fn layers_run_on_our_kernels_with_the_files_outputs() {
     let Some(isa) = Isa::detect() else {
         eprintln!("no AVX-512 or AVX2 here: the network runs on tract's kernels alone");
         return;
     };
-    // AVX-512: at 90x160 the third layer's rows (17 outputs) fill 17 of 32 lanes and stay on
-    // tract's kernels; at 61x260 every layer's rows fill at least 78%
-    for (input, direct) in [
-        (InputSize::SMALL, vec!["conv0", "conv1", "conv3", "conv4"]),
-        (InputSize { height: 61, width: 260 }, vec!["conv0", "conv1", "conv2", "conv3", "conv4"]),
-    ] {
+    let every = ["conv0", "conv1", "conv2", "conv3", "conv4", "fc0", "fc1", "fc2", "out"];
+    // AVX-512: every layer of both, the narrow rows of the later convolutions in filter tiles
+    for input in [InputSize::SMALL, InputSize { height: 61, width: 260 }] {
         let t = PerceptionTrainer::new(input, outputs(VehicleKind::Uav), PerceptionTrainConfig { seed: 4, ..Default::default() }).unwrap();
-        let bytes = t.to_onnx(VehicleKind::Uav, "direct").unwrap();
+        let bytes = with_biases(&t.to_onnx(VehicleKind::Uav, "direct").unwrap());
         let ours = PerceptionModel::from_bytes(&bytes).unwrap();
         let tracts = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
+        let direct: Vec<&str> = ours.direct_layers().iter().map(|l| l.as_str()).collect();
         match isa {
-            Isa::Avx512 => assert_eq!(ours.direct_layers(), direct, "{input}"),
-            Isa::Avx2 => assert_eq!(ours.direct_layers()[..2], ["conv0", "conv1"], "{input}"),
+            Isa::Avx512 => assert_eq!(direct, every, "{input}"),
+            Isa::Avx2 => assert!(["conv0", "conv1", "fc0", "fc1", "fc2", "out"].iter().all(|l| direct.contains(l)), "{input}: {direct:?}"),
         }
-        assert!(!ours.first_conv_per_channel(), "no per-channel split beside our kernel");
-        // one operator per layer: the ReLU that follows is fused (its zero may stay, for other layers)
-        let ops: Vec<String> = ours.layer_ops("conv0").into_iter().filter(|op| op != "Const").collect();
-        assert_eq!(ops, ["DirectConv"], "{input}");
-        assert!(!tracts.layer_ops("conv0").iter().any(|op| op == "DirectConv"));
+        assert!(!ours.first_conv_per_channel(), "no per-channel split beside our kernels");
+        // one operator per layer: the bias and ReLU that follow are fused (a zero may stay, for other layers)
+        for (layer, op) in [("conv0", "DirectConv"), ("fc0", "DirectDense"), ("fc1", "DirectDense"), ("out", "DirectDense")] {
+            let ops: Vec<String> = ours.layer_ops(layer).into_iter().filter(|op| op != "Const").collect();
+            assert_eq!(ops, [op], "{input} {layer}");
+            assert!(!tracts.layer_ops(layer).iter().any(|o| o == op));
+        }
         for i in 0..3 {
             let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 29 + i * 97) % 253) as f32 / 253.0).collect();
             let (a, b) = (ours.run(&x).unwrap(), tracts.run(&x).unwrap());
@@ -298,7 +311,7 @@ fn wide_convolutions_run_on_our_direct_kernel_with_the_files_outputs() {
             assert!(worst < 1e-4, "{input}: ours {a:?}\ntract's {b:?}");
         }
         let names: Vec<String> = ours.layer_times(&vec![0.5; input.pixels()], 1).unwrap().into_iter().map(|(l, _)| l).collect();
-        assert_eq!(names[..5], ["conv0", "conv1", "conv2", "conv3", "conv4"], "{names:?}");
+        assert_eq!(names, every, "{names:?}");
     }
 }
 

@@ -116,8 +116,8 @@ fn tract_latency(models: &[&PerceptionModel], one: &[f32], runs: usize) -> Resul
 
 /// Times `model` (loaded from `bytes`, the contents of `file`) on the image
 /// `one`: tract's p50/p99 and per layer, and, where `model` rewrites
-/// convolutions (our direct kernel, or tract's kernels with the first
-/// convolution per colour channel), the file's graph on tract's kernels
+/// layers (our kernels, or tract's with the first convolution per colour
+/// channel), the file's graph on tract's kernels
 /// alone as the baseline, in turns with it; then onnxruntime's on the same
 /// file, printed under `label`.
 fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
@@ -137,7 +137,7 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
     let how = match (model.direct_layers(), model.first_conv_per_channel()) {
         ([], true) => " (first convolution per colour channel)".to_string(),
         ([], false) => String::new(),
-        (direct, _) => format!(" ({} on our direct convolution)", direct.join(", ")),
+        (direct, _) => format!(" ({} on our kernels)", direct.join(", ")),
     };
     println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms{how}");
     let tract_layers = model.layer_times(one, runs)?;
