@@ -36,7 +36,7 @@ pub use architecture::InputSize;
 pub use dataset::{DatasetConfig, DatasetReader, DatasetWriter, Sample};
 pub use flights::{fly, Flight, KeepViews};
 pub use labels::LabelScale;
-pub use runtime::{ConvPath, PerceptionModel};
+pub use runtime::{Kernels, PerceptionModel};
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
 
 /// What can go wrong in this crate.

@@ -2,12 +2,10 @@
 //! optimised plan for one image): camera image in, waypoints out. The input
 //! size and the vehicle come from the file (input shape, number of outputs);
 //! an image of another size or encoding is refused, saying why. On a CPU
-//! with AVX-512 or AVX2 and FMA the convolutions with wide output rows and
-//! the fully connected layers run on our kernels inside tract's plan
-//! ([`crate::direct_ops`]);
-//! elsewhere, on a wide image, the first convolution is handed to tract one
-//! colour channel at a time ([`crate::first_conv`]), which it runs without
-//! im2col.
+//! with AVX-512 or AVX2 and FMA the layers run on our kernels inside
+//! tract's plan ([`crate::direct_ops`]); elsewhere, on a wide image, the
+//! first convolution is handed to tract one colour channel at a time
+//! ([`crate::first_conv`]), which it runs without im2col.
 
 use crate::architecture::{outputs, InputSize};
 use crate::direct_conv::Isa;
@@ -21,19 +19,19 @@ use std::sync::{Arc, Mutex};
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
 
-/// How a loaded model's layers run.
+/// Which kernels a loaded model's layers run on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ConvPath {
-    /// Convolutions with wide output rows and fully connected layers on our
-    /// kernels where the CPU has AVX-512 or AVX2 ([`crate::direct_ops`]),
-    /// the rest on tract's; without either, as [`ConvPath::TractKernels`].
+pub enum Kernels {
+    /// Ours where the CPU has AVX-512 or AVX2 ([`crate::direct_ops`]: the
+    /// convolutions whose tiles fill enough lanes and the fully connected
+    /// layers), tract's for the rest; without either, as [`Kernels::Tract`].
     /// The default.
     Fastest,
-    /// tract's kernels only, the first convolution of a wide image one
-    /// colour channel at a time ([`crate::first_conv`]).
-    TractKernels,
-    /// The file's graph as written, on tract's kernels.
-    AsWritten,
+    /// tract's only, the first convolution of a wide image one colour
+    /// channel at a time ([`crate::first_conv`]).
+    Tract,
+    /// tract's only, on the file's graph as written.
+    TractAsWritten,
 }
 
 /// A loaded perception model.
@@ -42,8 +40,8 @@ pub struct PerceptionModel {
     vehicle: VehicleKind,
     input: InputSize,
     plan: Arc<TypedRunnableModel>,
-    /// Run states kept between images (a fresh one per image costs tenths
-    /// of a millisecond at 90x160); one per thread running at once.
+    /// Run states kept between images (a fresh one per image cost 0.02-0.05
+    /// ms at 90x160, 1-3% of the image); one per thread running at once.
     states: Arc<Mutex<Vec<TypedSimpleState>>>,
     first_conv_per_channel: bool,
     direct_layers: Vec<String>,
@@ -89,18 +87,18 @@ impl PerceptionModel {
 
     /// Loads ONNX bytes: input [N, 3, H, W], output [N, 10] (car) or [N, 15] (UAV).
     pub fn from_bytes(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
-        PerceptionModel::from_bytes_with(bytes, ConvPath::Fastest)
+        PerceptionModel::from_bytes_with(bytes, Kernels::Fastest)
     }
 
     /// Loads ONNX bytes as written, on tract's kernels alone (the baseline
     /// `oil bench perception` measures the rewrites against).
     pub fn from_bytes_as_written(bytes: &[u8]) -> Result<PerceptionModel, PerceptionError> {
-        PerceptionModel::from_bytes_with(bytes, ConvPath::AsWritten)
+        PerceptionModel::from_bytes_with(bytes, Kernels::TractAsWritten)
     }
 
-    /// Loads ONNX bytes with the convolutions run as `path` says.
-    pub fn from_bytes_with(bytes: &[u8], path: ConvPath) -> Result<PerceptionModel, PerceptionError> {
-        PerceptionModel::load(bytes, path)
+    /// Loads ONNX bytes with its layers on `kernels`.
+    pub fn from_bytes_with(bytes: &[u8], kernels: Kernels) -> Result<PerceptionModel, PerceptionError> {
+        PerceptionModel::load(bytes, kernels)
     }
 
     /// The vehicle and input size of an ONNX file, read from its graph
@@ -112,12 +110,13 @@ impl PerceptionModel {
         header(&proto).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
     }
 
-    fn load(bytes: &[u8], path: ConvPath) -> Result<PerceptionModel, PerceptionError> {
+    fn load(bytes: &[u8], kernels: Kernels) -> Result<PerceptionModel, PerceptionError> {
         let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
         let (vehicle, input) = header(&proto)?;
         let (h, w) = (input.height, input.width);
-        let isa = if path == ConvPath::Fastest { Isa::detect() } else { None };
-        let first_conv_per_channel = path != ConvPath::AsWritten && isa.is_none() && crate::first_conv::split_per_channel(&mut proto, w)?;
+        let isa = if kernels == Kernels::Fastest { Isa::detect() } else { None };
+        let first_conv_per_channel =
+            kernels != Kernels::TractAsWritten && isa.is_none() && crate::first_conv::split_per_channel(&mut proto, w)?;
         if first_conv_per_channel {
             tracing::debug!("{input} input: the first convolution runs one colour channel at a time (tract's direct convolution)");
         }

@@ -11,7 +11,7 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
-    fly, ConvPath, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, LabelScale, PerceptionModel, PerceptionTrainConfig,
+    fly, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels, LabelScale, PerceptionModel, PerceptionTrainConfig,
     PerceptionTrainer, Sample,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
@@ -242,7 +242,7 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     let wide = InputSize { height: 61, width: 260 };
     let t = PerceptionTrainer::new(wide, outputs(VehicleKind::Uav), PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
     let bytes = t.to_onnx(VehicleKind::Uav, "wide").unwrap();
-    let split = PerceptionModel::from_bytes_with(&bytes, ConvPath::TractKernels).unwrap();
+    let split = PerceptionModel::from_bytes_with(&bytes, Kernels::Tract).unwrap();
     let whole = PerceptionModel::from_bytes_as_written(&bytes).unwrap();
     assert!(split.first_conv_per_channel() && !whole.first_conv_per_channel());
     assert!(split.direct_layers().is_empty() && whole.direct_layers().is_empty());
@@ -262,7 +262,7 @@ fn a_wide_first_convolution_runs_per_colour_channel_with_the_files_outputs() {
     // one pixel narrower rows (127) stay one convolution: three im2col ones would cost more
     let narrow = InputSize { height: 61, width: 258 };
     let t = PerceptionTrainer::new(narrow, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
-    let narrow = PerceptionModel::from_bytes_with(&t.to_onnx(VehicleKind::Car, "narrow").unwrap(), ConvPath::TractKernels).unwrap();
+    let narrow = PerceptionModel::from_bytes_with(&t.to_onnx(VehicleKind::Car, "narrow").unwrap(), Kernels::Tract).unwrap();
     assert!(!narrow.first_conv_per_channel());
 }
 

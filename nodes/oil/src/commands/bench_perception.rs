@@ -15,7 +15,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
-use oil_perception::{ConvPath, InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{InputSize, Kernels, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -123,7 +123,7 @@ fn tract_latency(models: &[&PerceptionModel], one: &[f32], runs: usize) -> Resul
 fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
     let mut baselines: Vec<(&str, PerceptionModel)> = Vec::new();
     if !model.direct_layers().is_empty() {
-        let tract_only = PerceptionModel::from_bytes_with(bytes, ConvPath::TractKernels)?;
+        let tract_only = PerceptionModel::from_bytes_with(bytes, Kernels::Tract)?;
         if tract_only.first_conv_per_channel() {
             baselines.push(("tract's kernels alone, first convolution per colour channel", tract_only));
         }
