@@ -344,9 +344,12 @@ impl DirectConv {
     fn store_filters(&self, spill: &[f32], block: usize, o0: usize, y: usize, x0: usize, out: &mut [f32]) {
         let (oh, ow) = self.shape.output();
         let filters = (self.shape.outputs - o0).min(block);
-        for (i, column) in spill.chunks_exact(block).enumerate().take(ow.saturating_sub(x0)) {
-            for (q, v) in column[..filters].iter().enumerate() {
-                out[((o0 + q) * oh + y) * ow + x0 + i] = self.put(*v);
+        let n = (ow - x0).min(spill.len() / block);
+        // one filter's outputs at a time: contiguous in `out`, strided in the spill (in cache)
+        for q in 0..filters {
+            let dst = &mut out[((o0 + q) * oh + y) * ow + x0..][..n];
+            for (i, d) in dst.iter_mut().enumerate() {
+                *d = self.put(spill[i * block + q]);
             }
         }
     }
