@@ -355,28 +355,30 @@ fn a_teacher_drives_from_the_perception_node_over_dds() {
 
 #[test]
 fn a_cyclone_camera_drives_our_perception_node_through_a_remap() {
-    cyclone_camera_drives_perception(79, (96, 64, "rgb8"), false);
+    cyclone_camera_drives_perception(79, (96, 64, "rgb8"), false, "fastest");
 }
 
 #[test]
 fn a_real_cameras_larger_bgr_frames_are_fitted_to_the_model() {
-    // twice the model's size, blue first: what a USB camera driver may publish
-    cyclone_camera_drives_perception(86, (192, 128, "bgr8"), true);
+    // twice the model's size, blue first: what a USB camera driver may publish; on tract's
+    // kernels alone (the answers agree with ours within the tolerance below)
+    cyclone_camera_drives_perception(86, (192, 128, "bgr8"), true, "tract");
 }
 
 /// A Cyclone DDS camera publishes `frames` (width, height, encoding) on its
-/// own topic; our perception node (64x96 car model, `fit_frames` as given)
-/// is remapped onto it and must answer each with the waypoints the model
-/// predicts for that frame here.
-fn cyclone_camera_drives_perception(domain: u16, (width, height, encoding): (u32, u32, &str), fit: bool) {
+/// own topic; our perception node (64x96 car model, `fit_frames` and
+/// `kernels` as given) is remapped onto it and must answer each with the
+/// waypoints the model predicts for that frame here.
+fn cyclone_camera_drives_perception(domain: u16, (width, height, encoding): (u32, u32, &str), fit: bool, kernels: &str) {
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
     let input = InputSize { height: 64, width: 96 };
     let t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 3, ..Default::default() }).unwrap();
     let bytes = t.to_onnx(VehicleKind::Car, "cyclone camera").unwrap();
     let model_file = std::env::temp_dir().join(format!("oil-cyclone-camera-{}-{domain}.onnx", std::process::id()));
     std::fs::write(&model_file, &bytes).unwrap();
-    let (m, f) = (format!("model:={}", model_file.display()), format!("fit_frames:={fit}"));
-    let args = ["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=6", "-p", &f, "-r", "/camera/image_raw:=/real_cam/image"];
+    let (m, f, k) = (format!("model:={}", model_file.display()), format!("fit_frames:={fit}"), format!("kernels:={kernels}"));
+    let args =
+        ["perception", "--ros-args", "-p", &m, "-p", "max_idle_s:=6", "-p", &f, "-p", &k, "-r", "/camera/image_raw:=/real_cam/image"];
     let node = oil_node(domain, &args).spawn().unwrap();
     let frames = 5;
     let peer = cyclone_peer(
@@ -387,6 +389,9 @@ fn cyclone_camera_drives_perception(domain: u16, (width, height, encoding): (u32
     let p = finish(node, Duration::from_secs(30), "perception");
     let got = seen["frames"].as_object().unwrap();
     assert!(got.len() >= frames - 1, "waypoints came back for {} of {frames} frames ({p})", got.len());
+    let ours = p["on_our_kernels"].as_array().unwrap();
+    let expect_ours = kernels == "fastest" && oil_perception::direct_conv::Isa::detect().is_some();
+    assert_eq!(!ours.is_empty(), expect_ours, "kernels:={kernels}: {p}");
     let model = PerceptionModel::from_bytes(&bytes).unwrap();
     for (k, poses) in got {
         let k: usize = k.parse().unwrap();

@@ -34,6 +34,21 @@ pub enum Kernels {
     TractAsWritten,
 }
 
+impl Kernels {
+    /// The names `parse` takes, in order.
+    pub const NAMES: [&'static str; 3] = ["fastest", "tract", "tract_as_written"];
+
+    /// `fastest`, `tract` or `tract_as_written`.
+    pub fn parse(s: &str) -> Result<Kernels, PerceptionError> {
+        match s {
+            "fastest" => Ok(Kernels::Fastest),
+            "tract" => Ok(Kernels::Tract),
+            "tract_as_written" => Ok(Kernels::TractAsWritten),
+            other => Err(PerceptionError::Onnx(format!("kernels `{other}`: one of {}", Kernels::NAMES.join(", ")))),
+        }
+    }
+}
+
 /// A loaded perception model.
 #[derive(Clone)]
 pub struct PerceptionModel {
@@ -81,8 +96,13 @@ fn header(proto: &pb::ModelProto) -> Result<(VehicleKind, InputSize), Perception
 impl PerceptionModel {
     /// Loads an ONNX file.
     pub fn from_file(path: &Path) -> Result<PerceptionModel, PerceptionError> {
+        PerceptionModel::from_file_with(path, Kernels::Fastest)
+    }
+
+    /// Loads an ONNX file with its layers on `kernels`.
+    pub fn from_file_with(path: &Path, kernels: Kernels) -> Result<PerceptionModel, PerceptionError> {
         let bytes = std::fs::read(path).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))?;
-        PerceptionModel::from_bytes(&bytes).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
+        PerceptionModel::from_bytes_with(&bytes, kernels).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
     }
 
     /// Loads ONNX bytes: input [N, 3, H, W], output [N, 10] (car) or [N, 15] (UAV).

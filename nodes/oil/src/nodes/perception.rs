@@ -11,25 +11,30 @@
 //! never), `fit_frames` (for a real camera: take bgr8, rgba8, bgra8 and
 //! mono8 too, at any resolution with the model's aspect ratio, scaled to its
 //! size; default false: rgb8 of the model's size only, as the simulator
-//! sends). An image of the wrong size or encoding is dropped with a warning
-//! (at most one a second) and the node keeps running.
+//! sends), `kernels` (`fastest`, the default: our AVX-512 / AVX2 kernels
+//! where the CPU has them; `tract` or `tract_as_written`: tract's alone, to
+//! rule ours out). An image of the wrong size or encoding is dropped with a
+//! warning (at most one a second) and the node keeps running. The summary
+//! on exit names the layers that ran on our kernels.
 
 use super::{shutdown_flag, stopping, NodeSetup};
 use anyhow::{bail, Context, Result};
 use oil_msgs::nav_msgs::Path;
 use oil_msgs::sensor_msgs::Image;
-use oil_perception::PerceptionModel;
+use oil_perception::{Kernels, PerceptionModel};
 use oil_ros::{convert, qos, RosNode};
 use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["model", "max_idle_s", "fit_frames"];
+const OWN: &[&str] = &["model", "max_idle_s", "fit_frames", "kernels"];
 
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
     let Some(file) = ns.own.get("model") else {
         bail!("parameter model:=FILE (a perception.onnx from `oil train-perception`) is required")
     };
-    let model = PerceptionModel::from_file(std::path::Path::new(file)).with_context(|| format!("model:={file}"))?;
+    let kernels = ns.get("kernels", "fastest".to_string())?;
+    let kernels = Kernels::parse(&kernels).with_context(|| format!("parameter kernels:={kernels}"))?;
+    let model = PerceptionModel::from_file_with(std::path::Path::new(file), kernels).with_context(|| format!("model:={file}"))?;
     if ns.own.contains_key("vehicle") && model.vehicle() != ns.setup.vehicle {
         bail!("model:={file} is a {} model, the node was told vehicle:={}", model.vehicle(), ns.setup.vehicle);
     }
@@ -39,7 +44,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut node = RosNode::new("perception", ns.ros.clone())?;
     let images = node.subscription::<Image>("/camera/image_raw", qos::sensor_data())?;
     let out = node.publisher::<Path>("/perception/waypoints", qos::lockstep())?;
-    tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames, "perception running");
+    let ours = model.direct_layers().join(",");
+    tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames, ?kernels, on_our_kernels = %ours, "perception running");
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);
     let (mut published, mut dropped) = (0u64, 0u64);
     let mut latency_ms = Vec::new();
@@ -82,6 +88,9 @@ pub fn run(args: &[String]) -> Result<()> {
     }
     latency_ms.sort_by(|a, b| a.total_cmp(b));
     let p50 = latency_ms.get(latency_ms.len() / 2).copied();
-    println!("{}", serde_json::json!({ "node": node.name(), "published": published, "dropped": dropped, "inference_ms_p50": p50 }));
+    println!(
+        "{}",
+        serde_json::json!({ "node": node.name(), "published": published, "dropped": dropped, "inference_ms_p50": p50, "on_our_kernels": model.direct_layers() })
+    );
     Ok(())
 }
