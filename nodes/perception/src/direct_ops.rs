@@ -1,9 +1,9 @@
 //! tract's side of our kernels ([`crate::direct_conv`],
 //! [`crate::direct_dense`]): operators that run them in a tract plan, and
-//! the rewrite of a typed model that puts them in place of the convolutions
-//! and fully connected layers (each with the ReLU that follows) they run
-//! faster than tract. The ONNX file is unchanged; the plan keeps the
-//! layers' names (so per-layer times still group under `conv0`, `fc0`, ...).
+//! the rewrite of a typed model that puts them in place of tract's
+//! convolutions and fully connected layers (with the bias and ReLU that
+//! follow). The ONNX file is unchanged; the plan keeps the layers' names
+//! (so per-layer times still group under `conv0`, `fc0`, ...).
 
 use crate::direct_conv::{ConvShape, DirectConv, Isa};
 use crate::direct_dense::DirectDense;
