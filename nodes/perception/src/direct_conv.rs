@@ -161,6 +161,10 @@ pub struct DirectConv {
     relu: bool,
 }
 
+// Outside x86_64 `Isa::detect` finds nothing, `new` refuses every
+// instruction set and the kernels are not compiled: what only they call
+// would read as dead code there.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, unreachable_code, unused_mut, unused_variables))]
 impl DirectConv {
     /// Packs `weights` (filters x channels x kernel rows x kernel columns)
     /// and `bias` (one per filter) for `isa`.
@@ -292,7 +296,7 @@ impl DirectConv {
         #[cfg(not(target_arch = "x86_64"))]
         {
             let _ = (prepared, out);
-            unreachable!("Isa::detect finds no direct convolution outside x86_64");
+            return Err(PerceptionError::Onnx("direct convolution: no kernels for this architecture".into()));
         }
         Ok(())
     }

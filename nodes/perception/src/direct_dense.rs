@@ -25,6 +25,8 @@ pub struct DirectDense {
     relu: bool,
 }
 
+// Outside x86_64 `new` refuses every instruction set (see `direct_conv`).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, unreachable_code, unused_mut, unused_variables))]
 impl DirectDense {
     /// `weights` row-major, one row of `inputs` per output; `bias` one per output.
     pub fn new(inputs: usize, outputs: usize, weights: &[f32], bias: &[f32], isa: Isa) -> Result<DirectDense, PerceptionError> {
@@ -92,7 +94,7 @@ impl DirectDense {
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        unreachable!("Isa::detect finds no direct kernel outside x86_64");
+        return Err(PerceptionError::Onnx("direct dense layer: no kernels for this architecture".into()));
         for ((o, s), b) in out.iter_mut().zip(&sums).zip(&self.bias) {
             let v = s + b;
             *o = if self.relu { v.max(0.0) } else { v };
