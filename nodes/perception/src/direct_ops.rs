@@ -272,10 +272,7 @@ fn as_direct(model: &TypedModel, node: &TypedNode, conv: &Conv, isa: Isa) -> Res
     if kernel.shape() != [outputs, channels, kh, kw] || h < kh || w < kw {
         return Ok(None);
     }
-    let floats = |t: &Tensor| -> Result<Vec<f32>, PerceptionError> {
-        let err = |e: TractError| PerceptionError::Onnx(format!("{}: {e:#}", node.name));
-        Ok(t.try_as_plain_ram().map_err(err)?.as_slice::<f32>().map_err(err)?.to_vec())
-    };
+    let floats = |t: &Tensor| floats_of(t, &node.name);
     let bias = match bias.rank() {
         0 => vec![floats(bias)?[0]; outputs],
         1 if bias.len() == outputs => floats(bias)?,
@@ -285,15 +282,15 @@ fn as_direct(model: &TypedModel, node: &TypedNode, conv: &Conv, isa: Isa) -> Res
     DirectConv::new(shape, &floats(kernel)?, &bias, isa).map(Some)
 }
 
-/// The node that applies a ReLU to `conv`'s output and is its only
+/// The node that applies a ReLU to `node`'s output and is its only
 /// reader (`max(x, 0)`, as tract writes ONNX's Relu), if there is one.
-fn relu_after(model: &TypedModel, conv: &TypedNode) -> Option<usize> {
-    let &[reader] = conv.outputs.first()?.successors.as_slice() else { return None };
-    let max = model.node(reader.node);
+fn relu_after(model: &TypedModel, node: &TypedNode) -> Option<usize> {
+    let (reader, slot) = only_reader(node)?;
+    let max = model.node(reader);
     if max.op().name() != "Max" || max.inputs.len() != 2 || max.outputs.len() != 1 {
         return None;
     }
-    let other = max.inputs[1 - reader.slot];
+    let other = max.inputs[1 - slot];
     let zero = model.outlet_fact(other).ok()?.konst.as_ref()?.cast_to::<f32>().ok()?.into_owned();
     let zero = zero.try_as_plain_ram().ok()?.as_slice::<f32>().ok()?.iter().all(|v| *v == 0.0) && zero.len() == 1;
     zero.then_some(max.id)
