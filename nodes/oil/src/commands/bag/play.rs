@@ -80,7 +80,7 @@ pub fn run(a: PlayArgs) -> Result<()> {
     let mut pubs: HashMap<(String, String), Box<dyn RawPublisher>> = HashMap::new();
     for ((topic, ty), spec) in &specs {
         let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(ty));
-        match advertise(&mut node, ty, topic, profile(&q, q.depth.max(10))) {
+        match advertise(&mut node, ty, topic, profile(&q, play_depth(&q))) {
             Ok(p) => {
                 pubs.insert((topic.clone(), ty.clone()), p);
             }
@@ -141,4 +141,39 @@ pub fn run(a: PlayArgs) -> Result<()> {
         serde_json::json!({ "node": node.name(), "file": a.file.display().to_string(), "published": published, "failed": failed })
     );
     Ok(())
+}
+
+/// History of a player's writer for a topic offered with `q`. A reliable
+/// writer can resend only what its history still holds: with the recorded
+/// depth (10 for our topics) a reader that fell a few frames behind on a
+/// busy machine lost samples for good (CI saw 11 of 4,200 /odom samples
+/// missing from a recording of a rate-2 replay). Reliable volatile topics
+/// keep 1,000 (8 s of 120 Hz odometry); latched ones (a history is what a
+/// late subscriber is sent) and best-effort ones, cameras among them, keep
+/// the recorded depth, at least 10, as before.
+fn play_depth(q: &QosDescription) -> u32 {
+    if q.reliable && !q.transient_local {
+        q.depth.max(RELIABLE_PLAY_DEPTH)
+    } else {
+        q.depth.max(10)
+    }
+}
+
+/// History depth of the player's reliable writers (see [`play_depth`]).
+const RELIABLE_PLAY_DEPTH: u32 = 1000;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reliable_topics_are_played_with_a_deep_history_latched_and_camera_ones_with_their_own() {
+        let odom = QosDescription { reliable: true, transient_local: false, depth: 10 };
+        let camera = QosDescription { reliable: false, transient_local: false, depth: 5 };
+        let track = QosDescription { reliable: true, transient_local: true, depth: 1 };
+        assert_eq!(play_depth(&odom), RELIABLE_PLAY_DEPTH);
+        assert_eq!(play_depth(&QosDescription { depth: 5000, ..odom }), 5000);
+        assert_eq!(play_depth(&camera), 10);
+        assert_eq!(play_depth(&track), 10, "what a late subscriber is sent stays as it was");
+    }
 }
