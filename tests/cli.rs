@@ -69,6 +69,43 @@ fn plots_and_renders_are_pngs_of_the_right_size() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+#[test]
+fn the_flight_recorder_writes_every_step_and_gate_of_each_run() {
+    let dir = std::env::temp_dir().join(format!("oil-cli-trace-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let track = "params/tracks/uav/test_2.yaml";
+    let json = common::oil_ok(&["eval", "--vehicle", "uav", "--policy", "teacher:1", "--track", track, "--json", "--trace", d]);
+    let score: Value = serde_json::from_str(&json).unwrap();
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let steps = read("teacher1_uav_test_2_steps.csv");
+    let mut lines = steps.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 15 + 2 * 15 + 5);
+    assert_eq!((header[0], header[15], header[30], header[45]), ("t", "truth1_x", "seen1_x", "throttle"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let time_s = score["tracks"][0]["time_s"].as_f64().unwrap();
+    // One row per control step at 60 Hz over the flight; seen = truth without perception; UAV commands only.
+    assert!((rows.len() as f64 - time_s * 60.0).abs() < 2.0, "{} rows for {time_s} s", rows.len());
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        assert_eq!(r[15..30], r[30..45]);
+        assert!(r[46].is_empty() && !r[47].is_empty(), "steering empty, aileron set: {r:?}");
+    }
+    let gates = read("teacher1_uav_test_2_gates.csv");
+    let gates: Vec<Vec<&str>> = gates.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(gates.len() as u64, score["tracks"][0]["gates_total"].as_u64().unwrap());
+    let passed = gates.iter().filter(|g| g[3] == "1").count() as u64;
+    assert_eq!(passed, score["tracks"][0]["gates_passed"].as_u64().unwrap());
+    for g in &gates {
+        let clearance: f32 = g[6].parse().unwrap();
+        assert_eq!(g[3] == "1", clearance >= 0.0, "{g:?}");
+    }
+    // A car has no gates file.
+    common::oil_ok(&["eval", "--vehicle", "car", "--policy", "teacher:1", "--track", "params/tracks/car/test_1.yaml", "--trace", d]);
+    assert!(dir.join("teacher1_car_test_1_steps.csv").exists() && !dir.join("teacher1_car_test_1_gates.csv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 fn png_size(path: &std::path::Path) -> (u32, u32) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert_eq!(&bytes[1..4], b"PNG");

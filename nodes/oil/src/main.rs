@@ -9,6 +9,7 @@ mod nodes;
 mod plot;
 mod report;
 mod setup;
+mod trace;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

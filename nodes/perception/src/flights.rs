@@ -7,13 +7,14 @@
 //! applied to perception: the data follows the deployed policy).
 //!
 //! [`fly`] is also how a policy is evaluated from perception: the protocol
-//! with the waypoints the network predicts from each rendered frame.
+//! with the waypoints the network predicts from each rendered frame;
+//! [`fly_traced`] records that frame by frame beside the truth.
 
 use crate::architecture::InputSize;
 use crate::dataset::{camera_for, Sample};
 use crate::runtime::PerceptionModel;
-use oil_core::{Observation, Policy};
-use oil_sim::protocol::{evaluate_with, EpisodeResult, ProtocolConfig};
+use oil_core::{Command, Observation, Policy, VehicleState, Waypoints};
+use oil_sim::protocol::{evaluate_logged, EpisodeResult, ProtocolConfig};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
 
@@ -86,6 +87,24 @@ pub struct Flight {
     pub perception_failures: u64,
     /// The first such failure, to say why.
     pub first_failure: Option<String>,
+    /// Every control step, from [`fly_traced`] (empty from [`fly`]).
+    pub trace: Vec<TraceStep>,
+}
+
+/// One control step of a traced flight: where the vehicle was, the
+/// ground-truth waypoints, the ones the driver saw (predicted, or the truth
+/// without perception) and what it commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceStep {
+    /// Simulated time, seconds.
+    pub t: f64,
+    /// World position (x, y, z), metres.
+    pub position: [f32; 3],
+    /// The state the driver observed.
+    pub state: VehicleState,
+    pub truth: Waypoints,
+    pub seen: Waypoints,
+    pub command: Command,
 }
 
 /// Lazily built renderer (the protocol makes its own simulator).
@@ -117,6 +136,30 @@ pub fn fly(
     policy: &mut dyn Policy,
     perception: Option<&PerceptionModel>,
     keep: Option<KeepViews>,
+) -> Flight {
+    fly_with(track, sim_cfg, protocol, policy, perception, keep, false)
+}
+
+/// [`fly`] without keeping views, recording every control step in
+/// [`Flight::trace`]: what the driver saw beside the truth, frame by frame.
+pub fn fly_traced(
+    track: &Track,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    perception: Option<&PerceptionModel>,
+) -> Flight {
+    fly_with(track, sim_cfg, protocol, policy, perception, None, true)
+}
+
+fn fly_with(
+    track: &Track,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    perception: Option<&PerceptionModel>,
+    keep: Option<KeepViews>,
+    tracing: bool,
 ) -> Flight {
     let mut model_eye = perception.map(|m| Eye::new(sim_cfg, m.input()));
     // A kept view at the model's size is the frame the model saw.
@@ -152,6 +195,20 @@ pub fn fly(
         }
         obs
     };
-    let result = evaluate_with(track, sim_cfg, protocol, policy, &mut observe);
-    Flight { result, samples, facing_away, perception_failures: failures, first_failure }
+    let mut trace = Vec::new();
+    let mut log = |sim: &Simulator, seen: &Observation, command: &Command| {
+        if tracing {
+            let truth = sim.observe().waypoints;
+            trace.push(TraceStep {
+                t: sim.time(),
+                position: sim.position(),
+                state: seen.state,
+                truth,
+                seen: seen.waypoints,
+                command: *command,
+            });
+        }
+    };
+    let result = evaluate_logged(track, sim_cfg, protocol, policy, &mut observe, &mut log);
+    Flight { result, samples, facing_away, perception_failures: failures, first_failure, trace }
 }

@@ -34,7 +34,7 @@ pub mod trainer;
 
 pub use architecture::InputSize;
 pub use dataset::{DatasetConfig, DatasetReader, DatasetWriter, Sample};
-pub use flights::{fly, Flight, KeepViews};
+pub use flights::{fly, fly_traced, Flight, KeepViews, TraceStep};
 pub use labels::LabelScale;
 pub use runtime::{Kernels, PerceptionModel};
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};

@@ -11,8 +11,8 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
-    fly, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels, LabelScale, PerceptionModel, PerceptionTrainConfig,
-    PerceptionTrainer, Sample,
+    fly, fly_traced, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels, LabelScale, PerceptionModel,
+    PerceptionTrainConfig, PerceptionTrainer, Sample,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
 use oil_sim::render::SceneRenderer;
@@ -406,6 +406,36 @@ fn a_flight_keeps_every_kth_frame_with_ground_truth_and_flies_as_without() {
     assert_eq!(other.result.score, seen.result.score, "a view of another size is rendered apart, the flight is the same");
     assert!(other.samples.iter().all(|s| s.rgb.len() == bigger.pixels()));
     assert_eq!(other.samples.len(), seen.samples.len());
+}
+
+#[test]
+fn a_traced_flight_records_every_step_with_what_the_driver_saw_beside_the_truth() {
+    let (track, sim) = (car_track(), SimConfig::for_vehicle(VehicleKind::Car));
+    let protocol = ProtocolConfig::default();
+    let plain = evaluate(&track, &sim, &protocol, &mut pursuit());
+    let traced = fly_traced(&track, &sim, &protocol, &mut pursuit(), None);
+    assert_eq!((traced.result.score.clone(), traced.result.steps), (plain.score, plain.steps), "tracing changes nothing");
+    assert_eq!(traced.trace.len() as u64, traced.result.steps, "one row per control step");
+    assert!(fly(&track, &sim, &protocol, &mut pursuit(), None, None).trace.is_empty());
+    // From ground truth the driver saw the truth; the rows follow the trajectory.
+    assert!(traced.trace.iter().all(|s| s.seen == s.truth));
+    assert!(traced.trace.windows(2).all(|w| w[0].t < w[1].t));
+    let start = Simulator::new(&track, sim.clone());
+    assert_eq!((traced.trace[0].position, traced.trace[0].truth), (start.position(), start.observe().waypoints));
+    // Each row's command is what the driver answers to what it saw.
+    for s in traced.trace.iter().step_by(97) {
+        let obs = Observation { waypoints: s.seen, state: s.state };
+        assert_eq!(pursuit().act(&obs, sim.dt()), s.command);
+    }
+    // From perception (an untrained network) the seen waypoints are its predictions, not the truth.
+    let net = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), PerceptionTrainConfig::default()).unwrap();
+    let model = PerceptionModel::from_bytes(&net.to_onnx(VehicleKind::Car, "untrained").unwrap()).unwrap();
+    let seen = fly_traced(&track, &sim, &protocol, &mut pursuit(), Some(&model));
+    assert_eq!(seen.trace.len() as u64, seen.result.steps);
+    let frame = SceneRenderer::for_simulator(&start, camera_for(&sim.camera, TINY)).render(&start);
+    let first = model.predict_rgb(&frame.data, frame.width, frame.height).unwrap();
+    assert_eq!((seen.trace[0].seen, seen.trace[0].truth), (first, start.observe().waypoints));
+    assert!(seen.trace.iter().all(|s| s.seen != s.truth));
 }
 
 #[test]

@@ -12,10 +12,10 @@
 //! crashing never saves time. The mean error counts only the steps driven.
 
 use crate::simulator::{Simulator, TerminalReason};
-use crate::track::{CarTrack, Track, UavTrack};
+use crate::track::{CarTrack, Gate, Track, UavTrack};
 use crate::SimConfig;
 use nalgebra::Vector3;
-use oil_core::{Observation, Policy};
+use oil_core::{Command, Observation, Policy};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -89,6 +89,53 @@ pub struct TrajectorySample {
     pub reset: bool,
 }
 
+/// What became of one gate of a UAV run, in the order the gates were due.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GateOutcome {
+    /// The gate's index on the track, from 0.
+    pub gate: usize,
+    /// The lap, from 0.
+    pub lap: usize,
+    /// When it was decided (crossed, or given up on and the UAV reset past
+    /// it), seconds.
+    pub t: f64,
+    /// Flown through its opening.
+    pub passed: bool,
+    /// Where its plane was crossed, from the centre of the opening: metres
+    /// along the gate's width (left of the direction of flight positive) and
+    /// up. `None`: not crossed, the UAV was late and reset past it (or, in a
+    /// recording, crossed the next gate first).
+    pub offset_m: Option<[f32; 2]>,
+    /// How far the UAV's body (its radius counted) passed inside the
+    /// opening's nearest edge, metres ([`crate::track::Gate::clearance`]);
+    /// negative: through the frame or outside it. `None` with `offset_m`.
+    pub clearance_m: Option<f32>,
+    /// Speed when it was decided, m/s.
+    pub speed: f32,
+}
+
+impl GateOutcome {
+    /// The `due`-th gate of the run (every lap's gates counted from 0, `n`
+    /// gates a lap), whose plane a UAV of `radius` metres crossed at `x`.
+    pub fn crossed(gate: &Gate, due: usize, n: usize, t: f64, x: &Vector3<f32>, radius: f32, speed: f32) -> GateOutcome {
+        let clearance = gate.clearance(x, radius);
+        GateOutcome {
+            gate: due % n,
+            lap: due / n,
+            t,
+            passed: clearance >= 0.0,
+            offset_m: Some(gate.offset_of(x)),
+            clearance_m: Some(clearance),
+            speed,
+        }
+    }
+
+    /// The `due`-th gate of the run, missed without its plane being crossed.
+    pub fn not_crossed(due: usize, n: usize, t: f64, speed: f32) -> GateOutcome {
+        GateOutcome { gate: due % n, lap: due / n, t, passed: false, offset_m: None, clearance_m: None, speed }
+    }
+}
+
 /// A full protocol run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
@@ -100,6 +147,9 @@ pub struct EpisodeResult {
     pub rejected_commands: u64,
     /// When and why the vehicle reached a terminal state (each then waited for its reset).
     pub terminals: Vec<(f64, TerminalReason)>,
+    /// UAV: every gate of every lap, passed or missed and where (empty for the car).
+    #[serde(default)]
+    pub gates: Vec<GateOutcome>,
 }
 
 /// Runs the protocol for `policy` on `track` with ground-truth waypoints.
@@ -116,13 +166,29 @@ pub fn evaluate_with(
     policy: &mut dyn Policy,
     observe: &mut dyn FnMut(&Simulator) -> Observation,
 ) -> EpisodeResult {
+    evaluate_logged(track, sim_cfg, protocol, policy, observe, &mut |_, _, _| {})
+}
+
+/// [`evaluate_with`], calling `log` at every control step with the
+/// simulator before the step, what the policy observed and what it commanded
+/// (a flight recorder: see `oil eval --trace`).
+pub fn evaluate_logged(
+    track: &Track,
+    sim_cfg: &SimConfig,
+    protocol: &ProtocolConfig,
+    policy: &mut dyn Policy,
+    observe: &mut dyn FnMut(&Simulator) -> Observation,
+    log: &mut dyn FnMut(&Simulator, &Observation, &Command),
+) -> EpisodeResult {
+    let rec = Recorder { protocol, trajectory: Vec::new(), steps: 0, rejected: 0, pending_reset: false, terminals: Vec::new(), log };
     match track {
-        Track::Car(t) => run_car(Arc::new(t.clone()), sim_cfg, protocol, policy, observe),
-        Track::Uav(t) => run_uav(Arc::new(t.clone()), sim_cfg, protocol, policy, observe),
+        Track::Car(t) => run_car(Arc::new(t.clone()), sim_cfg, rec, policy, observe),
+        Track::Uav(t) => run_uav(Arc::new(t.clone()), sim_cfg, rec, policy, observe),
     }
 }
 
 struct Recorder<'a> {
+    log: &'a mut dyn FnMut(&Simulator, &Observation, &Command),
     protocol: &'a ProtocolConfig,
     trajectory: Vec<TrajectorySample>,
     steps: u64,
@@ -140,6 +206,7 @@ impl Recorder<'_> {
     ) -> crate::StepInfo {
         let obs = observe(sim);
         let cmd = policy.act(&obs, sim.dt());
+        (self.log)(sim, &obs, &cmd);
         let info = sim.step(cmd);
         if info.rejected.is_some() {
             self.rejected += 1;
@@ -164,14 +231,14 @@ impl Recorder<'_> {
 fn run_car(
     track: Arc<CarTrack>,
     sim_cfg: &SimConfig,
-    protocol: &ProtocolConfig,
+    mut rec: Recorder,
     policy: &mut dyn Policy,
     observe: &mut dyn FnMut(&Simulator) -> Observation,
 ) -> EpisodeResult {
     let checkpoints = track.checkpoints();
     let mut sim = Simulator::new_car(track.clone(), Arc::new(sim_cfg.clone()));
     policy.reset();
-    let mut rec = Recorder { protocol, trajectory: Vec::new(), steps: 0, rejected: 0, pending_reset: false, terminals: Vec::new() };
+    let protocol = rec.protocol;
     let timeout = protocol.car_checkpoint_timeout_s;
     let (mut next, mut last_cp_time, mut resets) = (0usize, 0.0f64, 0u32);
     let (mut err_sum, mut err_n) = (0.0f64, 0u64);
@@ -205,25 +272,33 @@ fn run_car(
         time_s: sim.time(),
         resets,
     };
-    EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals }
+    EpisodeResult {
+        score,
+        trajectory: rec.trajectory,
+        steps: rec.steps,
+        rejected_commands: rec.rejected,
+        terminals: rec.terminals,
+        gates: Vec::new(),
+    }
 }
 
 fn run_uav(
     track: Arc<UavTrack>,
     sim_cfg: &SimConfig,
-    protocol: &ProtocolConfig,
+    mut rec: Recorder,
     policy: &mut dyn Policy,
     observe: &mut dyn FnMut(&Simulator) -> Observation,
 ) -> EpisodeResult {
+    let protocol = rec.protocol;
     let n = track.gates.len();
     let total = n * protocol.uav_laps.max(1);
     let lap = track.length() as f64;
     let mut sim = Simulator::new_uav(track.clone(), Arc::new(sim_cfg.clone()));
     policy.reset();
-    let mut rec = Recorder { protocol, trajectory: Vec::new(), steps: 0, rejected: 0, pending_reset: false, terminals: Vec::new() };
     let timeout = protocol.uav_gate_timeout_s;
     let radius = sim_cfg.uav.radius_m;
     let (mut target, mut passed, mut resets, mut last_time) = (0usize, 0u32, 0u32, 0.0f64);
+    let mut gates = Vec::with_capacity(total);
     while target < total {
         if sim.is_terminal() {
             sim.wait((last_time + timeout - sim.time()).max(0.0));
@@ -232,21 +307,17 @@ fn run_uav(
             rec.drive(&mut sim, policy, observe);
             let after = Vector3::from(sim.position());
             let gate = &track.gates[target % n];
-            let (c, normal) = (gate.center(), gate.normal());
-            let (d0, d1) = ((before - c).dot(&normal), (after - c).dot(&normal));
-            if d0 < 0.0 && d1 >= 0.0 {
-                let x = before + (after - before) * (d0 / (d0 - d1));
-                if (x - c).norm() <= protocol.gate_capture_sizes * gate.width_m.max(gate.height_m) {
-                    if gate.opening_contains(&x, radius) {
-                        passed += 1;
-                    }
-                    target += 1;
-                    last_time = sim.time();
-                }
+            if let Some(x) = gate.crossing(&before, &after, protocol.gate_capture_sizes) {
+                let outcome = GateOutcome::crossed(gate, target, n, sim.time(), &x, radius, sim.speed());
+                passed += outcome.passed as u32;
+                gates.push(outcome);
+                target += 1;
+                last_time = sim.time();
             }
         }
         if target < total && sim.time() - last_time >= timeout - 1e-9 {
             // Reset just past the gate that was not reached; it counts as missed.
+            gates.push(GateOutcome::not_crossed(target, n, sim.time(), sim.speed()));
             let s = track.gate_arc_lengths()[target % n] as f64 + 1.0;
             sim.place_at((target / n) as f64 * lap + s);
             target += 1;
@@ -257,7 +328,7 @@ fn run_uav(
         }
     }
     let score = TrackScore::Uav { name: track.name.clone(), gates_passed: passed, gates_total: total as u32, time_s: sim.time(), resets };
-    EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals }
+    EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals, gates }
 }
 
 /// The per-track scores' average, in the same metrics (gates summed).

@@ -11,7 +11,7 @@
 //! a gate counted missed when the next one is crossed first, and the time
 //! until the protocol's laps are flown.
 
-use crate::protocol::{EpisodeResult, ProtocolConfig, TrackScore, TrajectorySample};
+use crate::protocol::{EpisodeResult, GateOutcome, ProtocolConfig, TrackScore, TrajectorySample};
 use crate::track::{CarTrack, Track, UavTrack};
 use nalgebra::Vector3;
 
@@ -138,18 +138,11 @@ fn score_uav(track: &UavTrack, protocol: &ProtocolConfig, radius_m: f32, samples
     let (mut target, mut passed, mut late, mut last_t) = (0usize, 0u32, 0u32, t0);
     let (mut resets, mut resets_flag) = (0u32, vec![false; samples.len()]);
     let mut end = None;
-    // Whether the segment a -> b crosses gate g's plane forwards within the capture zone; and through its opening.
-    let crossing = |g: usize, a: Vector3<f32>, b: Vector3<f32>| -> Option<bool> {
+    let mut gates = Vec::with_capacity(total);
+    // Gate g's outcome if the segment a -> b crosses its plane (see Gate::crossing).
+    let crossing = |g: usize, a: Vector3<f32>, b: Vector3<f32>, t: f64, speed: f32| -> Option<GateOutcome> {
         let gate = &track.gates[g % n];
-        let (c, normal) = (gate.center(), gate.normal());
-        let (d0, d1) = ((a - c).dot(&normal), (b - c).dot(&normal));
-        if d0 < 0.0 && d1 >= 0.0 {
-            let x = a + (b - a) * (d0 / (d0 - d1));
-            if (x - c).norm() <= protocol.gate_capture_sizes * gate.width_m.max(gate.height_m) {
-                return Some(gate.opening_contains(&x, radius_m));
-            }
-        }
-        None
+        gate.crossing(&a, &b, protocol.gate_capture_sizes).map(|x| GateOutcome::crossed(gate, g, n, t, &x, radius_m, speed))
     };
     for i in 1..samples.len() {
         let (a, b) = (Vector3::from(samples[i - 1].position), Vector3::from(samples[i].position));
@@ -158,12 +151,15 @@ fn score_uav(track: &UavTrack, protocol: &ProtocolConfig, radius_m: f32, samples
             resets_flag[i] = true;
             continue;
         }
-        let t = samples[i].t;
-        if let Some(through) = crossing(target, a, b) {
-            passed += through as u32;
-        } else if target + 1 < total && crossing(target + 1, a, b).is_some() {
+        let (t, speed) = (samples[i].t, samples[i].speed);
+        if let Some(outcome) = crossing(target, a, b, t, speed) {
+            passed += outcome.passed as u32;
+            gates.push(outcome);
+        } else if let Some(outcome) = (target + 1 < total).then(|| crossing(target + 1, a, b, t, speed)).flatten() {
             // The target gate was skipped: missed; the crossed one is scored.
-            passed += (crossing(target + 1, a, b) == Some(true)) as u32;
+            gates.push(GateOutcome::not_crossed(target, n, t, speed));
+            passed += outcome.passed as u32;
+            gates.push(outcome);
             target += 1;
         } else {
             continue;
@@ -182,7 +178,9 @@ fn score_uav(track: &UavTrack, protocol: &ProtocolConfig, radius_m: f32, samples
     let time_s = used[used.len() - 1].t - t0;
     let score = TrackScore::Uav { name: track.name.clone(), gates_passed: passed, gates_total: total as u32, time_s, resets };
     let distance = target.min(total) as f64 / n.max(1) as f64 * track.length() as f64;
-    scored(score, used, &resets_flag, end.is_some(), late, distance)
+    let mut recorded = scored(score, used, &resets_flag, end.is_some(), late, distance);
+    recorded.result.gates = gates;
+    recorded
 }
 
 /// The score with the trajectory of the samples it used.
@@ -193,6 +191,7 @@ fn scored(score: TrackScore, used: &[RecordedSample], resets: &[bool], completed
         steps: used.len() as u64,
         rejected_commands: 0,
         terminals: Vec::new(),
+        gates: Vec::new(),
     };
     RecordedScore { result, completed, late, distance_m }
 }

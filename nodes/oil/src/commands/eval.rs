@@ -1,6 +1,7 @@
 //! `oil eval`: the paper's protocol for one or more policies on a set of
 //! tracks, printed as the paper's table or as JSON, with optional trajectory
-//! plots; `--perception MODEL` drives from predicted waypoints.
+//! plots; `--perception MODEL` drives from predicted waypoints; `--trace DIR`
+//! records every run frame by frame.
 
 use crate::defaults::Split;
 use crate::plot::plot_trajectory;
@@ -9,7 +10,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_perception::{fly, Flight, PerceptionModel};
+use oil_perception::{fly, fly_traced, Flight, PerceptionModel};
 use oil_sim::protocol::EpisodeResult;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -37,6 +38,12 @@ pub struct EvalArgs {
     /// predicts from the rendered camera image, instead of the ground truth.
     #[arg(long)]
     perception: Option<PathBuf>,
+    /// Flight recorder: write every run's control steps (position, state,
+    /// ground-truth and seen waypoints, command) as `<policy>_<track>_steps.csv`
+    /// and, for the UAV, its gates (passed or missed, where crossed) as
+    /// `<policy>_<track>_gates.csv` into this folder.
+    #[arg(long)]
+    trace: Option<PathBuf>,
 }
 
 /// Runs the protocol for `policy`, with ground-truth waypoints or, with a
@@ -48,9 +55,24 @@ pub fn evaluate_policy(
     policy: &mut dyn oil_core::Policy,
     perception: Option<&PerceptionModel>,
 ) -> EpisodeResult {
-    let flight = fly(track, &setup.sim, &setup.protocol, policy, perception, None);
+    evaluate_flight(track, setup, policy, perception, false).result
+}
+
+/// [`evaluate_policy`]'s whole flight; `traced`: with every control step in its trace.
+pub fn evaluate_flight(
+    track: &oil_sim::Track,
+    setup: &crate::setup::Setup,
+    policy: &mut dyn oil_core::Policy,
+    perception: Option<&PerceptionModel>,
+    traced: bool,
+) -> Flight {
+    let flight = if traced {
+        fly_traced(track, &setup.sim, &setup.protocol, policy, perception)
+    } else {
+        fly(track, &setup.sim, &setup.protocol, policy, perception, None)
+    };
     warn_perception_failures(&flight, track);
-    flight.result
+    flight
 }
 
 /// Says how many frames the perception model could not use on a flight, and why.
@@ -73,15 +95,22 @@ pub fn run(a: EvalArgs) -> Result<()> {
     if a.json {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
+    if let Some(dir) = &a.trace {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
     let results: Vec<EpisodeResult> = runs
         .into_par_iter()
-        .map(|(t, mut policy)| {
-            let r = evaluate_policy(&tracks[t], &setup, policy.as_mut(), perception.as_ref());
+        .map(|(t, mut policy)| -> Result<EpisodeResult> {
+            let flight = evaluate_flight(&tracks[t], &setup, policy.as_mut(), perception.as_ref(), a.trace.is_some());
+            if let Some(dir) = &a.trace {
+                let stem = format!("{}_{}", policy.name(), tracks[t].name());
+                crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates)?;
+            }
             bar.inc(1);
-            r
+            Ok(flight.result)
         })
-        .collect();
+        .collect::<Result<_>>()?;
     bar.finish_and_clear();
     let mut all: Vec<PolicyScores> = policies.iter().map(|p| PolicyScores { policy: p.name().to_string(), tracks: Vec::new() }).collect();
     for (&(p, _), r) in jobs.iter().zip(&results) {

@@ -92,8 +92,38 @@ impl Gate {
 
     /// Is `p` (a point in the gate's plane) inside the opening, `margin` metres from the frame?
     pub fn opening_contains(&self, p: &Vector3<f32>, margin: f32) -> bool {
+        self.clearance(p, margin) >= 0.0
+    }
+
+    /// How far a body of `radius` metres centred at `p` (a point in the gate's
+    /// plane) stays clear of the frame, metres: the least of its distances to
+    /// the opening's four edges; negative when it touches or is outside.
+    pub fn clearance(&self, p: &Vector3<f32>, radius: f32) -> f32 {
+        let [side, up] = self.offset_of(p);
+        (self.width_m * 0.5 - radius - side.abs()).min(self.height_m * 0.5 - radius - up.abs())
+    }
+
+    /// Where `p` (a point in the gate's plane) lies from the centre of the
+    /// opening: metres along [`Gate::lateral_axis`] (left positive) and up.
+    pub fn offset_of(&self, p: &Vector3<f32>) -> [f32; 2] {
         let rel = p - self.center();
-        rel.dot(&self.lateral_axis()).abs() <= self.width_m * 0.5 - margin && rel.z.abs() <= self.height_m * 0.5 - margin
+        [rel.dot(&self.lateral_axis()), rel.z]
+    }
+
+    /// Where the segment `a -> b` crosses the gate's plane in the direction of
+    /// flight, if it does so within `capture_sizes` gate sizes of the centre
+    /// (a crossing further away is not an attempt at this gate: the protocol's
+    /// rule for a gate flown through or missed).
+    pub fn crossing(&self, a: &Vector3<f32>, b: &Vector3<f32>, capture_sizes: f32) -> Option<Vector3<f32>> {
+        let (c, normal) = (self.center(), self.normal());
+        let (d0, d1) = ((a - c).dot(&normal), (b - c).dot(&normal));
+        if d0 < 0.0 && d1 >= 0.0 {
+            let x = a + (b - a) * (d0 / (d0 - d1));
+            if (x - c).norm() <= capture_sizes * self.width_m.max(self.height_m) {
+                return Some(x);
+            }
+        }
+        None
     }
 }
 
