@@ -384,7 +384,7 @@ fn the_reference_bags_are_small_complete_and_readable() {
 #[test]
 fn evaluating_a_reference_bag_gives_the_in_process_protocol_score() {
     use oil_core::VehicleKind;
-    use oil_sim::protocol::{evaluate, ProtocolConfig, TrackScore};
+    use oil_sim::protocol::{evaluate, GateOutcome, ProtocolConfig, TrackScore};
     for (vehicle, bag, track) in [(VehicleKind::Car, "car_teacher1", "car_test_1"), (VehicleKind::Uav, "uav_teacher1", "uav_test_1")] {
         let out = common::oil_ok(&["bag", "eval", common::root().join(format!("bags/{bag}.mcap")).to_str().unwrap()]);
         let v: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
@@ -393,7 +393,19 @@ fn evaluating_a_reference_bag_gives_the_in_process_protocol_score() {
         let params = common::params(vehicle);
         let protocol: ProtocolConfig = params.params_for("/evaluator").overlay_on(&ProtocolConfig::default()).unwrap();
         let mut teacher = common::teachers(vehicle).remove(0);
-        let want = evaluate(&t, &common::sim_config(vehicle), &protocol, teacher.as_mut()).score;
+        let run = evaluate(&t, &common::sim_config(vehicle), &protocol, teacher.as_mut());
+        // Each gate from the bag as in process: passed or not, crossed at the same place.
+        let gates: Vec<GateOutcome> = serde_json::from_value(v["gates"].clone()).unwrap();
+        assert_eq!(gates.len(), run.gates.len(), "{bag}");
+        for (a, b) in gates.iter().zip(&run.gates) {
+            assert_eq!((a.lap, a.gate, a.passed), (b.lap, b.gate, b.passed), "{bag}");
+            let (ca, cb) = (a.clearance_m.unwrap(), b.clearance_m.unwrap());
+            assert!((ca - cb).abs() < 0.05, "{bag}: lap {} gate {}: clearance {ca} from the bag, {cb} in process", a.lap, a.gate);
+        }
+        if vehicle == VehicleKind::Uav {
+            assert!(out.contains("tightest gate: lap "), "{out}");
+        }
+        let want = run.score;
         let got: TrackScore = serde_json::from_value(v["score"].clone()).unwrap();
         match (got, want) {
             (TrackScore::Car { error_m: e1, time_s: t1, resets: r1, .. }, TrackScore::Car { error_m: e2, time_s: t2, resets: r2, .. }) => {

@@ -1,7 +1,8 @@
 //! `oil bag eval`: the paper's metrics for the drive recorded in a bag
 //! (mean centre error and lap time for the car; gates and time for the UAV),
 //! from its odometry and the track it names on `/track`, and the
-//! speed-coloured trajectory plot; with `--perception MODEL`, the model's
+//! speed-coloured trajectory plot (UAV: also each gate, where it was crossed
+//! and how close to the frame); with `--perception MODEL`, the model's
 //! waypoint error on the bag's images instead.
 
 use crate::setup::{find_track, VehicleArgs};
@@ -11,7 +12,7 @@ use oil_bag::BagReader;
 use oil_core::VehicleKind;
 use oil_msgs::nav_msgs::Odometry;
 use oil_msgs::oil_msgs::TrackInfo;
-use oil_sim::protocol::TrackScore;
+use oil_sim::protocol::{GateOutcome, TrackScore};
 use oil_sim::recorded::{score_recording, RecordedSample};
 use std::path::PathBuf;
 
@@ -101,6 +102,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
             println!("track {name}: gates {gates_passed}/{gates_total}, time {time_s:.2} s, resets {resets}, late gates {}", scored.late)
         }
     }
+    if let Some(line) = gates_line(&scored.result.gates) {
+        println!("{line}");
+    }
     if !scored.completed {
         println!("the recording ends before the run is complete ({:.0} m driven): the time is the recording's length", scored.distance_m);
     }
@@ -118,7 +122,57 @@ pub fn run(a: EvalArgs) -> Result<()> {
             "distance_m": scored.distance_m,
             "samples": samples.len(),
             "skipped": skipped,
+            "gates": scored.result.gates,
         })
     );
     Ok(())
+}
+
+/// For a UAV's gates: the tightest one flown through and every one missed,
+/// e.g. `tightest gate: lap 0 gate 3, 0.12 m clear; missed: lap 1 gate 3
+/// (0.20 m into the frame or outside), lap 1 gate 5 (not crossed)`. None for a car.
+fn gates_line(gates: &[GateOutcome]) -> Option<String> {
+    // Counted from 0, as in the JSON and in `oil eval --trace`'s files.
+    let at = |g: &GateOutcome| format!("lap {} gate {}", g.lap, g.gate);
+    let tightest = gates.iter().filter(|g| g.passed).filter_map(|g| Some((g, g.clearance_m?))).min_by(|a, b| a.1.total_cmp(&b.1));
+    let missed: Vec<String> = gates
+        .iter()
+        .filter(|g| !g.passed)
+        .map(|g| match g.clearance_m {
+            Some(c) => format!("{} ({:.2} m into the frame or outside)", at(g), -c),
+            None => format!("{} (not crossed)", at(g)),
+        })
+        .collect();
+    if gates.is_empty() {
+        return None;
+    }
+    let tightest =
+        tightest.map(|(g, c)| format!("tightest gate: {}, {c:.2} m clear", at(g))).unwrap_or_else(|| "no gate flown through".into());
+    Some(if missed.is_empty() { tightest } else { format!("{tightest}; missed: {}", missed.join(", ")) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gates_line_names_the_tightest_gate_and_every_miss() {
+        let crossed = |lap, gate, clearance: f32| GateOutcome {
+            gate,
+            lap,
+            t: 1.0,
+            passed: clearance >= 0.0,
+            offset_m: Some([1.0, 0.0]),
+            clearance_m: Some(clearance),
+            speed: 5.0,
+        };
+        let gates = [crossed(0, 0, 0.5), crossed(0, 1, 0.12), crossed(1, 0, -0.2), GateOutcome::not_crossed(3, 2, 9.0, 0.0)];
+        assert_eq!(
+            gates_line(&gates).unwrap(),
+            "tightest gate: lap 0 gate 1, 0.12 m clear; missed: lap 1 gate 0 (0.20 m into the frame or outside), lap 1 gate 1 (not crossed)"
+        );
+        assert_eq!(gates_line(&gates[..2]).unwrap(), "tightest gate: lap 0 gate 1, 0.12 m clear");
+        assert!(gates_line(&gates[3..]).unwrap().starts_with("no gate flown through; missed: lap 1 gate 1"));
+        assert_eq!(gates_line(&[]), None, "a car has no gates");
+    }
 }
