@@ -329,6 +329,15 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     let flat = common::oil(&["dataset", "--vehicle", "car", "--out", &d("x.mcap"), "--flights", "teacher:1", "--flight-turn-angle", "0"]);
     let err = String::from_utf8_lossy(&flat.stderr);
     assert!(err.contains("--flight-turn-angle 0: a positive number of degrees"), "{err}");
+    let share = common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--gate-share", "1.5"]);
+    let err = String::from_utf8_lossy(&share.stderr);
+    assert!(err.contains("--gate-share 1.5: a share from 0 to 1"), "{err}");
+    let back = common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--gate-share", "0.5", "--gate-approach=-2"]);
+    let err = String::from_utf8_lossy(&back.stderr);
+    assert!(err.contains("--gate-approach -2: metres, 0 or more"), "{err}");
+    let flown = common::oil(&["dataset", "--vehicle", "uav", "--out", &d("x.mcap"), "--gate-share", "0.5", "--flights", "teacher:1"]);
+    let err = String::from_utf8_lossy(&flown.stderr);
+    assert!(err.contains("--gate-share") && err.contains("--flights"), "{err}");
     assert!(!std::path::Path::new(&d("x.mcap")).exists() && !std::path::Path::new(&d("x.mcap.partial")).exists(), "nothing written");
     let missing = common::oil(&[
         "dataset",

@@ -1,7 +1,9 @@
 //! Auto-labelled perception data. Poses are sampled uniformly along each
 //! track — a share on the centre line, the rest shifted sideways and turned
 //! (the UAV also up or down, rolled and pitched) so that the views a
-//! drifting vehicle sees are covered — the camera image
+//! drifting vehicle sees are covered; for the UAV a share can be drawn from
+//! the approaches to its gates instead, where a flight needs the line most
+//! precisely ([`DatasetConfig::gate_share`]) — the camera image
 //! is rendered at the network's input size and the simulator's ground-truth
 //! waypoints are the label. Deterministic from the seed.
 //!
@@ -55,6 +57,15 @@ pub struct DatasetConfig {
     pub uav_pitch_deg: [f32; 2],
     /// Largest turn away from the track direction, degrees.
     pub heading_deg: f32,
+    /// UAV: share of samples drawn from the approach to a gate (a gate
+    /// chosen uniformly, then a point up to [`Self::gate_approach_m`] before
+    /// it along the racing line) instead of anywhere along the lap: the
+    /// views where a decimetre of error decides between flying through and
+    /// hitting the frame. 0 (the default) samples the lap uniformly and
+    /// draws nothing extra, so older datasets regenerate bit for bit.
+    pub gate_share: f64,
+    /// UAV: how far before a gate its approach begins, metres along the racing line.
+    pub gate_approach_m: f32,
     pub seed: u64,
 }
 
@@ -70,6 +81,8 @@ impl Default for DatasetConfig {
             uav_roll_deg: 10.0,
             uav_pitch_deg: [-5.0, 30.0],
             heading_deg: 15.0,
+            gate_share: 0.0,
+            gate_approach_m: 12.0,
             seed: 0,
         }
     }
@@ -122,12 +135,27 @@ pub fn waypoints_of(p: &PathMsg) -> Option<Waypoints> {
     w.0.iter().all(|p| p.x.is_finite() && p.y.is_finite() && p.z.is_finite()).then_some(w)
 }
 
-/// Renders the samples of one track (its own generator, so tracks can be made in any order).
-pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, track_index: usize) -> Vec<Sample> {
+/// Where one sample's camera is placed: along the track's line and off it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampledPose {
+    /// Metres along the line (the car's centre line, the UAV's racing line), within one lap.
+    pub progress: f64,
+    /// Metres to the left of the line.
+    pub lateral: f32,
+    /// UAV: metres above the line (0 for the car).
+    pub vertical: f32,
+    /// Radians, counter-clockwise from the line's direction.
+    pub heading: f32,
+    /// UAV: radians (0 for the car).
+    pub roll: f32,
+    /// UAV: radians, positive nose down (0 for the car).
+    pub pitch: f32,
+}
+
+/// The poses of one track's samples (its own generator, so tracks can be
+/// made in any order); `lap` is the line's length in metres.
+pub fn track_poses(track: &Track, lap: f64, cfg: &DatasetConfig, track_index: usize) -> Vec<SampledPose> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (track_index as u64 + 1));
-    let mut sim = Simulator::new(track, sim_cfg.clone());
-    let renderer = SceneRenderer::for_simulator(&sim, camera_for(&sim_cfg.camera, cfg.input));
-    let lap = sim.lap_length() as f64;
     let max_lateral = match track {
         Track::Car(t) => cfg.car_lateral_share * t.width_m / 2.0,
         Track::Uav(_) => cfg.uav_lateral_m,
@@ -135,9 +163,22 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
     let max_heading = cfg.heading_deg.to_radians();
     let max_roll = cfg.uav_roll_deg.to_radians();
     let [pitch_lo, pitch_hi] = cfg.uav_pitch_deg.map(f32::to_radians);
+    // Nothing is drawn for the gates at a share of 0: the same seed gives
+    // the same poses as before the share existed.
+    let gates: &[f32] = match track {
+        Track::Uav(t) if cfg.gate_share > 0.0 => t.gate_arc_lengths(),
+        _ => &[],
+    };
+    let approach = cfg.gate_approach_m.max(0.0) as f64;
     (0..cfg.samples_per_track)
         .map(|_| {
-            let progress = rng.random_range(0.0..lap);
+            let near_gate = !gates.is_empty() && rng.random_bool(cfg.gate_share.clamp(0.0, 1.0));
+            let progress = if near_gate {
+                let gate = gates[rng.random_range(0..gates.len())] as f64;
+                (gate - rng.random_range(0.0..=approach)).rem_euclid(lap)
+            } else {
+                rng.random_range(0.0..lap)
+            };
             let centre = rng.random_bool(cfg.centre_share.clamp(0.0, 1.0));
             let mut draw = |max: f32| if centre { 0.0 } else { rng.random_range(-1.0f32..=1.0) * max };
             let (lateral, heading) = (draw(max_lateral), draw(max_heading));
@@ -150,7 +191,20 @@ pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, tr
                 Track::Uav(_) if pitch_hi > pitch_lo => rng.random_range(pitch_lo..=pitch_hi),
                 Track::Uav(_) => pitch_lo,
             };
-            sim.place_with_attitude(progress, lateral, vertical, heading, roll, pitch);
+            SampledPose { progress, lateral, vertical, heading, roll, pitch }
+        })
+        .collect()
+}
+
+/// Renders the samples of one track at the poses of [`track_poses`].
+pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, track_index: usize) -> Vec<Sample> {
+    let mut sim = Simulator::new(track, sim_cfg.clone());
+    let renderer = SceneRenderer::for_simulator(&sim, camera_for(&sim_cfg.camera, cfg.input));
+    let lap = sim.lap_length() as f64;
+    track_poses(track, lap, cfg, track_index)
+        .into_iter()
+        .map(|p| {
+            sim.place_with_attitude(p.progress, p.lateral, p.vertical, p.heading, p.roll, p.pitch);
             let waypoints = sim.observe().waypoints;
             Sample { rgb: renderer.render(&sim).data, waypoints }
         })
@@ -281,6 +335,13 @@ pub fn generate(
     let [lo, hi] = cfg.uav_pitch_deg;
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
         return Err(PerceptionError::Dataset(format!("uav_pitch_deg [{lo}, {hi}] must be a finite range, low to high")));
+    }
+    let approach_ok = cfg.gate_approach_m.is_finite() && cfg.gate_approach_m >= 0.0;
+    if !(0.0..=1.0).contains(&cfg.gate_share) || !approach_ok {
+        return Err(PerceptionError::Dataset(format!(
+            "gate_share {} must be within 0-1 and gate_approach_m {} finite, 0 or more",
+            cfg.gate_share, cfg.gate_approach_m
+        )));
     }
     check_tracks(vehicle, tracks)?;
     let mut w = DatasetWriter::create(out, vehicle, cfg.input)?;

@@ -8,7 +8,7 @@
 use nalgebra::Vector3;
 use oil_core::{CarCommand, Command, Observation, Policy, VehicleKind};
 use oil_perception::architecture::outputs;
-use oil_perception::dataset::{camera_for, generate, track_samples};
+use oil_perception::dataset::{camera_for, generate, track_poses, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
     fly, fly_traced, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels, LabelScale, PerceptionModel,
@@ -126,6 +126,60 @@ fn uav_views_are_shifted_up_and_down_and_tilted() {
     let nose_down = ground_rows(&DatasetConfig { uav_pitch_deg: [20.0, 20.0], uav_roll_deg: 0.0, ..cfg.clone() });
     let flat = ground_rows(&DatasetConfig { uav_pitch_deg: [0.0, 0.0], uav_roll_deg: 0.0, ..cfg.clone() });
     assert!(nose_down > flat + 0.1 * TINY.height as f32, "ground rows: {nose_down} nose down vs {flat} level");
+}
+
+#[test]
+fn a_share_of_the_uav_views_can_be_drawn_from_the_approaches_to_its_gates() {
+    let track = Track::Uav(oil_sim::track::generate::uav_track("perception_uav", 5).unwrap());
+    let Track::Uav(uav) = &track else { unreachable!() };
+    let sim = SimConfig::for_vehicle(VehicleKind::Uav);
+    let lap = Simulator::new(&track, sim.clone()).lap_length() as f64;
+    let gates: Vec<f64> = uav.gate_arc_lengths().iter().map(|s| *s as f64).collect();
+    let approach = 8.0;
+    // Metres to the next gate along the racing line.
+    let to_gate = |p: f64| gates.iter().map(|g| (g - p).rem_euclid(lap)).fold(f64::MAX, f64::min);
+    let near_share = |cfg: &DatasetConfig| {
+        let poses = track_poses(&track, lap, cfg, 0);
+        poses.iter().filter(|p| to_gate(p.progress) <= approach + 1e-3).count() as f64 / poses.len() as f64
+    };
+    let cfg = DatasetConfig { samples_per_track: 600, seed: 9, gate_approach_m: approach as f32, ..DatasetConfig::default() };
+    let uniform = (gates.len() as f64 * approach / lap).min(1.0);
+    assert!(uniform < 0.6, "the approaches cover {uniform} of the lap: too much for the test to tell");
+
+    // All from the approaches: every pose within 8 m before a gate, and the
+    // approaches covered from the gate back to 8 m out, off the line as anywhere.
+    let all = DatasetConfig { gate_share: 1.0, ..cfg.clone() };
+    let poses = track_poses(&track, lap, &all, 0);
+    assert!(poses.iter().all(|p| (0.0..lap).contains(&p.progress) && to_gate(p.progress) <= approach + 1e-3));
+    let (near, far) = poses.iter().map(|p| to_gate(p.progress)).fold((f64::MAX, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
+    assert!(near < 0.5 && far > approach - 0.5, "distances to the gate {near}..{far}");
+    assert!(poses.iter().all(|p| p.lateral.abs() <= all.uav_lateral_m) && poses.iter().any(|p| p.lateral.abs() > 1.0));
+    // Every gate's approach is drawn from.
+    for g in &gates {
+        assert!(poses.iter().any(|p| (g - p.progress).rem_euclid(lap) <= approach + 1e-3), "no view before the gate at {g} m");
+    }
+
+    // Half: half of them plus the uniform rest's share of the approaches.
+    let half = near_share(&DatasetConfig { gate_share: 0.5, ..cfg.clone() });
+    let expected = 0.5 + 0.5 * uniform;
+    assert!((half - expected).abs() < 0.08, "{half} of the views before a gate, expected {expected}");
+    // None: the lap uniformly, and the same poses whatever the approach length (nothing extra is drawn).
+    let none = near_share(&cfg);
+    assert!((none - uniform).abs() < 0.08, "{none} of the uniform views before a gate, expected {uniform}");
+    assert_eq!(track_poses(&track, lap, &cfg, 0), track_poses(&track, lap, &DatasetConfig { gate_approach_m: 3.0, ..cfg.clone() }, 0));
+
+    // The car has no gates: the share changes nothing.
+    let car = car_track();
+    let car_lap = Simulator::new(&car, SimConfig::for_vehicle(VehicleKind::Car)).lap_length() as f64;
+    assert_eq!(track_poses(&car, car_lap, &cfg, 0), track_poses(&car, car_lap, &all, 0));
+
+    // A share outside 0-1 is refused, naming it, and writes nothing.
+    let d = dir("gate-share");
+    let out = d.path().join("bad.mcap");
+    let bad = DatasetConfig { input: TINY, samples_per_track: 2, gate_share: 1.5, ..DatasetConfig::default() };
+    let err = generate(VehicleKind::Uav, std::slice::from_ref(&track), &sim, &bad, &out, &mut |_| {}).expect_err("share 1.5");
+    assert!(err.to_string().contains("gate_share 1.5"), "{err}");
+    assert!(!out.exists());
 }
 
 #[test]

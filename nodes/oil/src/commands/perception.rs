@@ -50,6 +50,8 @@ pub struct DatasetArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     #[command(flatten)]
+    gates: GateViewArgs,
+    #[command(flatten)]
     flights: FlightArgs,
 }
 
@@ -62,6 +64,32 @@ impl DatasetArgs {
             (None, Some(model)) => PerceptionModel::file_header(model).context("--flight-perception")?.1,
             (None, None) => InputSize::PAPER,
         })
+    }
+}
+
+/// Where the UAV's sampled poses are drawn: a share from the approaches to its gates.
+#[derive(Args)]
+pub struct GateViewArgs {
+    /// UAV: share of the sampled poses drawn from the approach to a gate
+    /// (0-1; the rest anywhere along the lap), where a flight needs the
+    /// line most precisely.
+    #[arg(long, default_value_t = 0.0, conflicts_with = "flights")]
+    gate_share: f64,
+    /// UAV: how far before a gate its approach begins, metres along the racing line.
+    #[arg(long, default_value_t = 12.0, conflicts_with = "flights")]
+    gate_approach: f32,
+}
+
+impl GateViewArgs {
+    /// `cfg` with these; a share outside 0-1 or a negative distance is refused.
+    fn apply(&self, cfg: DatasetConfig) -> Result<DatasetConfig> {
+        if !(0.0..=1.0).contains(&self.gate_share) {
+            bail!("--gate-share {}: a share from 0 to 1", self.gate_share);
+        }
+        if !(self.gate_approach.is_finite() && self.gate_approach >= 0.0) {
+            bail!("--gate-approach {}: metres, 0 or more", self.gate_approach);
+        }
+        Ok(DatasetConfig { gate_share: self.gate_share, gate_approach_m: self.gate_approach, ..cfg })
     }
 }
 
@@ -185,7 +213,12 @@ fn split(s: &str) -> Result<Split> {
 pub fn dataset(a: DatasetArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
     let tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
-    let cfg = DatasetConfig { input: a.input()?, samples_per_track: a.samples_per_track, seed: a.seed, ..DatasetConfig::default() };
+    let cfg = a.gates.apply(DatasetConfig {
+        input: a.input()?,
+        samples_per_track: a.samples_per_track,
+        seed: a.seed,
+        ..DatasetConfig::default()
+    })?;
     let start = Instant::now();
     let n = match &a.flights.flights {
         None => {
@@ -413,6 +446,9 @@ pub struct PerceptionEvalArgs {
     /// Seed of the views (another than the training data's).
     #[arg(long, default_value_t = 1000)]
     seed: u64,
+    /// The error on the approaches to the UAV's gates (e.g. `--gate-share 1`).
+    #[command(flatten)]
+    gates: GateViewArgs,
     /// ROS 2 parameter file for the camera (default: embedded).
     #[arg(long)]
     params: Option<PathBuf>,
@@ -428,7 +464,12 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let vehicle = model.vehicle();
     let setup = VehicleArgs { vehicle, params: a.params.clone(), overrides: Vec::new() }.setup()?;
     let tracks = load_tracks(vehicle, &a.tracks, Split::Test)?;
-    let cfg = DatasetConfig { input: model.input(), samples_per_track: a.samples_per_track, seed: a.seed, ..DatasetConfig::default() };
+    let cfg = a.gates.apply(DatasetConfig {
+        input: model.input(),
+        samples_per_track: a.samples_per_track,
+        seed: a.seed,
+        ..DatasetConfig::default()
+    })?;
     let mut per_index = [0.0f64; NUM_WAYPOINTS];
     // Mean absolute error along x (ahead), y (left) and z (up) per waypoint:
     // which direction the network gets wrong.
