@@ -7,7 +7,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_core::NUM_WAYPOINTS;
+use oil_core::{VehicleKind, NUM_WAYPOINTS};
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{check_tracks, generate, track_samples};
 use oil_perception::labels::waypoint_errors;
@@ -459,6 +459,16 @@ pub struct PerceptionEvalArgs {
     flights: FlightArgs,
 }
 
+/// What `oil perception eval` says its sampled views are.
+fn sampled_source(vehicle: VehicleKind, cfg: &DatasetConfig) -> String {
+    match vehicle {
+        VehicleKind::Uav if cfg.gate_share > 0.0 => {
+            format!("sampled poses, {:.0}% on the last {} m before a gate", cfg.gate_share * 100.0, cfg.gate_approach_m)
+        }
+        _ => "sampled poses".to_string(),
+    }
+}
+
 pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     let model = PerceptionModel::from_file(&a.model)?;
     let vehicle = model.vehicle();
@@ -513,7 +523,7 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
     latency.sort_by(|a, b| a.total_cmp(b));
     let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
     let source = match &a.flights.flights {
-        None => "sampled poses".to_string(),
+        None => sampled_source(vehicle, &cfg),
         Some(spec) => format!(
             "{spec}'s flights (every {} steps a view{}, {})",
             a.flights.flight_every,
@@ -545,4 +555,19 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
         serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "source": source, "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_eval_says_when_its_views_are_drawn_near_the_gates() {
+        let even = DatasetConfig::default();
+        assert_eq!(sampled_source(VehicleKind::Uav, &even), "sampled poses");
+        let gates = DatasetConfig { gate_share: 0.5, gate_approach_m: 8.0, ..DatasetConfig::default() };
+        assert_eq!(sampled_source(VehicleKind::Uav, &gates), "sampled poses, 50% on the last 8 m before a gate");
+        // The car has no gates: the share draws nothing for it.
+        assert_eq!(sampled_source(VehicleKind::Car, &gates), "sampled poses");
+    }
 }
