@@ -153,8 +153,9 @@ pub struct SampledPose {
 }
 
 /// The poses of one track's samples (its own generator, so tracks can be
-/// made in any order); `lap` is the line's length in metres.
-pub fn track_poses(track: &Track, lap: f64, cfg: &DatasetConfig, track_index: usize) -> Vec<SampledPose> {
+/// made in any order).
+pub fn track_poses(track: &Track, cfg: &DatasetConfig, track_index: usize) -> Vec<SampledPose> {
+    let lap = track.length() as f64;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (track_index as u64 + 1));
     let max_lateral = match track {
         Track::Car(t) => cfg.car_lateral_share * t.width_m / 2.0,
@@ -200,8 +201,7 @@ pub fn track_poses(track: &Track, lap: f64, cfg: &DatasetConfig, track_index: us
 pub fn track_samples(track: &Track, sim_cfg: &SimConfig, cfg: &DatasetConfig, track_index: usize) -> Vec<Sample> {
     let mut sim = Simulator::new(track, sim_cfg.clone());
     let renderer = SceneRenderer::for_simulator(&sim, camera_for(&sim_cfg.camera, cfg.input));
-    let lap = sim.lap_length() as f64;
-    track_poses(track, lap, cfg, track_index)
+    track_poses(track, cfg, track_index)
         .into_iter()
         .map(|p| {
             sim.place_with_attitude(p.progress, p.lateral, p.vertical, p.heading, p.roll, p.pitch);

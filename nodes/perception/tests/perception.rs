@@ -133,13 +133,14 @@ fn a_share_of_the_uav_views_can_be_drawn_from_the_approaches_to_its_gates() {
     let track = Track::Uav(oil_sim::track::generate::uav_track("perception_uav", 5).unwrap());
     let Track::Uav(uav) = &track else { unreachable!() };
     let sim = SimConfig::for_vehicle(VehicleKind::Uav);
-    let lap = Simulator::new(&track, sim.clone()).lap_length() as f64;
+    let lap = track.length() as f64;
+    assert_eq!(track.length(), Simulator::new(&track, sim.clone()).lap_length(), "the simulator's lap");
     let gates: Vec<f64> = uav.gate_arc_lengths().iter().map(|s| *s as f64).collect();
     let approach = 8.0;
     // Metres to the next gate along the racing line.
     let to_gate = |p: f64| gates.iter().map(|g| (g - p).rem_euclid(lap)).fold(f64::MAX, f64::min);
     let near_share = |cfg: &DatasetConfig| {
-        let poses = track_poses(&track, lap, cfg, 0);
+        let poses = track_poses(&track, cfg, 0);
         poses.iter().filter(|p| to_gate(p.progress) <= approach + 1e-3).count() as f64 / poses.len() as f64
     };
     let cfg = DatasetConfig { samples_per_track: 600, seed: 9, gate_approach_m: approach as f32, ..DatasetConfig::default() };
@@ -149,7 +150,7 @@ fn a_share_of_the_uav_views_can_be_drawn_from_the_approaches_to_its_gates() {
     // All from the approaches: every pose within 8 m before a gate, and the
     // approaches covered from the gate back to 8 m out, off the line as anywhere.
     let all = DatasetConfig { gate_share: 1.0, ..cfg.clone() };
-    let poses = track_poses(&track, lap, &all, 0);
+    let poses = track_poses(&track, &all, 0);
     assert!(poses.iter().all(|p| (0.0..lap).contains(&p.progress) && to_gate(p.progress) <= approach + 1e-3));
     let (near, far) = poses.iter().map(|p| to_gate(p.progress)).fold((f64::MAX, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
     assert!(near < 0.5 && far > approach - 0.5, "distances to the gate {near}..{far}");
@@ -166,12 +167,11 @@ fn a_share_of_the_uav_views_can_be_drawn_from_the_approaches_to_its_gates() {
     // None: the lap uniformly, and the same poses whatever the approach length (nothing extra is drawn).
     let none = near_share(&cfg);
     assert!((none - uniform).abs() < 0.08, "{none} of the uniform views before a gate, expected {uniform}");
-    assert_eq!(track_poses(&track, lap, &cfg, 0), track_poses(&track, lap, &DatasetConfig { gate_approach_m: 3.0, ..cfg.clone() }, 0));
+    assert_eq!(track_poses(&track, &cfg, 0), track_poses(&track, &DatasetConfig { gate_approach_m: 3.0, ..cfg.clone() }, 0));
 
     // The car has no gates: the share changes nothing.
     let car = car_track();
-    let car_lap = Simulator::new(&car, SimConfig::for_vehicle(VehicleKind::Car)).lap_length() as f64;
-    assert_eq!(track_poses(&car, car_lap, &cfg, 0), track_poses(&car, car_lap, &all, 0));
+    assert_eq!(track_poses(&car, &cfg, 0), track_poses(&car, &all, 0));
 
     // A share outside 0-1 is refused, naming it, and writes nothing.
     let d = dir("gate-share");

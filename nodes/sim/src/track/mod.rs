@@ -30,6 +30,14 @@ impl Track {
         }
     }
 
+    /// Lap length along its line (the car's lane centre, the UAV's racing line), metres.
+    pub fn length(&self) -> f32 {
+        match self {
+            Track::Car(t) => t.length(),
+            Track::Uav(t) => t.length(),
+        }
+    }
+
     /// The vehicle this track is for.
     pub fn vehicle(&self) -> VehicleKind {
         match self {

@@ -132,6 +132,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
 /// e.g. `tightest gate: lap 0 gate 3, 0.12 m clear; missed: lap 1 gate 3
 /// (0.20 m into the frame or outside), lap 1 gate 5 (not crossed)`. None for a car.
 fn gates_line(gates: &[GateOutcome]) -> Option<String> {
+    if gates.is_empty() {
+        return None;
+    }
     // Counted from 0, as in the JSON and in `oil eval --trace`'s files.
     let at = |g: &GateOutcome| format!("lap {} gate {}", g.lap, g.gate);
     let tightest = gates.iter().filter(|g| g.passed).filter_map(|g| Some((g, g.clearance_m?))).min_by(|a, b| a.1.total_cmp(&b.1));
@@ -143,9 +146,6 @@ fn gates_line(gates: &[GateOutcome]) -> Option<String> {
             None => format!("{} (not crossed)", at(g)),
         })
         .collect();
-    if gates.is_empty() {
-        return None;
-    }
     let tightest =
         tightest.map(|(g, c)| format!("tightest gate: {}, {c:.2} m clear", at(g))).unwrap_or_else(|| "no gate flown through".into());
     Some(if missed.is_empty() { tightest } else { format!("{tightest}; missed: {}", missed.join(", ")) })
