@@ -96,12 +96,26 @@ fn the_flight_recorder_writes_every_step_and_gate_of_each_run() {
     assert_eq!(gates.len() as u64, score["tracks"][0]["gates_total"].as_u64().unwrap());
     let passed = gates.iter().filter(|g| g[3] == "1").count() as u64;
     assert_eq!(passed, score["tracks"][0]["gates_passed"].as_u64().unwrap());
+    let mut approaches = 0;
     for g in &gates {
+        assert_eq!(g.len(), 11, "{g:?}");
         let clearance: f32 = g[6].parse().unwrap();
         assert_eq!(g[3] == "1", clearance >= 0.0, "{g:?}");
+        // Ground truth seen: no error on any approach with frames before it.
+        if !g[8].is_empty() {
+            approaches += 1;
+            assert!(g[8..11].iter().all(|v| v.parse::<f64>() == Ok(0.0)), "{g:?}");
+        }
     }
+    assert!(approaches + 1 >= gates.len(), "every gate but perhaps the first has its approach: {approaches} of {}", gates.len());
+    // The table is followed by the approaches' summary: no error from ground truth.
+    let table = common::oil_ok(&["eval", "--vehicle", "uav", "--policy", "teacher:1", "--track", track, "--trace", d]);
+    assert!(table.contains("### Approaches to the gates"), "{table}");
+    assert!(table.contains(&format!("| teacher1 | {approaches} | 0.000 | 0.000 |")), "{table}");
     // A car has no gates file.
-    common::oil_ok(&["eval", "--vehicle", "car", "--policy", "teacher:1", "--track", "params/tracks/car/test_1.yaml", "--trace", d]);
+    let car =
+        common::oil_ok(&["eval", "--vehicle", "car", "--policy", "teacher:1", "--track", "params/tracks/car/test_1.yaml", "--trace", d]);
+    assert!(!car.contains("Approaches"), "{car}");
     assert!(dir.join("teacher1_car_test_1_steps.csv").exists() && !dir.join("teacher1_car_test_1_gates.csv").exists());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,12 +1,14 @@
 //! The flight recorder of `oil eval --trace DIR`: for every run, one CSV row
 //! per control step (where the vehicle was, its state, the ground-truth
 //! waypoints beside the ones the driver saw, its command) and, for the UAV,
-//! one per gate (passed or missed, where its plane was crossed, how fast).
+//! one per gate (passed or missed, where its plane was crossed, how fast,
+//! and how far off the first waypoint the driver saw was over the approach:
+//! bias, spread and jitter, [`oil_perception::approach`]).
 //! Plain CSV with a header, for a spreadsheet, pandas or plotjuggler.
 
 use anyhow::{Context, Result};
 use oil_core::{Command, Waypoints, NUM_WAYPOINTS};
-use oil_perception::TraceStep;
+use oil_perception::{approach_errors, ApproachError, TraceStep};
 use oil_sim::protocol::GateOutcome;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -54,26 +56,34 @@ pub fn steps_csv(steps: &[TraceStep]) -> String {
 }
 
 /// The gates of one UAV run as CSV text, in the order they were due; a gate
-/// reset past without being crossed has empty offsets and clearance.
-pub fn gates_csv(gates: &[GateOutcome]) -> String {
-    let mut out = String::from("lap,gate,t,passed,offset_side_m,offset_up_m,clearance_m,speed\n");
-    for g in gates {
+/// reset past without being crossed has empty offsets and clearance, one
+/// with too few traced steps before it an empty approach error.
+pub fn gates_csv(gates: &[GateOutcome], approaches: &[Option<ApproachError>]) -> String {
+    let mut out =
+        String::from("lap,gate,t,passed,offset_side_m,offset_up_m,clearance_m,speed,approach_bias_m,approach_spread_m,approach_jitter_m\n");
+    for (k, g) in gates.iter().enumerate() {
         let (side, up) = g.offset_m.map(|[s, u]| (s.to_string(), u.to_string())).unwrap_or_default();
         let clearance = g.clearance_m.map(|c| c.to_string()).unwrap_or_default();
-        let _ = writeln!(out, "{},{},{},{},{side},{up},{clearance},{}", g.lap, g.gate, g.t, g.passed as u8, g.speed);
+        let approach = match approaches.get(k).copied().flatten() {
+            Some(e) => format!("{},{},{}", e.bias_m, e.spread_m, e.jitter_m),
+            None => ",,".to_string(),
+        };
+        let _ = writeln!(out, "{},{},{},{},{side},{up},{clearance},{},{approach}", g.lap, g.gate, g.t, g.passed as u8, g.speed);
     }
     out
 }
 
-/// Writes `<stem>_steps.csv` (and, with gates, `<stem>_gates.csv`) into `dir`.
-pub fn write(dir: &Path, stem: &str, steps: &[TraceStep], gates: &[GateOutcome]) -> Result<()> {
+/// Writes `<stem>_steps.csv` (and, with gates, `<stem>_gates.csv`) into
+/// `dir`; returns each gate's approach error.
+pub fn write(dir: &Path, stem: &str, steps: &[TraceStep], gates: &[GateOutcome]) -> Result<Vec<Option<ApproachError>>> {
     let put = |name: String, text: String| -> Result<()> {
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
     };
     put(format!("{stem}_steps.csv"), steps_csv(steps))?;
+    let approaches = approach_errors(steps, gates);
     if !gates.is_empty() {
-        put(format!("{stem}_gates.csv"), gates_csv(gates))?;
+        put(format!("{stem}_gates.csv"), gates_csv(gates, &approaches))?;
     }
-    Ok(())
+    Ok(approaches)
 }

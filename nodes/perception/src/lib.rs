@@ -16,8 +16,10 @@
 //! [`direct_dense`], [`direct_ops`]; elsewhere, on wide images, its first
 //! layer one colour channel at a time, [`first_conv`]; a real camera's frames scaled to the
 //! network's size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
-//! the car and (x, y, z) for the UAV ([`labels`]).
+//! the car and (x, y, z) for the UAV ([`labels`]). A traced UAV flight
+//! says how far off its view was as it approached each gate ([`approach`]).
 
+pub mod approach;
 pub mod architecture;
 pub mod camera_frame;
 pub mod dataset;
@@ -32,6 +34,7 @@ pub mod onnx;
 pub mod runtime;
 pub mod trainer;
 
+pub use approach::{approach_errors, approach_summary, ApproachError, APPROACH_WINDOW_S};
 pub use architecture::InputSize;
 pub use dataset::{DatasetConfig, DatasetReader, DatasetWriter, Sample};
 pub use flights::{fly, fly_traced, Flight, KeepViews, TraceStep};

@@ -10,7 +10,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_perception::{fly, fly_traced, Flight, PerceptionModel};
+use oil_perception::{approach_summary, fly, fly_traced, ApproachError, Flight, PerceptionModel, APPROACH_WINDOW_S};
 use oil_sim::protocol::EpisodeResult;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -40,8 +40,10 @@ pub struct EvalArgs {
     perception: Option<PathBuf>,
     /// Flight recorder: write every run's control steps (position, state,
     /// ground-truth and seen waypoints, command) as `<policy>_<track>_steps.csv`
-    /// and, for the UAV, its gates (passed or missed, where crossed) as
-    /// `<policy>_<track>_gates.csv` into this folder.
+    /// and, for the UAV, its gates (passed or missed, where crossed, the
+    /// first waypoint's sideways error over the approach: bias, spread,
+    /// jitter) as `<policy>_<track>_gates.csv` into this folder; the table
+    /// is followed by each policy's mean approach bias and jitter.
     #[arg(long)]
     trace: Option<PathBuf>,
 }
@@ -99,19 +101,29 @@ pub fn run(a: EvalArgs) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
-    let results: Vec<EpisodeResult> = runs
+    let (results, approaches): (Vec<EpisodeResult>, Vec<Vec<ApproachError>>) = runs
         .into_par_iter()
-        .map(|(t, mut policy)| -> Result<EpisodeResult> {
+        .map(|(t, mut policy)| -> Result<(EpisodeResult, Vec<ApproachError>)> {
             let flight = evaluate_flight(&tracks[t], &setup, policy.as_mut(), perception.as_ref(), a.trace.is_some());
+            let mut approaches = Vec::new();
             if let Some(dir) = &a.trace {
                 let stem = format!("{}_{}", policy.name(), tracks[t].name());
-                crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates)?;
+                approaches = crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates)?.into_iter().flatten().collect();
             }
             bar.inc(1);
-            Ok(flight.result)
+            Ok((flight.result, approaches))
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .unzip();
     bar.finish_and_clear();
+    let mut approach_rows = String::new();
+    for (p, policy) in policies.iter().enumerate() {
+        let of_policy = jobs.iter().zip(&approaches).filter(|((q, _), _)| *q == p).flat_map(|(_, e)| e);
+        if let Some((gates, bias, jitter)) = approach_summary(of_policy) {
+            approach_rows.push_str(&format!("| {} | {gates} | {bias:.3} | {jitter:.3} |\n", policy.name()));
+        }
+    }
     let mut all: Vec<PolicyScores> = policies.iter().map(|p| PolicyScores { policy: p.name().to_string(), tracks: Vec::new() }).collect();
     for (&(p, _), r) in jobs.iter().zip(&results) {
         all[p].tracks.push(r.score.clone());
@@ -145,6 +157,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
         let title = format!("{} — {} on {} tracks{seeing}", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
         println!("{}", markdown_table(setup.vehicle, &title, &all));
+        if !approach_rows.is_empty() {
+            println!(
+                "### Approaches to the gates: the first waypoint's sideways error (seen − truth) over the last {APPROACH_WINDOW_S} s before each\n\n\
+                 | policy | gates | mean abs. bias (m) | jitter (m) |\n|---|---:|---:|---:|\n{approach_rows}"
+            );
+        }
     }
     Ok(())
 }
