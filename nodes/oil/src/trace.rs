@@ -8,7 +8,7 @@
 
 use anyhow::{Context, Result};
 use oil_core::{Command, Waypoints, NUM_WAYPOINTS};
-use oil_perception::{approach_errors, ApproachError, TraceStep};
+use oil_perception::{ApproachError, TraceStep};
 use oil_sim::protocol::GateOutcome;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -73,17 +73,16 @@ pub fn gates_csv(gates: &[GateOutcome], approaches: &[Option<ApproachError>]) ->
     out
 }
 
-/// Writes `<stem>_steps.csv` (and, with gates, `<stem>_gates.csv`) into
-/// `dir`; returns each gate's approach error.
-pub fn write(dir: &Path, stem: &str, steps: &[TraceStep], gates: &[GateOutcome]) -> Result<Vec<Option<ApproachError>>> {
+/// Writes `<stem>_steps.csv` (and, with gates, `<stem>_gates.csv` with each
+/// gate's approach error, [`oil_perception::approach_errors`]) into `dir`.
+pub fn write(dir: &Path, stem: &str, steps: &[TraceStep], gates: &[GateOutcome], approaches: &[Option<ApproachError>]) -> Result<()> {
     let put = |name: String, text: String| -> Result<()> {
         let path = dir.join(name);
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
     };
     put(format!("{stem}_steps.csv"), steps_csv(steps))?;
-    let approaches = approach_errors(steps, gates);
     if !gates.is_empty() {
-        put(format!("{stem}_gates.csv"), gates_csv(gates, &approaches))?;
+        put(format!("{stem}_gates.csv"), gates_csv(gates, approaches))?;
     }
-    Ok(approaches)
+    Ok(())
 }

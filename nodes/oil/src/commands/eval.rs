@@ -10,7 +10,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_perception::{approach_summary, fly, fly_traced, ApproachError, Flight, PerceptionModel, APPROACH_WINDOW_S};
+use oil_perception::{approach_errors, approach_summary, fly, fly_traced, ApproachError, Flight, PerceptionModel, APPROACH_WINDOW_S};
 use oil_sim::protocol::EpisodeResult;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -105,13 +105,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
         .into_par_iter()
         .map(|(t, mut policy)| -> Result<(EpisodeResult, Vec<ApproachError>)> {
             let flight = evaluate_flight(&tracks[t], &setup, policy.as_mut(), perception.as_ref(), a.trace.is_some());
-            let mut approaches = Vec::new();
+            let approaches = approach_errors(&flight.trace, &flight.result.gates);
             if let Some(dir) = &a.trace {
                 let stem = format!("{}_{}", policy.name(), tracks[t].name());
-                approaches = crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates)?.into_iter().flatten().collect();
+                crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates, &approaches)?;
             }
             bar.inc(1);
-            Ok((flight.result, approaches))
+            Ok((flight.result, approaches.into_iter().flatten().collect()))
         })
         .collect::<Result<Vec<_>>>()?
         .into_iter()
