@@ -136,6 +136,23 @@ fn track_generate_is_deterministic_and_matches_the_committed_file() {
 }
 
 #[test]
+fn track_info_reads_each_files_own_vehicle() {
+    // regression: a UAV file without --vehicle was refused as "expected a car"
+    let out = common::oil_ok(&["track", "info", "--track", "params/tracks/uav/test_2.yaml", "--track", "params/tracks/car/test_1.yaml"]);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2, "{out}");
+    assert!(lines[0].starts_with("uav_test_2: uav, lap 234 m, 8 gates"), "{out}");
+    assert!(lines[1].starts_with("car_test_1: car, lap"), "{out}");
+    // naming the vehicle still checks the file against it
+    let out = common::oil(&["track", "info", "--vehicle", "car", "--track", "params/tracks/uav/test_2.yaml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("track is for a uav, expected a car"), "{err}");
+    // without files: a vehicle's committed test tracks, the car's by default
+    assert_eq!(common::oil_ok(&["track", "info", "--vehicle", "uav"]).lines().filter(|l| l.contains(": uav, lap")).count(), 4);
+    assert_eq!(common::oil_ok(&["track", "info"]).lines().filter(|l| l.contains(": car, lap")).count(), 4);
+}
+
+#[test]
 fn bad_flags_and_params_are_clear_errors() {
     let out = common::oil(&["eval", "--vehicle", "boat"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("boat"));

@@ -152,6 +152,12 @@ pub fn load_tracks(vehicle: VehicleKind, files: &[PathBuf], split: Split) -> Res
         .collect()
 }
 
+/// The track in `file`, for whichever vehicle the file names.
+pub fn load_track_file(file: &std::path::Path) -> Result<Track> {
+    let text = std::fs::read_to_string(file).with_context(|| format!("reading track file {}", file.display()))?;
+    Ok(Track::from_yaml(&text, &file.display().to_string())?)
+}
+
 /// The track in `file`, or the committed track called `name` (test tracks,
 /// then training tracks; no name: the first test track).
 pub fn find_track(vehicle: VehicleKind, name: Option<&str>, file: Option<&std::path::Path>) -> Result<Track> {

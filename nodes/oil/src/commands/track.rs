@@ -1,6 +1,6 @@
 //! `oil track generate` and `oil track info`.
 
-use crate::setup::load_tracks;
+use crate::setup::{load_track_file, load_tracks};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use oil_core::VehicleKind;
@@ -14,8 +14,11 @@ pub enum TrackCommand {
     Generate(GenerateArgs),
     /// Print a track's length, checkpoints or gates, and tightest turn.
     Info {
-        #[arg(long, default_value = "car")]
-        vehicle: VehicleKind,
+        /// Only this vehicle's tracks: the committed test tracks for it, or
+        /// (with --track) an error for a file of the other vehicle. Default:
+        /// each file's own vehicle, or the car's test tracks without --track.
+        #[arg(long)]
+        vehicle: Option<VehicleKind>,
         /// Track file (repeatable; default: the committed test tracks).
         #[arg(long = "track")]
         tracks: Vec<PathBuf>,
@@ -51,7 +54,12 @@ pub fn run(cmd: TrackCommand) -> Result<()> {
             }
         }
         TrackCommand::Info { vehicle, tracks } => {
-            for t in load_tracks(vehicle, &tracks, crate::defaults::Split::Test)? {
+            let loaded = match vehicle {
+                Some(vehicle) => load_tracks(vehicle, &tracks, crate::defaults::Split::Test)?,
+                None if tracks.is_empty() => load_tracks(VehicleKind::Car, &[], crate::defaults::Split::Test)?,
+                None => tracks.iter().map(|f| load_track_file(f)).collect::<Result<_>>()?,
+            };
+            for t in loaded {
                 match &t {
                     Track::Car(c) => println!(
                         "{}: car, lap {:.0} m, width {} m, {} checkpoints, tightest radius {:.1} m",
