@@ -215,6 +215,23 @@ fn reproduce_writes_tables_results_models_and_figures() {
 }
 
 #[test]
+fn a_dataset_can_add_generated_tracks_to_the_committed_ones() {
+    let dir = std::env::temp_dir().join(format!("oil-cli-generated-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("g.mcap").display().to_string();
+    let args =
+        ["dataset", "--vehicle", "uav", "--split", "test", "--samples-per-track", "2", "--input", "61x61", "--seed", "4", "--out", &out];
+    let printed = common::oil_ok(&[&args[..], &["--generated-tracks", "2"]].concat());
+    let v: serde_json::Value = serde_json::from_str(printed.lines().last().unwrap()).unwrap();
+    assert_eq!((v["tracks"].as_u64(), v["samples"].as_u64()), (Some(6), Some(12)), "4 test tracks and 2 generated: {printed}");
+    let too_many = common::oil(&[&args[..], &["--generated-tracks", "10001"]].concat());
+    let err = String::from_utf8_lossy(&too_many.stderr);
+    assert!(!too_many.status.success() && err.contains("at most 10000 tracks to a set"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn dataset_train_perception_and_eval_run_end_to_end() {
     let dir = std::env::temp_dir().join(format!("oil-cli-perception-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

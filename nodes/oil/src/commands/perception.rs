@@ -40,6 +40,12 @@ pub struct DatasetArgs {
     /// Track files instead of a committed set (repeatable).
     #[arg(long = "track")]
     tracks: Vec<PathBuf>,
+    /// Also this many tracks generated for the dataset (set --seed: the
+    /// same tracks for the same seed, none of them a committed track; each
+    /// is `oil track generate --seed S` of the seed in its name): more
+    /// variety of scenery than the six training tracks.
+    #[arg(long, default_value_t = 0)]
+    generated_tracks: usize,
     /// Samples per track.
     #[arg(long, default_value_t = 500)]
     samples_per_track: usize,
@@ -212,7 +218,8 @@ fn split(s: &str) -> Result<Split> {
 
 pub fn dataset(a: DatasetArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
-    let tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
+    let mut tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
+    tracks.extend(oil_sim::track::generate::track_set(setup.vehicle, a.seed, a.generated_tracks)?);
     let cfg = a.gates.apply(DatasetConfig {
         input: a.input()?,
         samples_per_track: a.samples_per_track,

@@ -42,12 +42,8 @@ pub struct GenerateArgs {
 pub fn run(cmd: TrackCommand) -> Result<()> {
     match cmd {
         TrackCommand::Generate(a) => {
-            let name = a.name.unwrap_or_else(|| format!("{}_seed{}", a.vehicle, a.seed));
-            let track = match a.vehicle {
-                VehicleKind::Car => Track::Car(generate::car_track(&name, a.seed)?),
-                VehicleKind::Uav => Track::Uav(generate::uav_track(&name, a.seed)?),
-            };
-            let text = track.to_yaml();
+            let name = a.name.unwrap_or_else(|| generate::default_name(a.vehicle, a.seed));
+            let text = generate::track(a.vehicle, &name, a.seed)?.to_yaml();
             match a.out {
                 Some(p) => std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?,
                 None => print!("{text}"),

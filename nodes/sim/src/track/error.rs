@@ -12,4 +12,6 @@ pub enum TrackError {
     WrongVehicle { origin: String, expected: oil_core::VehicleKind, found: oil_core::VehicleKind },
     #[error("could not generate a valid {vehicle} track from seed {seed} after {attempts} attempts")]
     Generation { vehicle: oil_core::VehicleKind, seed: u64, attempts: u32 },
+    #[error("generated track set {set} of {n} tracks: at most {max} tracks to a set, seeds within 64 bits")]
+    SetSize { set: u64, n: usize, max: usize },
 }

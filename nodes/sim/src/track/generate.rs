@@ -3,7 +3,7 @@
 //! and redrawn until it has no self-overlap, drivable curvature and a real mix
 //! of straights and tight turns. The same seed always gives the same track.
 
-use super::{CarTrack, Cone, ConeColour, Gate, TrackError, UavTrack};
+use super::{CarTrack, Cone, ConeColour, Gate, Track, TrackError, UavTrack};
 use crate::geometry::ClosedPath;
 use nalgebra::Vector3;
 use oil_core::VehicleKind;
@@ -159,6 +159,42 @@ fn course_cones(line: &ClosedPath) -> Vec<Cone> {
     cones
 }
 
+/// A track of either vehicle from `seed`.
+pub fn track(vehicle: VehicleKind, name: &str, seed: u64) -> Result<Track, TrackError> {
+    Ok(match vehicle {
+        VehicleKind::Car => Track::Car(car_track(name, seed)?),
+        VehicleKind::Uav => Track::Uav(uav_track(name, seed)?),
+    })
+}
+
+/// The name `oil track generate` gives the track of `seed`.
+pub fn default_name(vehicle: VehicleKind, seed: u64) -> String {
+    format!("{vehicle}_seed{seed}")
+}
+
+/// Where the seeds of a [`track_set`] begin: far above the committed
+/// tracks' (101-404), so a set never holds a test track.
+pub const SET_SEED_BASE: u64 = 1_000_000;
+/// The most tracks one set holds: the seeds of set `k` are
+/// `SET_SEED_BASE + k * SET_SIZE_MAX + i`, so no two sets share a track.
+pub const SET_SIZE_MAX: usize = 10_000;
+
+/// `n` generated tracks for `vehicle`, the same ones for the same `set`
+/// every time — more variety for training data than the committed tracks
+/// (any of them is `oil track generate --seed S` of the seed in its name;
+/// a seed that gives no valid track is passed over).
+pub fn track_set(vehicle: VehicleKind, set: u64, n: usize) -> Result<Vec<Track>, TrackError> {
+    let first = set.checked_mul(SET_SIZE_MAX as u64).and_then(|s| s.checked_add(SET_SEED_BASE)).filter(|_| n <= SET_SIZE_MAX);
+    let first = first.ok_or(TrackError::SetSize { set, n, max: SET_SIZE_MAX })?;
+    // A seed the generator finds no valid track for is passed over.
+    let tracks: Vec<Track> =
+        (first..first + SET_SIZE_MAX as u64).filter_map(|seed| track(vehicle, &default_name(vehicle, seed), seed).ok()).take(n).collect();
+    match tracks.len() == n {
+        true => Ok(tracks),
+        false => Err(TrackError::SetSize { set, n, max: tracks.len() }),
+    }
+}
+
 fn round2(v: f32) -> f32 {
     (v * 100.0).round() / 100.0
 }
@@ -172,6 +208,23 @@ mod tests {
         assert_eq!(car_track("a", 7).unwrap(), car_track("a", 7).unwrap());
         assert_ne!(car_track("a", 7).unwrap().control_points, car_track("a", 8).unwrap().control_points);
         assert_eq!(uav_track("u", 3).unwrap(), uav_track("u", 3).unwrap());
+    }
+
+    #[test]
+    fn a_track_set_is_the_same_every_time_and_shares_no_track_with_another() {
+        let a = track_set(VehicleKind::Uav, 3, 2).unwrap();
+        assert_eq!(a, track_set(VehicleKind::Uav, 3, 2).unwrap());
+        let seeds: Vec<u64> = a.iter().map(|t| t.seed()).collect();
+        assert_eq!(seeds, [1_030_000, 1_030_001]);
+        assert_eq!(a[1], track(VehicleKind::Uav, "uav_seed1030001", 1_030_001).unwrap(), "what `oil track generate` writes");
+        assert!(track_set(VehicleKind::Uav, 4, 2).unwrap().iter().all(|t| !a.contains(t)));
+        // the car's seed 1_000_009 gives no valid track: the set passes over it
+        assert!(car_track("c", 1_000_009).is_err());
+        let cars: Vec<u64> = track_set(VehicleKind::Car, 0, 11).unwrap().iter().map(|t| t.seed()).collect();
+        assert_eq!(cars.len(), 11);
+        assert!(!cars.contains(&1_000_009) && cars.contains(&1_000_010), "{cars:?}");
+        assert!(track_set(VehicleKind::Car, 0, SET_SIZE_MAX + 1).is_err());
+        assert!(track_set(VehicleKind::Car, u64::MAX, 1).is_err());
     }
 
     #[test]

@@ -38,6 +38,14 @@ impl Track {
         }
     }
 
+    /// The seed it was generated from (from its file).
+    pub fn seed(&self) -> u64 {
+        match self {
+            Track::Car(t) => t.seed,
+            Track::Uav(t) => t.seed,
+        }
+    }
+
     /// The vehicle this track is for.
     pub fn vehicle(&self) -> VehicleKind {
         match self {
