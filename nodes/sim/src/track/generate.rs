@@ -175,8 +175,8 @@ pub fn default_name(vehicle: VehicleKind, seed: u64) -> String {
 /// Where the seeds of a [`track_set`] begin: far above the committed
 /// tracks' (101-404), so a set never holds a test track.
 pub const SET_SEED_BASE: u64 = 1_000_000;
-/// The most tracks one set holds: the seeds of set `k` are
-/// `SET_SEED_BASE + k * SET_SIZE_MAX + i`, so no two sets share a track.
+/// The most tracks one set holds: set `k` draws on the seeds from
+/// `SET_SEED_BASE + k * SET_SIZE_MAX`, in order, so no two sets share a track.
 pub const SET_SIZE_MAX: usize = 10_000;
 
 /// `n` generated tracks for `vehicle`, the same ones for the same `set`
@@ -184,7 +184,8 @@ pub const SET_SIZE_MAX: usize = 10_000;
 /// (any of them is `oil track generate --seed S` of the seed in its name;
 /// a seed that gives no valid track is passed over).
 pub fn track_set(vehicle: VehicleKind, set: u64, n: usize) -> Result<Vec<Track>, TrackError> {
-    let first = set.checked_mul(SET_SIZE_MAX as u64).and_then(|s| s.checked_add(SET_SEED_BASE)).filter(|_| n <= SET_SIZE_MAX);
+    let first = set.checked_mul(SET_SIZE_MAX as u64).and_then(|s| s.checked_add(SET_SEED_BASE));
+    let first = first.filter(|f| n <= SET_SIZE_MAX && f.checked_add(SET_SIZE_MAX as u64).is_some());
     let first = first.ok_or(TrackError::SetSize { set, n, max: SET_SIZE_MAX })?;
     // A seed the generator finds no valid track for is passed over.
     let tracks: Vec<Track> =
@@ -225,6 +226,8 @@ mod tests {
         assert!(!cars.contains(&1_000_009) && cars.contains(&1_000_010), "{cars:?}");
         assert!(track_set(VehicleKind::Car, 0, SET_SIZE_MAX + 1).is_err());
         assert!(track_set(VehicleKind::Car, u64::MAX, 1).is_err());
+        // the last set whose first seed fits, but not its last
+        assert!(track_set(VehicleKind::Car, (u64::MAX - SET_SEED_BASE) / SET_SIZE_MAX as u64, 1).is_err());
     }
 
     #[test]
