@@ -111,7 +111,8 @@ fn the_flight_recorder_writes_every_step_and_gate_of_each_run() {
     // The table is followed by the approaches' summary: no error from ground truth.
     let table = common::oil_ok(&["eval", "--vehicle", "uav", "--policy", "teacher:1", "--track", track, "--trace", d]);
     assert!(table.contains("### Approaches to the gates"), "{table}");
-    assert!(table.contains(&format!("| teacher1 | {approaches} | 0.000 | 0.000 |")), "{table}");
+    assert!(table.contains(&format!("| teacher1 | {approaches} | 0.000 | 0.000 | 0 |  |")), "no gate missed: {table}");
+    assert!(table.contains("| missed gates | their mean abs. bias (m) |"), "{table}");
     // A car has no gates file.
     let car =
         common::oil_ok(&["eval", "--vehicle", "car", "--policy", "teacher:1", "--track", "params/tracks/car/test_1.yaml", "--trace", d]);

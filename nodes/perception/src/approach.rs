@@ -45,9 +45,30 @@ pub fn approach_error(steps: &[TraceStep], gate_t: f64, window_s: f64) -> Option
     Some(ApproachError { frames: errors.len(), bias_m, spread_m, jitter_m: mean_sd(&changes).1 })
 }
 
-/// [`approach_error`] over [`APPROACH_WINDOW_S`] for each gate, in order.
+/// [`approach_error`] over [`APPROACH_WINDOW_S`] for each gate, in order:
+/// before the gate was decided, or, for a gate missed, before the last step
+/// traced since the previous gate's decision and not before that decision —
+/// a crashed UAV is not traced while it waits out its timeout, so that is
+/// the approach that ended in the crash.
 pub fn approach_errors(steps: &[TraceStep], gates: &[GateOutcome]) -> Vec<Option<ApproachError>> {
-    gates.iter().map(|g| approach_error(steps, g.t, APPROACH_WINDOW_S)).collect()
+    let mut since = f64::NEG_INFINITY;
+    gates
+        .iter()
+        .map(|g| {
+            let error = match g.passed {
+                true => approach_error(steps, g.t, APPROACH_WINDOW_S),
+                false => {
+                    let (from, to) = (steps.partition_point(|s| s.t <= since), steps.partition_point(|s| s.t < g.t));
+                    steps[from..to.max(from)].last().and_then(|last| {
+                        let end = last.t + 1e-6;
+                        approach_error(steps, end, APPROACH_WINDOW_S.min(end - since))
+                    })
+                }
+            };
+            since = g.t;
+            error
+        })
+        .collect()
 }
 
 /// Over the approaches that have a figure: (their number, mean |bias|,
@@ -106,6 +127,24 @@ mod tests {
         assert!((e.spread_m - (56.0f64).sqrt() / 15.0 * 0.2).abs() < 1e-6, "{e:?}");
         // Every change is ±0.2: their sd about their mean (0) is 0.2.
         assert!((e.jitter_m - 0.2).abs() < 1e-6, "{e:?}");
+    }
+
+    #[test]
+    fn a_missed_gate_is_taken_over_the_approach_that_ended_in_the_crash() {
+        // Traced at 10 Hz until 3.0 s (error 0.1 after the first gate at 1.0 s, 9.0 before),
+        // then nothing: a crash, the gate decided at 8.0 s by the timeout.
+        let steps: Vec<TraceStep> = (0..=30).map(|k| step(k as f64 * 0.1, if k <= 10 { 9.0 } else { 0.1 })).collect();
+        let missed = GateOutcome { passed: false, t: 8.0, ..gate(8.0) };
+        let errors = approach_errors(&steps, &[gate(1.0 + 1e-9), missed]);
+        let e = errors[1].expect("the last 1.5 s traced");
+        assert_eq!(e.frames, 15, "{e:?}");
+        assert!((e.bias_m - 0.1).abs() < 1e-6, "{e:?}");
+        // The same gate passed: the window before its decision holds no frames.
+        assert_eq!(approach_errors(&steps, &[gate(1.0 + 1e-9), gate(8.0)])[1], None);
+        // A crash just after the previous gate: only the frames since it count.
+        let missed_soon = GateOutcome { passed: false, t: 8.0, ..gate(8.0) };
+        let e = approach_errors(&steps, &[gate(2.55), missed_soon])[1].expect("frames 2.6-3.0");
+        assert_eq!(e.frames, 5, "{e:?}");
     }
 
     #[test]

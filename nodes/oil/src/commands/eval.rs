@@ -101,9 +101,11 @@ pub fn run(a: EvalArgs) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
-    let (results, approaches): (Vec<EpisodeResult>, Vec<Vec<ApproachError>>) = runs
+    // Each run's approach errors, with whether the gate was passed.
+    type Approaches = Vec<(bool, ApproachError)>;
+    let (results, approaches): (Vec<EpisodeResult>, Vec<Approaches>) = runs
         .into_par_iter()
-        .map(|(t, mut policy)| -> Result<(EpisodeResult, Vec<ApproachError>)> {
+        .map(|(t, mut policy)| -> Result<(EpisodeResult, Approaches)> {
             let flight = evaluate_flight(&tracks[t], &setup, policy.as_mut(), perception.as_ref(), a.trace.is_some());
             let approaches = approach_errors(&flight.trace, &flight.result.gates);
             if let Some(dir) = &a.trace {
@@ -111,7 +113,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates, &approaches)?;
             }
             bar.inc(1);
-            Ok((flight.result, approaches.into_iter().flatten().collect()))
+            let passed = flight.result.gates.iter().map(|g| g.passed);
+            let approaches = passed.zip(approaches).filter_map(|(passed, e)| e.map(|e| (passed, e))).collect();
+            Ok((flight.result, approaches))
         })
         .collect::<Result<Vec<_>>>()?
         .into_iter()
@@ -119,9 +123,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
     bar.finish_and_clear();
     let mut approach_rows = String::new();
     for (p, policy) in policies.iter().enumerate() {
-        let of_policy = jobs.iter().zip(&approaches).filter(|((q, _), _)| *q == p).flat_map(|(_, e)| e);
-        if let Some((gates, bias, jitter)) = approach_summary(of_policy) {
-            approach_rows.push_str(&format!("| {} | {gates} | {bias:.3} | {jitter:.3} |\n", policy.name()));
+        let of_policy = || jobs.iter().zip(&approaches).filter(move |((q, _), _)| *q == p).flat_map(|(_, e)| e);
+        let passed = approach_summary(of_policy().filter(|(passed, _)| *passed).map(|(_, e)| e));
+        let missed = approach_summary(of_policy().filter(|(passed, _)| !*passed).map(|(_, e)| e));
+        if let Some((gates, bias, jitter)) = passed {
+            let (n, missed_bias) = missed.map_or((0, String::new()), |(n, bias, _)| (n, format!("{bias:.3}")));
+            approach_rows.push_str(&format!("| {} | {gates} | {bias:.3} | {jitter:.3} | {n} | {missed_bias} |\n", policy.name()));
         }
     }
     let mut all: Vec<PolicyScores> = policies.iter().map(|p| PolicyScores { policy: p.name().to_string(), tracks: Vec::new() }).collect();
@@ -160,7 +167,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
         if !approach_rows.is_empty() {
             println!(
                 "### Approaches to the gates: the first waypoint's sideways error (seen − truth) over the last {APPROACH_WINDOW_S} s before each\n\n\
-                 | policy | gates | mean abs. bias (m) | jitter (m) |\n|---|---:|---:|---:|\n{approach_rows}"
+                 (gates flown through; a gate missed: the last {APPROACH_WINDOW_S} s traced before it, the approach that ended in the crash)\n\n\
+                 | policy | gates | mean abs. bias (m) | jitter (m) | missed gates | their mean abs. bias (m) |\n|---|---:|---:|---:|---:|---:|\n{approach_rows}"
             );
         }
     }
