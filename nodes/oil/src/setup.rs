@@ -143,19 +143,18 @@ pub fn load_tracks(vehicle: VehicleKind, files: &[PathBuf], split: Split) -> Res
             .map(|t| Ok(Track::from_yaml_for(t.text, t.path, vehicle)?))
             .collect();
     }
-    files
-        .iter()
-        .map(|f| {
-            let text = std::fs::read_to_string(f).with_context(|| format!("reading track file {}", f.display()))?;
-            Ok(Track::from_yaml_for(&text, &f.display().to_string(), vehicle)?)
-        })
-        .collect()
+    files.iter().map(|f| load_track_file(f, Some(vehicle))).collect()
 }
 
-/// The track in `file`, for whichever vehicle the file names.
-pub fn load_track_file(file: &std::path::Path) -> Result<Track> {
+/// The track in `file`: checked to be for `vehicle`, or (`None`) for
+/// whichever vehicle the file names.
+pub fn load_track_file(file: &std::path::Path, vehicle: Option<VehicleKind>) -> Result<Track> {
     let text = std::fs::read_to_string(file).with_context(|| format!("reading track file {}", file.display()))?;
-    Ok(Track::from_yaml(&text, &file.display().to_string())?)
+    let origin = file.display().to_string();
+    Ok(match vehicle {
+        Some(vehicle) => Track::from_yaml_for(&text, &origin, vehicle)?,
+        None => Track::from_yaml(&text, &origin)?,
+    })
 }
 
 /// The track in `file`, or the committed track called `name` (test tracks,

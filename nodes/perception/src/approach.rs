@@ -142,8 +142,7 @@ mod tests {
         // The same gate passed: the window before its decision holds no frames.
         assert_eq!(approach_errors(&steps, &[gate(1.0 + 1e-9), gate(8.0)])[1], None);
         // A crash just after the previous gate: only the frames since it count.
-        let missed_soon = GateOutcome { passed: false, t: 8.0, ..gate(8.0) };
-        let e = approach_errors(&steps, &[gate(2.55), missed_soon])[1].expect("frames 2.6-3.0");
+        let e = approach_errors(&steps, &[gate(2.55), missed])[1].expect("frames 2.6-3.0");
         assert_eq!(e.frames, 5, "{e:?}");
     }
 

@@ -53,7 +53,7 @@ pub fn run(cmd: TrackCommand) -> Result<()> {
             let loaded = match vehicle {
                 Some(vehicle) => load_tracks(vehicle, &tracks, crate::defaults::Split::Test)?,
                 None if tracks.is_empty() => load_tracks(VehicleKind::Car, &[], crate::defaults::Split::Test)?,
-                None => tracks.iter().map(|f| load_track_file(f)).collect::<Result<_>>()?,
+                None => tracks.iter().map(|f| load_track_file(f, None)).collect::<Result<_>>()?,
             };
             for t in loaded {
                 match &t {

@@ -14,4 +14,6 @@ pub enum TrackError {
     Generation { vehicle: oil_core::VehicleKind, seed: u64, attempts: u32 },
     #[error("generated track set {set} of {n} tracks: at most {max} tracks to a set, seeds within 64 bits")]
     SetSize { set: u64, n: usize, max: usize },
+    #[error("generated track set {set}: {n} tracks asked for, only {found} of its seeds give a valid track")]
+    SetShort { set: u64, n: usize, found: usize },
 }

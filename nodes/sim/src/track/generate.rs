@@ -192,7 +192,7 @@ pub fn track_set(vehicle: VehicleKind, set: u64, n: usize) -> Result<Vec<Track>,
         (first..first + SET_SIZE_MAX as u64).filter_map(|seed| track(vehicle, &default_name(vehicle, seed), seed).ok()).take(n).collect();
     match tracks.len() == n {
         true => Ok(tracks),
-        false => Err(TrackError::SetSize { set, n, max: tracks.len() }),
+        false => Err(TrackError::SetShort { set, n, found: tracks.len() }),
     }
 }
 
