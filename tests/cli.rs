@@ -313,10 +313,13 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
         &d("model/perception.onnx"),
         "--shape-weight",
         "0.5",
+        "--hard-share",
+        "0.25",
     ]);
     assert!(dir.join("m4/perception.onnx").exists());
     let config: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m4/perception.json")).unwrap()).unwrap();
     assert_eq!(config["config"]["shape_weight"], 0.5, "{config}");
+    assert_eq!(config["config"]["hard_share"], 0.25, "{config}");
     common::oil_ok(&["dataset", "--vehicle", "car", "--out", &d("small.mcap"), "--samples-per-track", "1", "--input", "61x61"]);
     let other = common::oil(&["train-perception", "--data", &d("small.mcap"), "--out", &d("m5"), "--init", &d("model/perception.onnx")]);
     assert!(
@@ -330,6 +333,11 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(String::from_utf8_lossy(&scale.stderr).contains("--label-scale log: standardise or uniform"));
     let shape = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m8"), "--shape-weight", "nan"]);
     assert!(String::from_utf8_lossy(&shape.stderr).contains("--shape-weight NaN: a weight of zero or more"));
+    for share in ["0", "1.5", "nan"] {
+        let bad = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m9"), &format!("--hard-share={share}")]);
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(err.contains("a share above 0 and at most 1") && err.contains("--hard-share"), "{err}");
+    }
 
     // Views from flights: a teacher driving from this model's waypoints on a
     // test track, every 40th frame kept with its ground truth ...

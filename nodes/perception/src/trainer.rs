@@ -36,11 +36,25 @@ pub struct PerceptionTrainConfig {
     /// loss): positions only, and L2 on positions alone regresses a sharp
     /// corner towards the mean, gentler than it is.
     pub shape_weight: f32,
+    /// Online hard-example mining: the share of each minibatch, its samples
+    /// with the largest loss, that the gradient is taken from (1: all of
+    /// them, the paper's training). Below 1 the rare views the network reads
+    /// worst weigh as much as a whole batch of the views it already reads
+    /// well.
+    pub hard_share: f64,
 }
 
 impl Default for PerceptionTrainConfig {
     fn default() -> Self {
-        PerceptionTrainConfig { learning_rate: 1e-4, batch_size: 16, dropout: 0.5, seed: 0, cosine_updates: 0, shape_weight: 0.0 }
+        PerceptionTrainConfig {
+            learning_rate: 1e-4,
+            batch_size: 16,
+            dropout: 0.5,
+            seed: 0,
+            cosine_updates: 0,
+            shape_weight: 0.0,
+            hard_share: 1.0,
+        }
     }
 }
 
@@ -78,6 +92,27 @@ impl PerceptionTrainConfig {
         let t = (update as f64 / self.cosine_updates as f64).min(1.0);
         floor + (self.learning_rate - floor) * 0.5 * (1.0 + (std::f64::consts::PI * t).cos())
     }
+}
+
+/// How many of a batch of `n` the gradient comes from at `share`: `None`
+/// for all of them (a share of 1 or more), else at least one.
+fn hard_count(share: f64, n: usize) -> Option<usize> {
+    if share >= 1.0 {
+        return None;
+    }
+    Some(((share * n as f64).ceil() as usize).clamp(1, n))
+}
+
+/// Weights 1/k on the `k` largest of `losses` (the earlier of equal ones
+/// first), 0 on the rest: their mean as a weighted sum.
+fn hardest_weights(losses: &[f32], k: usize) -> Vec<f32> {
+    let mut order: Vec<usize> = (0..losses.len()).collect();
+    order.sort_by(|&a, &b| losses[b].total_cmp(&losses[a]).then(a.cmp(&b)));
+    let mut w = vec![0.0f32; losses.len()];
+    for &i in order.iter().take(k) {
+        w[i] = 1.0 / k as f32;
+    }
+    w
 }
 
 /// A label scale must have a value for each output.
@@ -217,14 +252,32 @@ impl PerceptionTrainer {
         let diff = model.forward(x, keep.as_deref()) - y;
         let squared = diff.clone() * diff.clone();
         let value = (squared.clone().detach() * spread2).mean().into_scalar::<f32>();
-        let mut loss = squared.mean();
-        if self.cfg.shape_weight > 0.0 {
+        // The squared bends, [n, 2 x (waypoints - 1)], when the shape loss is on.
+        let bend2 = (self.cfg.shape_weight > 0.0).then(|| {
             let cols = 2 * (oil_core::NUM_WAYPOINTS - 1);
             let m = shape_matrix(&self.scale, self.outputs);
             let m: Tensor<2> = Tensor::from_data(TensorData::new(m, [self.outputs, cols]), &self.device);
             let bend = diff.matmul(m);
-            loss = loss + (bend.clone() * bend).mean() * self.cfg.shape_weight;
-        }
+            bend.clone() * bend
+        });
+        let w = self.cfg.shape_weight;
+        let loss = match hard_count(self.cfg.hard_share, n) {
+            None => match bend2 {
+                None => squared.mean(),
+                Some(b) => squared.mean() + b.mean() * w,
+            },
+            Some(k) => {
+                // Each sample's loss, [n, 1]; the mean of the k largest.
+                let per_sample = match bend2 {
+                    None => squared.mean_dim(1),
+                    Some(b) => squared.mean_dim(1) + b.mean_dim(1) * w,
+                };
+                let values = per_sample.clone().detach().into_data().try_to_vec::<f32>().unwrap_or_default();
+                let weights = hardest_weights(&values, k);
+                let weights: Tensor<2> = Tensor::from_data(TensorData::new(weights, [n, 1]), &self.device);
+                (per_sample * weights).sum()
+            }
+        };
         let grads = GradientsParams::from_grads(loss.backward(), &model);
         self.model = Some(self.optim.step(self.cfg.learning_rate_at(self.updates), model, grads));
         self.updates += 1;
@@ -275,6 +328,18 @@ mod tests {
         (0..5).for_each(|i| left[i * 3 + 1] = 1.0 / scale.std[i * 3 + 1]);
         let got = bend(&left);
         assert!((got[1] + 1.0).abs() < 1e-5 && got[2..].iter().all(|b| b.abs() < 1e-5), "{got:?}");
+    }
+
+    #[test]
+    fn hard_example_mining_takes_the_mean_of_the_largest_losses() {
+        assert_eq!(hard_count(1.0, 16), None, "a share of 1: the whole batch, as without mining");
+        assert_eq!(hard_count(0.25, 16), Some(4));
+        assert_eq!(hard_count(0.3, 16), Some(5), "rounded up");
+        assert_eq!(hard_count(0.01, 16), Some(1), "at least one");
+        assert_eq!(hard_count(0.25, 3), Some(1));
+        let w = hardest_weights(&[0.1, 3.0, 0.5, 2.0, 0.5], 3);
+        assert_eq!(w, vec![0.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0], "the three largest, the earlier of two equal ones");
+        assert_eq!(hardest_weights(&[1.0, f32::NAN, 2.0], 1), vec![0.0, 1.0, 0.0], "a NaN loss sorts as the largest: it is not hidden");
     }
 
     #[test]

@@ -263,6 +263,35 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
 }
 
 #[test]
+fn hard_example_mining_learns_from_the_worst_read_views_only() {
+    // Two images; the second's label is what the fresh network already
+    // predicts (no loss), the first's is far from it.
+    let n = 2;
+    let x: Vec<f32> = (0..n * TINY.pixels()).map(|i| ((i * 7919) % 1000) as f32 / 1000.0).collect();
+    let cfg = PerceptionTrainConfig { dropout: 0.0, seed: 9, ..PerceptionTrainConfig::default() };
+    let fresh = |share: f64| PerceptionTrainer::new(TINY, 10, PerceptionTrainConfig { hard_share: share, ..cfg.clone() }).unwrap();
+    let predicted = fresh(1.0).predict(x.clone(), n);
+    let mut y = predicted.clone();
+    y[..10].iter_mut().for_each(|v| *v += 3.0);
+    // The same step with the easy image's label moved a little (still the
+    // easier of the two): mining half the batch learns from the hard image
+    // alone, so the step is the same; the whole batch learns from both.
+    let mut y_moved = y.clone();
+    y_moved[10..].iter_mut().for_each(|v| *v += 0.05);
+    let after = |share: f64, y: &[f32]| {
+        let mut t = fresh(share);
+        t.step(x.clone(), y.to_vec(), n).unwrap();
+        t.predict(x.clone(), n)
+    };
+    assert_eq!(after(0.5, &y), after(0.5, &y_moved), "mining: the easy image's label changes nothing");
+    assert_ne!(after(1.0, &y), after(1.0, &y_moved), "the whole batch: it does");
+    // And the step learns: the hard image's prediction moves towards its label.
+    let err = |p: &[f32]| p[..10].iter().zip(&y[..10]).map(|(a, b)| (a - b).powi(2)).sum::<f32>();
+    let (mined, before) = (err(&after(0.5, &y)), err(&predicted));
+    assert!(mined < 0.5 * before, "the hard image's squared error: {before} before the step, {mined} after");
+}
+
+#[test]
 fn a_fresh_network_passes_the_image_through_all_eight_layers() {
     // Regression: with burn's default +-1/sqrt(fan_in) initialisation the
     // signal shrank threefold per layer, the output was its bias whatever the

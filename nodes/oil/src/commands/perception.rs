@@ -305,6 +305,12 @@ pub struct TrainPerceptionArgs {
     /// on positions alone, which predicts sharp corners gentler than they are.
     #[arg(long, default_value_t = 0.0)]
     shape_weight: f32,
+    /// Online hard-example mining: take each minibatch's gradient from this
+    /// share of it, the samples with the largest loss (1: all of them).
+    /// Below 1 the few views the network reads worst — the approaches a
+    /// tight gate is lost on — count as much as the many it reads well.
+    #[arg(long, default_value_t = 1.0)]
+    hard_share: f64,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Go on training this network (a perception.onnx written by
@@ -348,6 +354,9 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     if !(a.shape_weight.is_finite() && a.shape_weight >= 0.0) {
         bail!("--shape-weight {}: a weight of zero or more", a.shape_weight);
     }
+    if !(a.hard_share > 0.0 && a.hard_share <= 1.0) {
+        bail!("--hard-share {}: a share above 0 and at most 1", a.hard_share);
+    }
     let cfg = PerceptionTrainConfig {
         learning_rate: a.learning_rate,
         batch_size,
@@ -355,6 +364,7 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         seed: a.seed,
         cosine_updates,
         shape_weight: a.shape_weight,
+        hard_share: a.hard_share,
     };
     let mut trainer = match &a.init {
         None => {
