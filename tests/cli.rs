@@ -300,6 +300,16 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     );
     let missing = common::oil(&["train-perception", "--data", &d("nope.mcap"), "--out", &d("m2")]);
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.mcap"));
+    // Data bigger than the memory left is refused from the bags' metadata, before any is read.
+    let file = std::fs::File::create(dir.join("huge.mcap")).unwrap();
+    let mut bag = oil_bag::BagWriter::new(std::io::BufWriter::new(file), &oil_bag::BagOptions::default()).unwrap();
+    let meta = [("vehicle", "car"), ("height", "64"), ("width", "96"), ("samples", "1000000000000")];
+    bag.write_metadata("oil_dataset", meta.into_iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()).unwrap();
+    bag.finish().unwrap();
+    let huge = common::oil(&["train-perception", "--data", &d("train.mcap"), "--data", &d("huge.mcap"), "--out", &d("m6")]);
+    let err = String::from_utf8_lossy(&huge.stderr);
+    assert!(err.contains("1000000000036 views of 64x96 need 18472") && err.contains("GB is available"), "{err}");
+    assert!(!huge.status.success() && !dir.join("m6").exists(), "nothing written");
     // Training goes on from the exported network (here with the shape loss); one of another size is refused.
     common::oil_ok(&[
         "train-perception",

@@ -4,6 +4,7 @@
 mod commands;
 mod defaults;
 mod image_io;
+mod memory;
 mod model_dir;
 mod nodes;
 mod plot;

@@ -367,6 +367,75 @@ pub fn check_tracks(vehicle: VehicleKind, tracks: &[Track]) -> Result<(), Percep
     }
 }
 
+/// What a dataset bag holds, from its `oil_dataset` metadata record alone
+/// (no image is read): enough to check several bags fit together, and in
+/// memory, before minutes go into reading them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DatasetHeader {
+    pub vehicle: VehicleKind,
+    pub input: InputSize,
+    /// The sample count the bag's writer recorded (`None` in a bag without one).
+    pub samples: Option<u64>,
+}
+
+impl DatasetHeader {
+    /// Reads the metadata record of the dataset bag at `path`.
+    pub fn read(path: &Path) -> Result<DatasetHeader, PerceptionError> {
+        DatasetHeader::of(&BagReader::open(path)?, path)
+    }
+
+    fn of(bag: &BagReader, path: &Path) -> Result<DatasetHeader, PerceptionError> {
+        let meta = bag.metadata("oil_dataset")?.ok_or_else(|| {
+            PerceptionError::Dataset(format!("{}: no oil_dataset metadata record (not made by `oil dataset`?)", path.display()))
+        })?;
+        let get =
+            |k: &str| meta.get(k).cloned().ok_or_else(|| PerceptionError::Dataset(format!("{}: metadata has no `{k}`", path.display())));
+        let vehicle: VehicleKind = get("vehicle")?.parse().map_err(|e| PerceptionError::Dataset(format!("{}: {e}", path.display())))?;
+        let dims = |k: &str| -> Result<usize, PerceptionError> {
+            get(k)?.parse().map_err(|_| PerceptionError::Dataset(format!("{}: metadata `{k}` is not a number", path.display())))
+        };
+        let input = InputSize { height: dims("height")?, width: dims("width")? };
+        let samples = match meta.get("samples") {
+            Some(v) => {
+                Some(v.parse().map_err(|_| PerceptionError::Dataset(format!("{}: metadata `samples` is not a number", path.display())))?)
+            }
+            None => None,
+        };
+        Ok(DatasetHeader { vehicle, input, samples })
+    }
+
+    /// The bytes [`DatasetReader`] holds for `samples` samples of this
+    /// header: rgb8 images and f32 labels.
+    pub fn bytes_for(&self, samples: u64) -> u64 {
+        let label_bytes = (NUM_WAYPOINTS * crate::architecture::coords(self.vehicle) * 4) as u64;
+        samples.saturating_mul(self.input.pixels() as u64 + label_bytes)
+    }
+}
+
+/// The headers of several dataset bags meant to be read as one: refused,
+/// naming both files, when they are not of one vehicle and one input size.
+pub fn dataset_headers(paths: &[&Path]) -> Result<Vec<DatasetHeader>, PerceptionError> {
+    let Some(first) = paths.first() else {
+        return Err(PerceptionError::Dataset("no dataset given".into()));
+    };
+    let headers = paths.iter().map(|p| DatasetHeader::read(p)).collect::<Result<Vec<_>, _>>()?;
+    let h0 = headers[0];
+    for (p, h) in paths.iter().zip(&headers).skip(1) {
+        if (h.vehicle, h.input) != (h0.vehicle, h0.input) {
+            return Err(PerceptionError::Dataset(format!(
+                "{} holds {} {} images, {} holds {} {}",
+                p.display(),
+                h.vehicle,
+                h.input,
+                first.display(),
+                h0.vehicle,
+                h0.input
+            )));
+        }
+    }
+    Ok(headers)
+}
+
 /// A dataset read back: images as rgb8 bytes (a quarter of the memory of
 /// floats), labels as the network's vectors.
 pub struct DatasetReader {
@@ -381,21 +450,54 @@ impl DatasetReader {
     /// Reads a dataset bag; an image of the wrong size or a sample without
     /// its waypoints is a clear error naming the sample.
     pub fn open(path: &Path) -> Result<DatasetReader, PerceptionError> {
-        let bag = BagReader::open(path)?;
-        let meta = bag.metadata("oil_dataset")?.ok_or_else(|| {
-            PerceptionError::Dataset(format!("{}: no oil_dataset metadata record (not made by `oil dataset`?)", path.display()))
-        })?;
-        let get =
-            |k: &str| meta.get(k).cloned().ok_or_else(|| PerceptionError::Dataset(format!("{}: metadata has no `{k}`", path.display())));
-        let vehicle: VehicleKind = get("vehicle")?.parse().map_err(|e| PerceptionError::Dataset(format!("{}: {e}", path.display())))?;
-        let dims = |k: &str| -> Result<usize, PerceptionError> {
-            get(k)?.parse().map_err(|_| PerceptionError::Dataset(format!("{}: metadata `{k}` is not a number", path.display())))
+        DatasetReader::open_all(&[path])
+    }
+
+    /// Reads several dataset bags as one (e.g. sampled poses and views from
+    /// flights); they must be of one vehicle and one input size, which is
+    /// checked from their metadata before any image is read.
+    pub fn open_all(paths: &[&Path]) -> Result<DatasetReader, PerceptionError> {
+        DatasetReader::open_all_with(paths, |_| {})
+    }
+
+    /// [`open_all`](Self::open_all), calling `progress` with the samples
+    /// read so far (every 256 and at the end). The memory for the samples
+    /// the bags' metadata announce is taken once, up front (a bag holding
+    /// more grows it as it reads); where it cannot be had, a clear error
+    /// instead of an abort.
+    pub fn open_all_with(paths: &[&Path], mut progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
+        let headers = dataset_headers(paths)?;
+        let (vehicle, input) = (headers[0].vehicle, headers[0].input);
+        let announced: u64 = headers.iter().filter_map(|h| h.samples).fold(0, u64::saturating_add);
+        let label_len = NUM_WAYPOINTS * crate::architecture::coords(vehicle);
+        let mut all = DatasetReader { vehicle, input, rgb: Vec::new(), labels: Vec::new(), n: 0 };
+        let reserve = |what: &str, r: Result<(), std::collections::TryReserveError>| {
+            r.map_err(|e| {
+                PerceptionError::Dataset(format!(
+                    "{announced} samples of {input} ({:.1} GB) do not fit in memory ({what}: {e}): read fewer datasets",
+                    headers[0].bytes_for(announced) as f64 / 1e9
+                ))
+            })
         };
-        let input = InputSize { height: dims("height")?, width: dims("width")? };
-        let (mut rgb, mut labels, mut n) = (Vec::new(), Vec::new(), 0usize);
+        let images = usize::try_from(announced).ok().and_then(|n| n.checked_mul(input.pixels())).unwrap_or(usize::MAX);
+        reserve("images", all.rgb.try_reserve_exact(images))?;
+        reserve("labels", all.labels.try_reserve_exact(usize::try_from(announced).unwrap_or(usize::MAX).saturating_mul(label_len)))?;
+        for path in paths {
+            all.read_bag(path, &mut progress)?;
+        }
+        progress(all.n as u64);
+        Ok(all)
+    }
+
+    /// Appends the samples of one bag (of this reader's vehicle and size).
+    fn read_bag(&mut self, path: &Path, progress: &mut impl FnMut(u64)) -> Result<(), PerceptionError> {
+        let bag = BagReader::open(path)?;
+        let input = self.input;
+        let first = self.n;
         let mut pending: Option<(Time, Vec<u8>)> = None;
         for item in bag.messages() {
             let (m, _) = item?;
+            let n = self.n - first;
             match m.topic.as_str() {
                 "/camera/image_raw" => {
                     let img: Image = m.decode()?;
@@ -420,41 +522,17 @@ impl DatasetReader {
                     }
                     let w = waypoints_of(&p)
                         .ok_or_else(|| PerceptionError::Dataset(format!("{}: sample {n}: unusable waypoints", path.display())))?;
-                    rgb.extend_from_slice(&data);
-                    labels.extend(label(vehicle, &w));
-                    n += 1;
+                    self.rgb.extend_from_slice(&data);
+                    self.labels.extend(label(self.vehicle, &w));
+                    self.n += 1;
+                    if self.n.is_multiple_of(256) {
+                        progress(self.n as u64);
+                    }
                 }
                 _ => {}
             }
         }
-        Ok(DatasetReader { vehicle, input, rgb, labels, n })
-    }
-
-    /// Reads several dataset bags as one (e.g. sampled poses and views from
-    /// flights); they must be of one vehicle and one input size.
-    pub fn open_all(paths: &[&Path]) -> Result<DatasetReader, PerceptionError> {
-        let Some((first, rest)) = paths.split_first() else {
-            return Err(PerceptionError::Dataset("no dataset given".into()));
-        };
-        let mut all = DatasetReader::open(first)?;
-        for p in rest {
-            let next = DatasetReader::open(p)?;
-            if (next.vehicle, next.input) != (all.vehicle, all.input) {
-                return Err(PerceptionError::Dataset(format!(
-                    "{} holds {} {} images, {} holds {} {}",
-                    p.display(),
-                    next.vehicle,
-                    next.input,
-                    first.display(),
-                    all.vehicle,
-                    all.input
-                )));
-            }
-            all.rgb.extend_from_slice(&next.rgb);
-            all.labels.extend_from_slice(&next.labels);
-            all.n += next.n;
-        }
-        Ok(all)
+        Ok(())
     }
 
     /// Number of samples.

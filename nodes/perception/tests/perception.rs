@@ -11,8 +11,8 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_poses, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
-    fly, fly_traced, DatasetConfig, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels, LabelScale, PerceptionModel,
-    PerceptionTrainConfig, PerceptionTrainer, Sample,
+    dataset_headers, fly, fly_traced, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels,
+    LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, Sample,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
 use oil_sim::render::SceneRenderer;
@@ -565,6 +565,34 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
         .unwrap();
     let err = DatasetReader::open_all(&[&sampled, &small]).err().expect("two input sizes").to_string();
     assert!(err.contains("small.mcap holds car 61x61 images") && err.contains("car 64x96"), "{err}");
+    // What the bags hold, from their metadata alone: what training checks against the memory left.
+    let h = DatasetHeader::read(&sampled).unwrap();
+    assert_eq!(h, DatasetHeader { vehicle: VehicleKind::Car, input: TINY, samples: Some(4) });
+    assert_eq!(h.bytes_for(4), 4 * (64 * 96 * 3 + 10 * 4));
+    let headers = dataset_headers(&[&sampled, &path]).unwrap();
+    assert_eq!(headers.iter().filter_map(|h| h.samples).sum::<u64>(), both.len() as u64);
+    let mut seen = Vec::new();
+    let again = DatasetReader::open_all_with(&[&sampled, &path], |n| seen.push(n)).unwrap();
+    assert_eq!((again.len(), again.sample(4)), (both.len(), both.sample(4)));
+    assert_eq!(seen.last(), Some(&(both.len() as u64)), "the progress ends at every sample read");
+}
+
+#[test]
+fn a_dataset_announcing_more_samples_than_memory_holds_is_a_clear_error() {
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("huge.mcap");
+    let file = std::fs::File::create(&path).unwrap();
+    let mut bag = oil_bag::BagWriter::new(std::io::BufWriter::new(file), &oil_bag::BagOptions::default()).unwrap();
+    let meta: std::collections::BTreeMap<String, String> =
+        [("vehicle", "car"), ("height", "64"), ("width", "96"), ("samples", "18446744073709551615")]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+    bag.write_metadata("oil_dataset", meta).unwrap();
+    bag.finish().unwrap();
+    let err = DatasetReader::open(&path).err().expect("no memory for that").to_string();
+    assert!(err.contains("18446744073709551615 samples of 64x96") && err.contains("do not fit in memory"), "{err}");
+    assert!(err.contains("read fewer datasets"), "{err}");
 }
 
 #[test]

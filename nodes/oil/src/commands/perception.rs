@@ -12,7 +12,8 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{check_tracks, generate, track_samples};
 use oil_perception::labels::waypoint_errors;
 use oil_perception::{
-    DatasetConfig, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer,
+    dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
+    PerceptionTrainConfig, PerceptionTrainer,
 };
 use rand::seq::SliceRandom;
 use std::collections::BTreeMap;
@@ -332,9 +333,29 @@ fn test_loss(trainer: &PerceptionTrainer, data: &DatasetReader) -> Result<f64> {
     Ok(sum / n.max(1) as f64)
 }
 
+/// Reads the training datasets into memory with a progress bar, after
+/// checking from their metadata that they (and the test set, read after
+/// them) fit in the memory this machine has left.
+fn read_datasets(paths: &[&std::path::Path], test: Option<&std::path::Path>) -> Result<DatasetReader> {
+    let headers = dataset_headers(paths)?;
+    let samples: u64 = headers.iter().filter_map(|h| h.samples).sum();
+    let test_samples = test.map(DatasetHeader::read).transpose()?.and_then(|h| h.samples).unwrap_or(0);
+    let needed = headers[0].bytes_for(samples.saturating_add(test_samples));
+    let what = format!("{} views of {}", samples.saturating_add(test_samples), headers[0].input);
+    match crate::memory::available() {
+        Some(available) => crate::memory::check_fits(&what, needed, available)?,
+        None => tracing::warn!("cannot tell the memory left (no /proc/meminfo): reading {what}, {:.1} GB", needed as f64 / 1e9),
+    }
+    tracing::info!("reading {what} ({:.1} GB) from {} datasets", needed as f64 / 1e9, paths.len());
+    let bar = bar(samples, "views read");
+    let data = DatasetReader::open_all_with(paths, |n| bar.set_position(n))?;
+    bar.finish_and_clear();
+    Ok(data)
+}
+
 pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     let paths: Vec<&std::path::Path> = a.data.iter().map(|p| p.as_path()).collect();
-    let data = DatasetReader::open_all(&paths)?;
+    let data = read_datasets(&paths, a.test_data.as_deref())?;
     if data.is_empty() {
         bail!("{}: no samples", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
