@@ -368,8 +368,9 @@ pub fn check_tracks(vehicle: VehicleKind, tracks: &[Track]) -> Result<(), Percep
 }
 
 /// What a dataset bag holds, from its `oil_dataset` metadata record alone
-/// (no image is read): enough to check several bags fit together, and in
-/// memory, before minutes go into reading them.
+/// (no image is decoded; [`BagReader`] still loads the file to find the
+/// record): enough to check several bags fit together, and in memory,
+/// before minutes go into decoding them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DatasetHeader {
     pub vehicle: VehicleKind,
@@ -381,10 +382,7 @@ pub struct DatasetHeader {
 impl DatasetHeader {
     /// Reads the metadata record of the dataset bag at `path`.
     pub fn read(path: &Path) -> Result<DatasetHeader, PerceptionError> {
-        DatasetHeader::of(&BagReader::open(path)?, path)
-    }
-
-    fn of(bag: &BagReader, path: &Path) -> Result<DatasetHeader, PerceptionError> {
+        let bag = BagReader::open(path)?;
         let meta = bag.metadata("oil_dataset")?.ok_or_else(|| {
             PerceptionError::Dataset(format!("{}: no oil_dataset metadata record (not made by `oil dataset`?)", path.display()))
         })?;
@@ -436,6 +434,12 @@ pub fn dataset_headers(paths: &[&Path]) -> Result<Vec<DatasetHeader>, Perception
     Ok(headers)
 }
 
+/// The samples `headers` announce together (saturating: the counts come
+/// from the files).
+pub fn announced_samples(headers: &[DatasetHeader]) -> u64 {
+    headers.iter().filter_map(|h| h.samples).fold(0, u64::saturating_add)
+}
+
 /// A dataset read back: images as rgb8 bytes (a quarter of the memory of
 /// floats), labels as the network's vectors.
 pub struct DatasetReader {
@@ -455,33 +459,42 @@ impl DatasetReader {
 
     /// Reads several dataset bags as one (e.g. sampled poses and views from
     /// flights); they must be of one vehicle and one input size, which is
-    /// checked from their metadata before any image is read.
+    /// checked from their metadata before any image is decoded.
     pub fn open_all(paths: &[&Path]) -> Result<DatasetReader, PerceptionError> {
         DatasetReader::open_all_with(paths, |_| {})
     }
 
     /// [`open_all`](Self::open_all), calling `progress` with the samples
-    /// read so far (every 256 and at the end). The memory for the samples
-    /// the bags' metadata announce is taken once, up front (a bag holding
+    /// read so far (every 256 and at the end).
+    pub fn open_all_with(paths: &[&Path], progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
+        DatasetReader::read_all(paths, &dataset_headers(paths)?, progress)
+    }
+
+    /// Reads the bags `paths` whose headers [`dataset_headers`] gave (for a
+    /// caller that looked at them first), calling `progress` as
+    /// [`open_all_with`](Self::open_all_with) does. The memory for the
+    /// samples the headers announce is taken once, up front (a bag holding
     /// more grows it as it reads); where it cannot be had, a clear error
     /// instead of an abort.
-    pub fn open_all_with(paths: &[&Path], mut progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
-        let headers = dataset_headers(paths)?;
-        let (vehicle, input) = (headers[0].vehicle, headers[0].input);
-        let announced: u64 = headers.iter().filter_map(|h| h.samples).fold(0, u64::saturating_add);
+    pub fn read_all(paths: &[&Path], headers: &[DatasetHeader], mut progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
+        let Some(h0) = headers.first().filter(|_| headers.len() == paths.len()) else {
+            return Err(PerceptionError::Dataset(format!("{} headers for {} datasets", headers.len(), paths.len())));
+        };
+        let (vehicle, input) = (h0.vehicle, h0.input);
+        let announced = announced_samples(headers);
         let label_len = NUM_WAYPOINTS * crate::architecture::coords(vehicle);
         let mut all = DatasetReader { vehicle, input, rgb: Vec::new(), labels: Vec::new(), n: 0 };
         let reserve = |what: &str, r: Result<(), std::collections::TryReserveError>| {
             r.map_err(|e| {
                 PerceptionError::Dataset(format!(
                     "{announced} samples of {input} ({:.1} GB) do not fit in memory ({what}: {e}): read fewer datasets",
-                    headers[0].bytes_for(announced) as f64 / 1e9
+                    h0.bytes_for(announced) as f64 / 1e9
                 ))
             })
         };
-        let images = usize::try_from(announced).ok().and_then(|n| n.checked_mul(input.pixels())).unwrap_or(usize::MAX);
-        reserve("images", all.rgb.try_reserve_exact(images))?;
-        reserve("labels", all.labels.try_reserve_exact(usize::try_from(announced).unwrap_or(usize::MAX).saturating_mul(label_len)))?;
+        let count = usize::try_from(announced).unwrap_or(usize::MAX);
+        reserve("images", all.rgb.try_reserve_exact(count.saturating_mul(input.pixels())))?;
+        reserve("labels", all.labels.try_reserve_exact(count.saturating_mul(label_len)))?;
         for path in paths {
             all.read_bag(path, &mut progress)?;
         }

@@ -36,7 +36,7 @@ pub mod trainer;
 
 pub use approach::{approach_errors, approach_summary, ApproachError, APPROACH_WINDOW_S};
 pub use architecture::InputSize;
-pub use dataset::{dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, Sample};
+pub use dataset::{announced_samples, dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, Sample};
 pub use flights::{fly, fly_traced, Flight, KeepViews, TraceStep};
 pub use labels::LabelScale;
 pub use runtime::{Kernels, PerceptionModel};

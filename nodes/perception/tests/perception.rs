@@ -11,8 +11,8 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{camera_for, generate, track_poses, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
-    dataset_headers, fly, fly_traced, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, KeepViews, Kernels,
-    LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, Sample,
+    announced_samples, dataset_headers, fly, fly_traced, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, KeepViews,
+    Kernels, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, Sample,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
 use oil_sim::render::SceneRenderer;
@@ -575,6 +575,11 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     let again = DatasetReader::open_all_with(&[&sampled, &path], |n| seen.push(n)).unwrap();
     assert_eq!((again.len(), again.sample(4)), (both.len(), both.sample(4)));
     assert_eq!(seen.last(), Some(&(both.len() as u64)), "the progress ends at every sample read");
+    assert_eq!(announced_samples(&headers), both.len() as u64);
+    let read = DatasetReader::read_all(&[&sampled, &path], &headers, |_| {}).unwrap();
+    assert_eq!((read.len(), read.sample(4)), (both.len(), both.sample(4)), "the headers looked at first read the same");
+    let err = DatasetReader::read_all(&[&sampled], &headers, |_| {}).err().expect("headers of other bags").to_string();
+    assert!(err.contains("2 headers for 1 datasets"), "{err}");
 }
 
 #[test]

@@ -12,7 +12,7 @@ use oil_perception::architecture::outputs;
 use oil_perception::dataset::{check_tracks, generate, track_samples};
 use oil_perception::labels::waypoint_errors;
 use oil_perception::{
-    dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
+    announced_samples, dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
     PerceptionTrainConfig, PerceptionTrainer,
 };
 use rand::seq::SliceRandom;
@@ -338,17 +338,18 @@ fn test_loss(trainer: &PerceptionTrainer, data: &DatasetReader) -> Result<f64> {
 /// them) fit in the memory this machine has left.
 fn read_datasets(paths: &[&std::path::Path], test: Option<&std::path::Path>) -> Result<DatasetReader> {
     let headers = dataset_headers(paths)?;
-    let samples: u64 = headers.iter().filter_map(|h| h.samples).sum();
+    let samples = announced_samples(&headers);
     let test_samples = test.map(DatasetHeader::read).transpose()?.and_then(|h| h.samples).unwrap_or(0);
-    let needed = headers[0].bytes_for(samples.saturating_add(test_samples));
-    let what = format!("{} views of {}", samples.saturating_add(test_samples), headers[0].input);
+    let all = samples.saturating_add(test_samples);
+    let needed = headers[0].bytes_for(all);
+    let what = format!("{all} views of {}", headers[0].input);
     match crate::memory::available() {
         Some(available) => crate::memory::check_fits(&what, needed, available)?,
         None => tracing::warn!("cannot tell the memory left (no /proc/meminfo): reading {what}, {:.1} GB", needed as f64 / 1e9),
     }
     tracing::info!("reading {what} ({:.1} GB) from {} datasets", needed as f64 / 1e9, paths.len());
     let bar = bar(samples, "views read");
-    let data = DatasetReader::open_all_with(paths, |n| bar.set_position(n))?;
+    let data = DatasetReader::read_all(paths, &headers, |n| bar.set_position(n))?;
     bar.finish_and_clear();
     Ok(data)
 }
