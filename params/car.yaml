@@ -1,6 +1,7 @@
 # OIL: the car setup, in ROS 2 parameter-file format
 # (`oil node NAME --ros-args --params-file params/car.yaml`; `oil ... --params params/car.yaml`).
-# Every value shown is the default; a file may set only some of them.
+# Every value shown is what the commands use; a file may set only some of them.
+# Where a value is not the paper's, its comment says so, and how it was chosen.
 
 simulator:
   ros__parameters:
@@ -52,16 +53,21 @@ supervisor:
     oil:
       rollout_steps: 300          # N (paper: car 300, UAV 200)
       act_steps: 60              # J
-      max_rehearsals: 50         # I
+      max_rehearsals: 5          # I (paper: 50). Chosen by `oil tune` on validation tracks, never the
+                                 # test tracks: at 50 the learner spends ~31 rehearsals a round and acts
+                                 # 71 rounds in 800k steps, about one lap of one training track (docs/oil-claim.md)
       eps_fraction: 0.1          # eps = -0.1 |V(t*)| with several teachers, 0 with one
       updates_per_rehearsal: 100 # Adam updates on D after each rehearse rollout
+      missed_gate_terminal: false  # UAV only
     train:                       # control MLP {64, 32, 16}, dropout 0.5 on the second layer
       learning_rate: 0.0001      # paper: Adam, 1e-4
       batch_size: 64
       dropout: 0.5
       seed: 0
     reward:
-      alpha: 0.5                 # car: zeta / (alpha * sum e + 1)
+      alpha: 0.05                # car: zeta / (alpha * sum e + 1) (paper: 0.5, for its own units; chosen by
+                                 # `oil tune` with max_rehearsals: lower trades centre error for speed)
+      uav_alpha: 1.0             # UAV only
       penalty: -15000.0
       ddpg_e_norm: 15.0
       ddpg_v_norm: 800.0

@@ -1,5 +1,6 @@
 # OIL: the racing-UAV setup, in ROS 2 parameter-file format.
-# Every value shown is the default; a file may set only some of them.
+# Every value shown is what the commands use; a file may set only some of them.
+# Where a value is not the paper's, its comment says so, and how it was chosen.
 
 simulator:
   ros__parameters:
@@ -47,16 +48,21 @@ supervisor:
     oil:
       rollout_steps: 200          # N (paper: car 300, UAV 200)
       act_steps: 60              # J
-      max_rehearsals: 50         # I
+      max_rehearsals: 5          # I (paper: 50). Chosen by `oil tune` on validation tracks, never the
+                                 # test tracks (docs/oil-claim.md)
       eps_fraction: 0.1          # eps = -0.1 |V(t*)| with several teachers, 0 with one
       updates_per_rehearsal: 100 # Adam updates on D after each rehearse rollout
+      missed_gate_terminal: true # a gate flown past outside its opening ends a training rollout with the
+                                 # penalty, as a crash does (the paper's S_end); the protocol is unchanged
     train:                       # control MLP {64, 32, 16}, dropout 0.5 on the second layer
       learning_rate: 0.0001      # paper: Adam, 1e-4
       batch_size: 64
       dropout: 0.5
       seed: 0
     reward:
-      alpha: 0.5                 # car: zeta / (alpha * sum e + 1)
+      alpha: 0.05                # car only: zeta / (alpha * sum e + 1) (paper: 0.5)
+      uav_alpha: 1.0             # UAV: sum v_f / (uav_alpha * sum e + 1), e the distance to the racing line
+                                 # (paper: the plain sum of forward speed, uav_alpha 0; chosen by `oil tune`)
       penalty: -15000.0
       ddpg_e_norm: 15.0
       ddpg_v_norm: 800.0

@@ -197,21 +197,56 @@ fn benchmarks_run_and_report_rates() {
 fn reproduce_writes_tables_results_models_and_figures() {
     let dir = std::env::temp_dir().join(format!("oil-reproduce-{}", std::process::id()));
     let d = dir.to_str().unwrap();
-    let out = common::oil_ok(&["reproduce", "--vehicle", "car", "--seeds", "1", "--no-ablations", "--steps", "3000", "--out", d]);
+    let out = common::oil_ok(&[
+        "reproduce",
+        "--vehicle",
+        "car",
+        "--seeds",
+        "1",
+        "--no-ablations",
+        "--steps",
+        "3000",
+        "--unseen",
+        "1",
+        "--out",
+        d,
+    ]);
     assert!(out.contains("Regular baselines") && out.contains("Learned baselines") && out.contains("seed 0: OIL"), "{out}");
+    assert!(out.contains("seed 0, 1 unseen tracks: OIL") && out.contains("The claim (OIL (all teachers) beats every teacher"), "{out}");
     let results: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let policies = results[0]["policies"].as_array().unwrap();
     let names: Vec<&str> = policies.iter().map(|p| p["policy"].as_str().unwrap()).collect();
     for n in ["teacher1", "teacher5", "bc_best", "bc_all", "dagger_best", "dagger_all", "ddpg", "oil_best", "oil_all"] {
         assert!(names.contains(&n), "{n} missing from {names:?}");
     }
-    assert!(results[0]["claim_holds"].is_boolean());
+    assert!(results[0]["claim_holds"].is_boolean() && results[0]["dominated_by"].is_array());
+    let unseen = &results[0]["unseen"];
+    assert_eq!(unseen["tracks"].as_array().unwrap().len(), 1, "{unseen}");
+    assert!(unseen["tracks"][0].as_str().unwrap().starts_with("car_seed"), "a generated track: {unseen}");
+    assert!(unseen["claim_holds"].is_boolean() && unseen["policies"].as_array().unwrap().len() == policies.len());
     for p in policies {
         assert_eq!(p["tracks"].as_array().unwrap().len(), 4);
     }
     assert!(dir.join("tables.md").exists());
     assert!(dir.join("seed_0/oil_all/model.onnx").exists() && dir.join("seed_0/oil_all/learning_curve.png").exists());
     assert!(dir.join("trajectories/oil_all_car_test_1.png").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn tune_sweeps_on_validation_tracks_and_names_a_preferred_combination() {
+    let dir = std::env::temp_dir().join(format!("oil-tune-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let args = ["tune", "--vehicle", "car", "--steps", "2500", "--validation", "1", "--out", d];
+    let out = common::oil_ok(&[&args[..], &["--sweep", "supervisor.oil.max_rehearsals:=5,2"]].concat());
+    assert!(out.contains("1 generated validation tracks") && out.contains("car_seed10000000"), "{out}");
+    assert!(out.contains("#1 supervisor.oil.max_rehearsals:=5") && out.contains("#2 supervisor.oil.max_rehearsals:=2"), "{out}");
+    assert!(out.contains("| teacher1 |") && out.contains("preferred: #"), "{out}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("tune.json")).unwrap()).unwrap();
+    assert_eq!(v["combinations"].as_array().unwrap().len(), 2);
+    assert!(v["preferred"].is_array() && v["validation_tracks"][0] == "car_seed10000000", "{v}");
+    let bad = common::oil(&[&args[..], &["--sweep", "alpha=1"]].concat());
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("node.name:=v1,v2"));
     std::fs::remove_dir_all(&dir).ok();
 }
 

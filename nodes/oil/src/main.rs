@@ -46,6 +46,8 @@ enum Command {
     Perception(commands::perception::PerceptionCommand),
     /// The paper's comparison: teachers, BC, DAgger, OIL and ablations, tables and figures.
     Reproduce(commands::reproduce::ReproduceArgs),
+    /// Choose OIL's free parameters on validation tracks (never the test tracks): sweep, train, score, compare.
+    Tune(commands::tune::TuneArgs),
     /// Measure the simulator's speed (ratios against baselines from the same run).
     #[command(subcommand)]
     Bench(commands::bench::BenchCommand),
@@ -80,6 +82,7 @@ fn main() -> Result<()> {
         Command::TrainPerception(a) => commands::perception::train(a),
         Command::Perception(commands::perception::PerceptionCommand::Eval(a)) => commands::perception::eval(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::Tune(a) => commands::tune::run(a),
         Command::Node(a) => nodes::run(a),
         Command::Launch(a) => commands::launch::run(a),
         Command::Bag(c) => commands::bag::run(c),

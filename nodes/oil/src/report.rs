@@ -102,6 +102,19 @@ pub fn markdown_table(vehicle: VehicleKind, title: &str, all: &[PolicyScores]) -
     out
 }
 
+/// Mean and (population) standard deviation as `m ± sd` with `digits`
+/// decimals; just `m` for a single value.
+pub fn mean_sd(v: &[f64], digits: usize) -> String {
+    let n = v.len().max(1) as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
+    if v.len() > 1 {
+        format!("{m:.digits$} ± {sd:.digits$}")
+    } else {
+        format!("{m:.digits$}")
+    }
+}
+
 /// A table of several policies over several seeds: each cell is mean ± sd over seeds.
 pub fn seeds_table(
     vehicle: VehicleKind,
@@ -116,16 +129,7 @@ pub fn seeds_table(
     let pick = |seed: usize, name: &str| {
         per_seed[seed].iter().find(|(n, _)| n == name).map(|(_, r)| r.iter().map(|e| e.score.clone()).collect::<Vec<_>>())
     };
-    let stat = |v: &[f64]| {
-        let n = v.len().max(1) as f64;
-        let m = v.iter().sum::<f64>() / n;
-        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt();
-        if v.len() > 1 {
-            format!("{m:.2} ± {sd:.2}")
-        } else {
-            format!("{m:.2}")
-        }
-    };
+    let stat = |v: &[f64]| mean_sd(v, 2);
     let quality = |s: &TrackScore| match s {
         TrackScore::Car { error_m, .. } => *error_m,
         TrackScore::Uav { gates_passed, gates_total, .. } => 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,

@@ -1,6 +1,7 @@
 //! The paper's rewards. OIL scores whole trajectories: the car by progress
 //! along the lane centre over accumulated centre error, zeta / (alpha sum e + 1),
-//! the UAV by the sum of forward speed, each with a large penalty when the
+//! the UAV by the sum of forward speed (optionally over its accumulated
+//! distance to the racing line the same way), each with a large penalty when the
 //! trajectory ends in a terminal state. DDPG gets the dense per-step reward
 //! (e_n - e_{n+1}) / e_norm + 1 / (e_{n+1} + 1) + beta v_f / v_norm, or the
 //! penalty on a terminal transition.
@@ -9,12 +10,17 @@ use crate::simulator::StepInfo;
 use oil_core::VehicleKind;
 use serde::{Deserialize, Serialize};
 
-/// Reward constants (paper defaults).
+/// Reward constants: the paper's, except `alpha` and `uav_alpha`, chosen by
+/// `oil tune` on validation tracks (docs/oil-claim.md; params/*.yaml say the same).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
-    /// Weight of the accumulated centre error in the car's OIL reward.
+    /// Weight of the accumulated centre error in the car's OIL reward (paper: 0.5).
     pub alpha: f64,
+    /// Weight of the accumulated distance to the racing line in the UAV's OIL
+    /// reward, sum v_f / (uav_alpha * sum e + 1); 0 (the paper's) leaves the
+    /// sum of forward speed.
+    pub uav_alpha: f64,
     /// OIL penalty for a trajectory ending in a terminal state.
     pub penalty: f64,
     /// DDPG: distance normalisation.
@@ -31,7 +37,8 @@ pub struct RewardConfig {
 impl Default for RewardConfig {
     fn default() -> Self {
         RewardConfig {
-            alpha: 0.5,
+            alpha: 0.05,
+            uav_alpha: 1.0,
             penalty: -15000.0,
             ddpg_e_norm: 15.0,
             ddpg_v_norm: 800.0,
@@ -81,7 +88,7 @@ impl TrajectoryStats {
 pub fn oil_return(vehicle: VehicleKind, t: &TrajectoryStats, cfg: &RewardConfig) -> f64 {
     let base = match vehicle {
         VehicleKind::Car => t.progress_m / (cfg.alpha * t.error_sum_m + 1.0),
-        VehicleKind::Uav => t.forward_speed_sum,
+        VehicleKind::Uav => t.forward_speed_sum / (cfg.uav_alpha * t.error_sum_m + 1.0),
     };
     if t.terminal {
         base + cfg.penalty
@@ -119,7 +126,7 @@ mod tests {
         for e in [1.0, 2.0, 3.0] {
             t.push(&step(e, 0.5, 10.0, false));
         }
-        let cfg = RewardConfig::default();
+        let cfg = RewardConfig { alpha: 0.5, ..RewardConfig::default() };
         assert!((oil_return(VehicleKind::Car, &t, &cfg) - 1.5 / (0.5 * 6.0 + 1.0)).abs() < 1e-9);
         assert!((t.mean_error_m() - 2.0).abs() < 1e-9);
         t.push(&step(6.0, 0.5, 10.0, true));
@@ -132,7 +139,15 @@ mod tests {
         for v in [2.0, 3.0, 4.5] {
             t.push(&step(0.0, 0.1, v, false));
         }
-        assert!((oil_return(VehicleKind::Uav, &t, &RewardConfig::default()) - 9.5).abs() < 1e-9);
+        let paper = RewardConfig { uav_alpha: 0.0, ..RewardConfig::default() };
+        assert!((oil_return(VehicleKind::Uav, &t, &paper) - 9.5).abs() < 1e-9);
+        // Weighted by the distance to the racing line like the car's: 9.5 / (0.5 * 3 + 1).
+        let mut t = TrajectoryStats::default();
+        for v in [2.0, 3.0, 4.5] {
+            t.push(&step(1.0, 0.1, v, false));
+        }
+        let cfg = RewardConfig { uav_alpha: 0.5, ..RewardConfig::default() };
+        assert!((oil_return(VehicleKind::Uav, &t, &cfg) - 9.5 / 2.5).abs() < 1e-9);
     }
 
     #[test]

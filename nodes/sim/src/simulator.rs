@@ -10,13 +10,39 @@
 use crate::car::{CarBody, CarPose};
 use crate::config::SimConfig;
 use crate::geometry::ClosedPath;
-use crate::track::{CarTrack, Track, UavTrack};
+use crate::track::{CarTrack, Gate, Track, UavTrack};
 use crate::uav::{UavBody, UavPose};
 use crate::waypoints::waypoints_along;
 use nalgebra::Vector3;
 use oil_core::{CarCommand, Command, CommandError, Observation, Orientation, UavCommand, VehicleKind, VehicleState};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// How far past a gate's arc length (metres) the UAV may be and still be
+/// on its way through it: the gate's plane and the arc-length projection of
+/// a point beside the racing line need not agree exactly.
+const GATE_ARC_SLACK_M: f32 = 2.0;
+
+/// The gate the UAV at arc length `s` flies towards next.
+fn upcoming_gate(track: &UavTrack, s: f32) -> Option<usize> {
+    let lap = track.length();
+    track
+        .gate_arc_lengths()
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (i, (g - s + GATE_ARC_SLACK_M).rem_euclid(lap)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
+/// The step from `a` to `b` as an attempt at `gate`, by the protocol's rule:
+/// `None` when it does not cross the gate's plane in the direction of flight
+/// within the protocol's capture distance of the gate, else whether it
+/// crossed through the opening (at least `radius` of clearance to the frame).
+fn gate_attempt(gate: &Gate, a: &Vector3<f32>, b: &Vector3<f32>, radius: f32) -> Option<bool> {
+    let capture = crate::protocol::ProtocolConfig::default().gate_capture_sizes;
+    gate.crossing(a, b, capture).map(|x| gate.clearance(&x, radius) >= 0.0)
+}
 
 /// Segments searched on either side of the previous projection.
 const TRACK_WINDOW: usize = 40;
@@ -32,6 +58,10 @@ pub enum TerminalReason {
     Lost,
     /// The UAV flew above the ceiling.
     Ceiling,
+    /// The UAV crossed its next gate's plane outside the opening (a terminal
+    /// state only where [`Simulator::end_at_missed_gates`] asked for it: in
+    /// training rollouts; the protocol counts such a gate as missed and flies on).
+    MissedGate,
 }
 
 /// What one step did.
@@ -84,6 +114,13 @@ pub struct UavState {
     time: f64,
     steps: u64,
     terminal: Option<TerminalReason>,
+    /// A gate flown past outside its opening is terminal (training only).
+    #[serde(default)]
+    missed_gate_terminal: bool,
+    /// With `missed_gate_terminal`: the last gate flown through (or, after a
+    /// placement, the one behind the vehicle).
+    #[serde(default)]
+    gate_cleared: Option<usize>,
 }
 
 /// A snapshot of either simulator.
@@ -149,7 +186,15 @@ impl Simulator {
     /// A UAV simulation hovering on the racing line a few metres before the first gate.
     pub fn new_uav(track: Arc<UavTrack>, cfg: Arc<SimConfig>) -> Simulator {
         let body = UavBody::new(cfg.uav.clone(), &track, UavPose::default(), cfg.dt());
-        let state = Box::new(UavState { body, pos: TrackPosition::default(), time: 0.0, steps: 0, terminal: None });
+        let state = Box::new(UavState {
+            body,
+            pos: TrackPosition::default(),
+            time: 0.0,
+            steps: 0,
+            terminal: None,
+            missed_gate_terminal: false,
+            gate_cleared: None,
+        });
         let start = track.gate_arc_lengths().first().copied().unwrap_or(0.0) - 6.0;
         let mut sim = Simulator::Uav { track, cfg, state };
         sim.place_at(start as f64);
@@ -334,7 +379,20 @@ impl Simulator {
                 state.pos = project(line, &p, None);
                 state.pos.progress = progress;
                 state.terminal = None;
+                // The gates behind a placed vehicle count as flown.
+                state.gate_cleared = upcoming_gate(track, state.pos.s).map(|g| (g + track.gates.len() - 1) % track.gates.len());
             }
+        }
+    }
+
+    /// UAV: from now on, crossing the next gate's plane outside its opening
+    /// is a terminal state ([`TerminalReason::MissedGate`]) — the paper's
+    /// S_end, "leaves the course", as OIL's training rollouts see it. Off by
+    /// default: the protocol counts a missed gate and flies on. Copies of
+    /// this simulator keep the setting. No effect on a car.
+    pub fn end_at_missed_gates(&mut self, on: bool) {
+        if let Simulator::Uav { state, .. } = self {
+            state.missed_gate_terminal = on;
         }
     }
 
@@ -370,6 +428,7 @@ impl Simulator {
                 }
             }
             Simulator::Uav { track, cfg, state } => {
+                let from = Vector3::from(state.body.pose().position);
                 if state.terminal.is_none() {
                     if let Command::Uav(c) = cmd {
                         state.body.step(c);
@@ -380,14 +439,27 @@ impl Simulator {
                 let p = Vector3::from(state.body.pose().position);
                 let before = state.pos.progress;
                 let line = track.racing_line();
+                let upcoming = if state.missed_gate_terminal { upcoming_gate(track, state.pos.s) } else { None };
                 state.pos = project(line, &p, Some(&state.pos));
                 if state.terminal.is_none() {
+                    let missed = upcoming.is_some_and(|g| {
+                        match gate_attempt(&track.gates[g], &from, &p, cfg.uav.radius_m) {
+                            Some(true) => state.gate_cleared = Some(g),
+                            Some(false) => return true,
+                            None => {}
+                        }
+                        // Past the gate along the line without flying through it (around it, wide).
+                        let next = upcoming_gate(track, state.pos.s);
+                        next == Some((g + 1) % track.gates.len()) && state.gate_cleared != Some(g)
+                    });
                     state.terminal = if state.body.crashed() {
                         Some(TerminalReason::Collision)
                     } else if state.pos.lateral.abs() > cfg.uav_max_deviation_m {
                         Some(TerminalReason::Lost)
                     } else if p.z > cfg.uav_ceiling_m {
                         Some(TerminalReason::Ceiling)
+                    } else if missed {
+                        Some(TerminalReason::MissedGate)
                     } else {
                         None
                     };
@@ -529,5 +601,37 @@ mod tests {
         let mut car = car_sim();
         let uav = Simulator::new(&Track::Uav(generate::uav_track("u", 3).unwrap()), SimConfig::for_vehicle(VehicleKind::Uav));
         assert!(car.restore(uav.state()).is_err());
+    }
+
+    /// Flies straight ahead from `vertical` metres above the racing line, 4 m
+    /// before the first gate, until a terminal state or 300 steps; returns the
+    /// terminal reason and whether the UAV ended past the gate's plane.
+    fn fly_at_gate(vertical: f32, missed_gates_end: bool) -> (Option<TerminalReason>, bool) {
+        let track = generate::uav_track("u", 3).unwrap();
+        let gate = track.gates[0];
+        let s0 = track.gate_arc_lengths()[0] as f64 - 4.0;
+        let mut sim = Simulator::new(&Track::Uav(track), SimConfig::for_vehicle(VehicleKind::Uav));
+        sim.end_at_missed_gates(missed_gates_end);
+        sim.place_with_attitude(s0, 0.0, vertical, 0.0, 0.0, 0.0);
+        let hover = SimConfig::for_vehicle(VehicleKind::Uav).uav.hover_throttle();
+        for _ in 0..300 {
+            let info = sim.step(Command::Uav(UavCommand { throttle: hover * 1.08, elevator: 0.25, ..UavCommand::default() }));
+            if info.terminal {
+                break;
+            }
+        }
+        let past = (Vector3::from(sim.position()) - gate.center()).dot(&gate.normal()) > 0.0;
+        (sim.terminal_reason(), past)
+    }
+
+    #[test]
+    fn a_gate_flown_over_is_terminal_only_when_asked() {
+        let track = generate::uav_track("u", 3).unwrap();
+        let over = track.gates[0].height_m * 0.5 + 1.2;
+        assert_eq!(fly_at_gate(over, true).0, Some(TerminalReason::MissedGate));
+        let (why, past) = fly_at_gate(over, false);
+        assert!(past && why != Some(TerminalReason::MissedGate), "{why:?} past {past}: the protocol's simulator flies on");
+        // A gate flown through is not terminal: oil-train's tests/claim.rs flies
+        // teacher1 two laps of two tracks with missed gates terminal.
     }
 }

@@ -41,7 +41,9 @@ impl FromStr for Algorithm {
     }
 }
 
-/// OIL's own constants (paper, "Training Details").
+/// OIL's own constants (paper, "Training Details"), except the number of
+/// rehearsals I and, for the UAV, the missed-gate terminal, chosen by `oil
+/// tune` on validation tracks (docs/oil-claim.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OilConfig {
@@ -49,24 +51,36 @@ pub struct OilConfig {
     pub rollout_steps: usize,
     /// Learner steps J of the act phase (60).
     pub act_steps: usize,
-    /// Most rehearse episodes I per observation (50).
+    /// Most rehearse episodes I per observation (paper: 50; 5 here: at 50 a
+    /// run acts only ~71 rounds in 800k steps, one lap of one training track).
     pub max_rehearsals: usize,
     /// eps = -eps_fraction * V(t*) with several teachers (0.1); 0 with one.
     pub eps_fraction: f64,
     /// Adam updates on D after each rehearse rollout.
     pub updates_per_rehearsal: usize,
+    /// UAV: a gate flown past outside its opening ends a training rollout as
+    /// a crash does (the paper's S_end, "leaves the course"), with the
+    /// return's penalty. The protocol is unchanged by it.
+    pub missed_gate_terminal: bool,
 }
 
 impl Default for OilConfig {
     fn default() -> Self {
-        OilConfig { rollout_steps: 300, act_steps: 60, max_rehearsals: 50, eps_fraction: 0.1, updates_per_rehearsal: 100 }
+        OilConfig {
+            rollout_steps: 300,
+            act_steps: 60,
+            max_rehearsals: 5,
+            eps_fraction: 0.1,
+            updates_per_rehearsal: 100,
+            missed_gate_terminal: false,
+        }
     }
 }
 
 impl OilConfig {
-    /// The paper's N for the UAV.
+    /// The UAV's: the paper's N = 200, and a missed gate ends a rollout.
     pub fn uav() -> OilConfig {
-        OilConfig { rollout_steps: 200, ..OilConfig::default() }
+        OilConfig { rollout_steps: 200, missed_gate_terminal: true, ..OilConfig::default() }
     }
 }
 

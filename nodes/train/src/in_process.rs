@@ -21,13 +21,22 @@ pub struct InProcessWorld {
     s1: Option<Simulator>,
     /// Laps started so far (the next lap is on track `laps % tracks`).
     laps: usize,
+    /// UAV: a missed gate ends a rollout (see [`Simulator::end_at_missed_gates`]).
+    missed_gate_terminal: bool,
 }
 
 impl InProcessWorld {
     /// A world of laps over `tracks` with these `teachers`; `learner` drives
     /// until [`OilWorld::set_learner`] gives another network.
     pub fn new(sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>, learner: MlpPolicy) -> InProcessWorld {
-        InProcessWorld { sim_cfg, tracks, teachers, learner, s1: None, laps: 0 }
+        InProcessWorld { sim_cfg, tracks, teachers, learner, s1: None, laps: 0, missed_gate_terminal: false }
+    }
+
+    /// The same world where, for the UAV, a gate flown past outside its
+    /// opening is terminal in every rollout and in the act phase.
+    pub fn with_missed_gates_terminal(mut self, on: bool) -> InProcessWorld {
+        self.missed_gate_terminal = on;
+        self
     }
 
     fn s1(&self) -> Result<&Simulator, WorldError> {
@@ -48,7 +57,9 @@ impl OilWorld for InProcessWorld {
         if lap_over {
             let track = &self.tracks[self.laps % self.tracks.len()];
             self.laps += 1;
-            self.s1 = Some(Simulator::new(track, self.sim_cfg.clone()));
+            let mut s1 = Simulator::new(track, self.sim_cfg.clone());
+            s1.end_at_missed_gates(self.missed_gate_terminal);
+            self.s1 = Some(s1);
         }
         Ok(())
     }

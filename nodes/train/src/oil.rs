@@ -157,7 +157,8 @@ impl OilRun {
     /// A run learning from `teachers` on in-process copies of the simulator, lap after lap over `tracks`.
     pub fn new(vehicle: VehicleKind, cfg: RunConfig, sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>) -> OilRun {
         let learner = Learner::new(vehicle, cfg.train.clone());
-        let world = InProcessWorld::new(sim_cfg, tracks, teachers, learner.policy());
+        let world =
+            InProcessWorld::new(sim_cfg, tracks, teachers, learner.policy()).with_missed_gates_terminal(cfg.oil.missed_gate_terminal);
         OilRun::on(learner, cfg, Box::new(world))
     }
 

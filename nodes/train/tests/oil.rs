@@ -62,14 +62,15 @@ fn value_equals_the_hand_computed_return() {
         zeta += info.progress_m as f64;
         err += info.error_m as f64;
     }
+    let paper = RewardConfig { alpha: 0.5, ..RewardConfig::default() };
     let by_hand = zeta / (0.5 * err + 1.0);
     let mut teachers: Vec<BoxedPolicy> = vec![Box::new(policy.clone())];
-    let obs = observe(&sim, &mut teachers, &policy, 40, &RewardConfig::default());
+    let obs = observe(&sim, &mut teachers, &policy, 40, &paper);
     assert!((obs.teacher_values[0] - by_hand).abs() < 1e-9, "{} vs {by_hand}", obs.teacher_values[0]);
     assert!((obs.learner_value - by_hand).abs() < 1e-9);
     assert_eq!(obs.steps, 80);
     let stats = TrajectoryStats { steps: 40, progress_m: zeta, error_sum_m: err, forward_speed_sum: 0.0, terminal: false };
-    assert!((oil_return(VehicleKind::Car, &stats, &RewardConfig::default()) - by_hand).abs() < 1e-12);
+    assert!((oil_return(VehicleKind::Car, &stats, &paper) - by_hand).abs() < 1e-12);
 }
 
 #[test]
@@ -93,7 +94,14 @@ fn the_good_teacher_is_chosen_over_a_crasher_and_a_crawler() {
 fn oil_with_one_good_teacher_converges_to_it() {
     let cfg = RunConfig {
         max_env_steps: 80_000,
-        oil: OilConfig { rollout_steps: 120, act_steps: 60, max_rehearsals: 5, eps_fraction: 0.1, updates_per_rehearsal: 100 },
+        oil: OilConfig {
+            rollout_steps: 120,
+            act_steps: 60,
+            max_rehearsals: 5,
+            eps_fraction: 0.1,
+            updates_per_rehearsal: 100,
+            ..OilConfig::default()
+        },
         train: TrainConfig { learning_rate: 3e-3, batch_size: 64, dropout: 0.0, seed: 5 },
         ..RunConfig::default()
     };
@@ -128,7 +136,14 @@ fn oil_with_one_good_teacher_converges_to_it() {
 fn running_in_pieces_trains_exactly_like_running_at_once() {
     let cfg = RunConfig {
         max_env_steps: 12_000,
-        oil: OilConfig { rollout_steps: 100, act_steps: 60, max_rehearsals: 3, eps_fraction: 0.1, updates_per_rehearsal: 20 },
+        oil: OilConfig {
+            rollout_steps: 100,
+            act_steps: 60,
+            max_rehearsals: 3,
+            eps_fraction: 0.1,
+            updates_per_rehearsal: 20,
+            ..OilConfig::default()
+        },
         train: TrainConfig { seed: 2, ..TrainConfig::default() },
         ..RunConfig::default()
     };

@@ -14,3 +14,4 @@ pub mod render;
 pub mod reproduce;
 pub mod track;
 pub mod train;
+pub mod tune;

@@ -19,6 +19,7 @@ use oil_core::BoxedPolicy;
 use oil_sim::protocol::{mean_score, EpisodeResult, TrackScore};
 use oil_train::Algorithm;
 use rayon::prelude::*;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -43,6 +44,11 @@ pub struct ReproduceArgs {
     /// and one without give the two tables side by side for the same networks.
     #[arg(long)]
     perception: Option<PathBuf>,
+    /// Also score every policy on this many generated tracks that nobody
+    /// tunes on (`oil tune` validates on another set) and say whether the
+    /// claim holds there too.
+    #[arg(long, default_value_t = 0)]
+    unseen: usize,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
@@ -60,15 +66,76 @@ fn job(name: &str, algo: Algorithm, teachers: &str, rollout_steps: Option<usize>
     Job { name: name.into(), algo, teachers: teachers.into(), rollout_steps, ablation }
 }
 
-/// Does OIL (all) beat every other policy on both metrics of the track average?
-fn claim_holds(oil: &TrackScore, others: &[(String, TrackScore)]) -> (bool, Vec<String>) {
-    let mut beaten_by = Vec::new();
-    for (name, o) in others {
-        if !beats(oil, o) {
-            beaten_by.push(name.clone());
-        }
+/// The claim on one set of tracks (issue 22's reading of the paper's):
+/// OIL (all) beats every teacher on both metrics of the track average, and
+/// no baseline (the non-ablation learners) is better than it on both.
+#[derive(Debug, Clone, PartialEq)]
+struct Claim {
+    /// Teachers OIL (all) does not beat on both metrics.
+    teachers_not_beaten: Vec<String>,
+    /// Baselines better than OIL (all) on both metrics.
+    dominated_by: Vec<String>,
+    /// Baselines OIL (all) does not beat on both metrics (the strictest
+    /// reading: better than every policy on both).
+    baselines_not_beaten: Vec<String>,
+    /// No OIL (all) run to judge.
+    missing: bool,
+}
+
+impl Claim {
+    fn holds(&self) -> bool {
+        !self.missing && self.teachers_not_beaten.is_empty() && self.dominated_by.is_empty()
     }
-    (beaten_by.is_empty(), beaten_by)
+    fn beats_every_teacher(&self) -> bool {
+        !self.missing && self.teachers_not_beaten.is_empty()
+    }
+}
+
+fn claim(all: &[(String, Vec<EpisodeResult>)], jobs: &[Job], teacher_names: &[&str]) -> Claim {
+    let means: Vec<(String, TrackScore)> = all
+        .iter()
+        .filter(|(n, _)| !jobs.iter().any(|j| j.ablation && &j.name == n))
+        .filter_map(|(n, r)| mean_score(&r.iter().map(|e| e.score.clone()).collect::<Vec<_>>()).map(|m| (n.clone(), m)))
+        .collect();
+    let Some(oil) = means.iter().find(|(n, _)| n == "oil_all").map(|(_, m)| m.clone()) else {
+        return Claim { teachers_not_beaten: Vec::new(), dominated_by: Vec::new(), baselines_not_beaten: Vec::new(), missing: true };
+    };
+    let others = means.iter().filter(|(n, _)| n != "oil_all");
+    let (teachers, baselines): (Vec<_>, Vec<_>) = others.partition(|(n, _)| teacher_names.contains(&n.as_str()));
+    let names = |v: Vec<&(String, TrackScore)>| v.into_iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+    Claim {
+        teachers_not_beaten: names(teachers.iter().copied().filter(|(_, t)| !beats(&oil, t)).collect()),
+        dominated_by: names(baselines.iter().copied().filter(|(_, b)| beats(b, &oil)).collect()),
+        baselines_not_beaten: names(baselines.iter().copied().filter(|(_, b)| !beats(&oil, b)).collect()),
+        missing: false,
+    }
+}
+
+/// Every policy's per-track scores and their average, for results.json.
+fn policies_json(all: &[(String, Vec<EpisodeResult>)]) -> serde_json::Value {
+    all.iter()
+        .map(|(n, r)| {
+            let tracks: Vec<TrackScore> = r.iter().map(|e| e.score.clone()).collect();
+            serde_json::json!({ "policy": n, "tracks": tracks, "mean": mean_score(&tracks) })
+        })
+        .collect()
+}
+
+fn claim_line(seed: u64, on: &str, c: &Claim) -> String {
+    if c.missing {
+        return format!("seed {seed}{on}: no OIL (all teachers) run to judge");
+    }
+    let list = |v: &[String]| if v.is_empty() { String::new() } else { format!(" (not: {})", v.join(", ")) };
+    format!(
+        "seed {seed}{on}: OIL (all teachers) beats every teacher on both metrics: {}{}; no baseline better on both: {}{} => claim {}; better than every baseline on both too: {}{}",
+        if c.beats_every_teacher() { "yes" } else { "no" },
+        list(&c.teachers_not_beaten),
+        if c.dominated_by.is_empty() { "yes" } else { "no" },
+        list(&c.dominated_by),
+        if c.holds() { "holds" } else { "does not hold" },
+        if c.baselines_not_beaten.is_empty() { "yes" } else { "no" },
+        list(&c.baselines_not_beaten),
+    )
 }
 
 pub fn run(a: ReproduceArgs) -> Result<()> {
@@ -107,11 +174,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     // Teachers: deterministic, evaluated once.
     let teachers = setup.teachers()?;
-    let evaluate_all = |policies: Vec<(String, BoxedPolicy)>| -> Vec<(String, Vec<EpisodeResult>)> {
-        policies
+    let unseen_tracks = oil_sim::track::generate::track_set(vehicle, super::tune::UNSEEN_SET, a.unseen)?;
+    let evaluate_on = |tracks: &[oil_sim::Track], policies: &[(String, BoxedPolicy)]| -> Vec<(String, Vec<EpisodeResult>)> {
+        let copies: Vec<(String, BoxedPolicy)> = policies.iter().map(|(n, p)| (n.clone(), p.boxed_clone())).collect();
+        copies
             .into_par_iter()
             .map(|(name, p)| {
-                let runs = test_tracks
+                let runs = tracks
                     .iter()
                     .map(|t| {
                         let mut p = p.boxed_clone();
@@ -122,13 +191,19 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             })
             .collect()
     };
-    let teacher_results = evaluate_all(teachers.iter().map(|t| (t.name().to_string(), t.boxed_clone())).collect());
+    let teacher_policies: Vec<(String, BoxedPolicy)> = teachers.iter().map(|t| (t.name().to_string(), t.boxed_clone())).collect();
+    let teacher_results = evaluate_on(&test_tracks, &teacher_policies);
+    let teacher_unseen = evaluate_on(&unseen_tracks, &teacher_policies);
+    let teacher_names: Vec<&str> = teachers.iter().map(|t| t.name()).collect();
 
     let multi = MultiProgress::new();
     let style = ProgressStyle::with_template("{spinner} {msg:<28} {pos:>8}/{len} env steps [{elapsed_precise}] {wide_bar}")
         .unwrap_or_else(|_| ProgressStyle::default_bar());
     let mut per_seed: Vec<Vec<(String, Vec<EpisodeResult>)>> = Vec::new();
     let mut results_json = Vec::new();
+    // Per seed: (beats every teacher and baseline, beats every teacher).
+    let mut held: Vec<(bool, bool)> = Vec::new();
+    let mut held_unseen: Vec<(bool, bool)> = Vec::new();
     for seed in 0..a.seeds {
         let work: Vec<(usize, u64)> = (0..jobs.len()).map(|j| (j, seed)).collect();
         let trained: Vec<Result<(String, BoxedPolicy)>> = work
@@ -155,23 +230,22 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             })
             .collect();
         let policies: Vec<(String, BoxedPolicy)> = trained.into_iter().collect::<Result<_>>()?;
-        let mut learned = evaluate_all(policies);
+        let mut learned = evaluate_on(&test_tracks, &policies);
         let mut all = teacher_results.clone();
         all.append(&mut learned);
-        // Does OIL (all) beat every teacher and every non-ablation baseline?
-        let means: Vec<(String, TrackScore)> = all
-            .iter()
-            .filter(|(n, _)| !jobs.iter().any(|j| j.ablation && &j.name == n))
-            .filter_map(|(n, r)| mean_score(&r.iter().map(|e| e.score.clone()).collect::<Vec<_>>()).map(|m| (n.clone(), m)))
-            .collect();
-        let oil = means.iter().find(|(n, _)| n == "oil_all").map(|(_, m)| m.clone());
-        let others: Vec<(String, TrackScore)> = means.iter().filter(|(n, _)| n != "oil_all").cloned().collect();
-        let (holds, beaten_by) = oil.as_ref().map(|o| claim_holds(o, &others)).unwrap_or((false, vec!["(no OIL run)".into()]));
-        println!(
-            "seed {seed}: OIL (all teachers) beats every teacher and baseline on both metrics: {}{}",
-            if holds { "yes" } else { "no" },
-            if holds { String::new() } else { format!(" (not better than: {})", beaten_by.join(", ")) }
-        );
+        let c = claim(&all, &jobs, &teacher_names);
+        held.push((c.holds(), c.beats_every_teacher()));
+        println!("{}", claim_line(seed, "", &c));
+        let unseen = if unseen_tracks.is_empty() {
+            None
+        } else {
+            let mut u = teacher_unseen.clone();
+            u.append(&mut evaluate_on(&unseen_tracks, &policies));
+            let cu = claim(&u, &jobs, &teacher_names);
+            held_unseen.push((cu.holds(), cu.beats_every_teacher()));
+            println!("{}", claim_line(seed, &format!(", {} unseen tracks", unseen_tracks.len()), &cu));
+            Some((u, cu))
+        };
         if seed == 0 {
             for (name, runs) in &all {
                 for (t, r) in test_tracks.iter().zip(runs) {
@@ -181,18 +255,43 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         }
         results_json.push(serde_json::json!({
             "seed": seed,
-            "claim_holds": holds,
-            "not_beaten": beaten_by,
-            "policies": all.iter().map(|(n, r)| serde_json::json!({
-                "policy": n,
-                "tracks": r.iter().map(|e| &e.score).collect::<Vec<_>>(),
-                "mean": mean_score(&r.iter().map(|e| e.score.clone()).collect::<Vec<_>>()),
-            })).collect::<Vec<_>>(),
+            "claim_holds": c.holds(),
+            "beats_every_teacher": c.beats_every_teacher(),
+            "teachers_not_beaten": c.teachers_not_beaten,
+            "dominated_by": c.dominated_by,
+            "baselines_not_beaten": c.baselines_not_beaten,
+            "policies": policies_json(&all),
+            "unseen": unseen.as_ref().map(|(u, cu)| serde_json::json!({
+                "tracks": unseen_tracks.iter().map(|t| t.name()).collect::<Vec<_>>(),
+                "claim_holds": cu.holds(),
+                "beats_every_teacher": cu.beats_every_teacher(),
+                "teachers_not_beaten": cu.teachers_not_beaten,
+                "dominated_by": cu.dominated_by,
+                "policies": policies_json(u),
+            })),
         }));
         per_seed.push(all);
     }
     // Tables in the paper's layout.
     let mut md = String::new();
+    let (all_held, teachers_held) = (held.iter().filter(|h| h.0).count(), held.iter().filter(|h| h.1).count());
+    let _ = writeln!(
+        md,
+        "The claim (OIL (all teachers) beats every teacher on both metrics, and no baseline is better than it on both) holds in {all_held} of {} seeds; OIL (all) beats every teacher in {teachers_held} of {}.\n",
+        a.seeds, a.seeds
+    );
+    if !unseen_tracks.is_empty() {
+        let (u_all, u_teachers) = (held_unseen.iter().filter(|h| h.0).count(), held_unseen.iter().filter(|h| h.1).count());
+        let names: Vec<&str> = unseen_tracks.iter().map(|t| t.name()).collect();
+        let _ = writeln!(
+            md,
+            "On {} unseen generated tracks ({}): the claim holds in {u_all} of {} seeds; OIL (all) beats every teacher in {u_teachers} of {}.\n",
+            names.len(),
+            names.join(", "),
+            a.seeds,
+            a.seeds
+        );
+    }
     let scores = |names: &[&str], seed: usize| -> Vec<PolicyScores> {
         names
             .iter()
@@ -200,12 +299,11 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             .map(|(n, r)| PolicyScores { policy: n.clone(), tracks: r.iter().map(|e| e.score.clone()).collect() })
             .collect()
     };
-    let teacher_names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
-    let tn: Vec<&str> = teacher_names.iter().map(String::as_str).collect();
+    let tn = &teacher_names;
     md.push_str(&markdown_table(
         vehicle,
         &format!("Regular baselines — {} (PID teachers{seeing})", vehicle.as_str().to_uppercase()),
-        &scores(&tn, 0),
+        &scores(tn, 0),
     ));
     let learned = ["bc_best", "bc_all", "dagger_best", "dagger_all", "ddpg", "oil_best", "oil_all"];
     md.push('\n');
@@ -230,4 +328,38 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     println!("{md}");
     println!("written: {}/tables.md, results.json, trajectories/, seed_*/<policy>/", a.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(name: &str, error_m: f64, time_s: f64) -> (String, Vec<EpisodeResult>) {
+        let score = TrackScore::Car { name: "t".into(), error_m, time_s, resets: 0 };
+        let r = EpisodeResult { score, trajectory: Vec::new(), steps: 0, rejected_commands: 0, terminals: Vec::new(), gates: Vec::new() };
+        (name.to_string(), vec![r])
+    }
+
+    #[test]
+    fn the_claim_needs_every_teacher_beaten_and_no_baseline_better_on_both() {
+        let jobs = vec![job("dagger_all", Algorithm::Dagger, "all", None, false), job("oil_N60", Algorithm::Oil, "all", Some(60), true)];
+        let teachers = ["teacher1", "teacher2"];
+        let mut all =
+            vec![run("teacher1", 0.13, 66.0), run("teacher2", 0.47, 53.5), run("oil_all", 0.10, 51.3), run("dagger_all", 0.24, 45.4)];
+        all.push(run("oil_N60", 0.01, 10.0)); // an ablation is not a baseline
+        let c = claim(&all, &jobs, &teachers);
+        assert!(c.holds() && c.beats_every_teacher(), "{c:?}");
+        assert_eq!(c.baselines_not_beaten, ["dagger_all"], "faster, less precise: not dominated, not beaten");
+        assert!(claim_line(0, "", &c).contains("claim holds"));
+        // a baseline better on both breaks it
+        all[3] = run("dagger_all", 0.09, 45.4);
+        let c = claim(&all, &jobs, &teachers);
+        assert!(!c.holds() && c.beats_every_teacher() && c.dominated_by == ["dagger_all"], "{c:?}");
+        // so does a teacher not beaten on both
+        all[3] = run("dagger_all", 0.24, 45.4);
+        all[1] = run("teacher2", 0.47, 50.0);
+        let c = claim(&all, &jobs, &teachers);
+        assert!(!c.holds() && c.teachers_not_beaten == ["teacher2"], "{c:?}");
+        assert!(claim(&all[..2], &jobs, &teachers).missing);
+    }
 }

@@ -123,6 +123,10 @@ pub fn run(args: &[String]) -> Result<()> {
     }));
     let mut shell = Shell { node, status, clock, history, stop, names };
     let summary = if rollouts == "graph" {
+        if vehicle == VehicleKind::Uav && cfg.oil.missed_gate_terminal {
+            // The simulator node's rollouts end only where its own state says so.
+            tracing::warn!("rollouts:=graph: a missed gate does not end a rollout over the graph (supervisor.oil.missed_gate_terminal applies to in_process rollouts)");
+        }
         let timeout = Duration::from_secs_f64(ns.get("timeout_s", 30.0f64)?.max(0.1));
         let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
         over_graph(&mut shell, vehicle, cfg, plan)

@@ -179,6 +179,13 @@ pub const SET_SEED_BASE: u64 = 1_000_000;
 /// `SET_SEED_BASE + k * SET_SIZE_MAX`, in order, so no two sets share a track.
 pub const SET_SIZE_MAX: usize = 10_000;
 
+/// The set `oil tune` chooses OIL's parameters on (seeds from
+/// `SET_SEED_BASE + 900 * SET_SIZE_MAX`): never a committed track.
+pub const VALIDATION_SET: u64 = 900;
+/// Generated tracks nobody tunes on, where `oil reproduce --unseen N` checks
+/// what was chosen on [`VALIDATION_SET`].
+pub const UNSEEN_SET: u64 = 901;
+
 /// `n` generated tracks for `vehicle`, the same ones for the same `set`
 /// every time — more variety for training data than the committed tracks
 /// (any of them is `oil track generate --seed S` of the seed in its name;
