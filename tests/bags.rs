@@ -315,6 +315,20 @@ fn play_loops_and_publishes_the_bags_time_on_clock() {
 }
 
 #[test]
+fn the_recorder_says_when_it_listens_so_launch_starts_the_graph_after_it() {
+    // Regression: `oil launch --record` gave the recorder a fixed 1.5 s head
+    // start; a cold start on a busy machine took longer and the bag missed the
+    // graph's first frames. The recorder now reports when it listens.
+    let d = temp("ready");
+    let ready = d.path().join("ready");
+    let bag = d.path().join("r.mcap");
+    let args = ["bag", "record", "-o", bag.to_str().unwrap(), "--duration", "0.2", "--ready-file", ready.to_str().unwrap()];
+    let out = oil_on(76).args(args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(&ready).unwrap(), "recording\n");
+}
+
+#[test]
 fn launch_records_the_whole_graph_from_its_first_frame() {
     let d = temp("launch");
     let bag = d.path().join("launch.mcap");

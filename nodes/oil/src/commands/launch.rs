@@ -58,8 +58,12 @@ pub struct LaunchArgs {
     pub record: Option<PathBuf>,
 }
 
-/// Time the recorder gets to join the graph before the other nodes start.
+/// Time the recorder gets to be discovered, once it is listening, before the
+/// other nodes start.
 const RECORDER_HEAD_START: Duration = Duration::from_millis(1500);
+/// The longest the recorder may take to start listening (a cold start of a
+/// large binary on a busy machine takes seconds).
+const RECORDER_READY_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// One node of the graph: its name and `oil node` arguments.
 struct Spec {
@@ -207,8 +211,12 @@ pub fn run(a: LaunchArgs) -> Result<()> {
     let mut children = Vec::new();
     let mut pumps = Vec::new();
     let mut specs: Vec<(Spec, &str)> = specs.into_iter().map(|s| (s, "node")).collect();
+    // The recorder creates this file once it listens on every topic.
+    let ready_file = std::env::temp_dir().join(format!("oil-launch-{}-recorder-ready", std::process::id()));
+    let _ = std::fs::remove_file(&ready_file);
     if let Some(bag) = &a.record {
-        let args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.clone()];
+        let mut args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.clone()];
+        args.extend(["--ready-file".to_string(), ready_file.display().to_string()]);
         specs.insert(0, (Spec { name: "recorder".into(), args }, "bag"));
     }
     for (s, command) in specs {
@@ -228,6 +236,14 @@ pub fn run(a: LaunchArgs) -> Result<()> {
             pumps.push(forward(s.name.clone(), e, true));
         }
         if s.name == "recorder" {
+            let since = std::time::Instant::now();
+            while !ready_file.exists() && since.elapsed() < RECORDER_READY_TIMEOUT && child.try_wait()?.is_none() {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            if !ready_file.exists() {
+                tracing::warn!("the recorder did not report listening within {RECORDER_READY_TIMEOUT:?}; starting the graph anyway");
+            }
+            let _ = std::fs::remove_file(&ready_file);
             std::thread::sleep(RECORDER_HEAD_START);
         }
         children.push((s.name, child));

@@ -43,6 +43,10 @@ pub struct RecordArgs {
     /// Stop once this many messages are written.
     #[arg(long)]
     max_messages: Option<u64>,
+    /// Create this file once every subscription is made (how `oil launch`
+    /// knows the recorder is listening before it starts the other nodes).
+    #[arg(long)]
+    ready_file: Option<PathBuf>,
     /// `--ros-args ...` (remaps, namespace).
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
     ros: Vec<String>,
@@ -123,6 +127,9 @@ pub fn run(a: RecordArgs) -> Result<()> {
         taps.push((sub, spec, None));
     }
     tracing::info!(file = %a.output.display(), topics = topics.len(), "recording");
+    if let Some(ready) = &a.ready_file {
+        std::fs::write(ready, b"recording\n").with_context(|| format!("--ready-file {}", ready.display()))?;
+    }
     let start = Instant::now();
     let mut batch = Vec::new();
     let mut done = false;
