@@ -102,6 +102,22 @@ pub fn markdown_table(vehicle: VehicleKind, title: &str, all: &[PolicyScores]) -
     out
 }
 
+/// The quality metric of a score: the car's mean centre error (m), the UAV's
+/// share of gates flown through (%).
+pub fn quality(s: &TrackScore) -> f64 {
+    match s {
+        TrackScore::Car { error_m, .. } => *error_m,
+        TrackScore::Uav { gates_passed, gates_total, .. } => 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,
+    }
+}
+
+/// The time metric of a score (s).
+pub fn time_of(s: &TrackScore) -> f64 {
+    match s {
+        TrackScore::Car { time_s, .. } | TrackScore::Uav { time_s, .. } => *time_s,
+    }
+}
+
 /// Mean and (population) standard deviation as `m ± sd` with `digits`
 /// decimals; just `m` for a single value.
 pub fn mean_sd(v: &[f64], digits: usize) -> String {
@@ -130,10 +146,6 @@ pub fn seeds_table(
         per_seed[seed].iter().find(|(n, _)| n == name).map(|(_, r)| r.iter().map(|e| e.score.clone()).collect::<Vec<_>>())
     };
     let stat = |v: &[f64]| mean_sd(v, 2);
-    let quality = |s: &TrackScore| match s {
-        TrackScore::Car { error_m, .. } => *error_m,
-        TrackScore::Uav { gates_passed, gates_total, .. } => 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,
-    };
     let mut out = String::new();
     let _ = writeln!(out, "### {title}\n");
     let mut head = "| track |".to_string();

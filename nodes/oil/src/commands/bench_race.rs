@@ -4,6 +4,7 @@
 //! metrics at once (the paper's claim). The learner is scored with the
 //! protocol at every checkpoint; the time spent scoring is not counted.
 
+use super::eval::mean_over;
 use super::train::run_config;
 use crate::defaults::Split;
 use crate::report::beats;
@@ -11,11 +12,9 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use oil_core::{BoxedPolicy, Policy};
-use oil_sim::protocol::{mean_score, TrackScore};
-use oil_sim::Track;
+use oil_core::BoxedPolicy;
+use oil_sim::protocol::TrackScore;
 use oil_train::OilRun;
-use rayon::prelude::*;
 use std::time::Instant;
 
 #[derive(Args)]
@@ -30,14 +29,6 @@ pub struct RaceBenchArgs {
     steps: Option<u64>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
-}
-
-/// The 4-track average of `policy` under the protocol (tracks in parallel).
-fn score(policy: &dyn Policy, tracks: &[Track], setup: &crate::setup::Setup) -> Option<TrackScore> {
-    let copies: Vec<(&Track, BoxedPolicy)> = tracks.iter().map(|t| (t, policy.boxed_clone())).collect();
-    let scores: Vec<TrackScore> =
-        copies.into_par_iter().map(|(t, mut p)| super::eval::evaluate_policy(t, setup, p.as_mut(), None).score).collect();
-    mean_score(&scores)
 }
 
 fn cells(s: &TrackScore) -> (String, String) {
@@ -60,7 +51,7 @@ pub fn run(a: RaceBenchArgs) -> Result<()> {
     let test_tracks = load_tracks(setup.vehicle, &[], Split::Test)?;
     let teachers: Vec<BoxedPolicy> = setup.teachers()?;
     let teacher_scores: Vec<(String, TrackScore)> =
-        teachers.iter().filter_map(|t| score(t.as_ref(), &test_tracks, &setup).map(|s| (t.name().to_string(), s))).collect();
+        teachers.iter().filter_map(|t| mean_over(t.as_ref(), &test_tracks, &setup).map(|s| (t.name().to_string(), s))).collect();
     println!("oil bench race — {} OIL (all teachers), seed {}, checkpoint every {} env steps", setup.vehicle, a.seed, a.every);
     for (name, s) in &teacher_scores {
         let (q, t) = cells(s);
@@ -81,7 +72,7 @@ pub fn run(a: RaceBenchArgs) -> Result<()> {
         let t = Instant::now();
         run.run_until(checkpoint, &mut |r| bar.set_position(r.env_steps.min(cfg.max_env_steps)))?;
         train_secs += t.elapsed().as_secs_f64();
-        let Some(s) = score(&run.learner.policy(), &test_tracks, &setup) else { break };
+        let Some(s) = mean_over(&run.learner.policy(), &test_tracks, &setup) else { break };
         let beaten: Vec<usize> = teacher_scores.iter().enumerate().filter(|(_, (_, ts))| beats(&s, ts)).map(|(i, _)| i).collect();
         for &i in &beaten {
             first[i].get_or_insert((run.env_steps, train_secs));

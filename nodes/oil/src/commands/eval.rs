@@ -77,6 +77,18 @@ pub fn evaluate_flight(
     flight
 }
 
+/// The protocol's average over `tracks` of `policy` from ground truth, one
+/// rayon task a track (`None` without tracks).
+pub fn mean_over(
+    policy: &dyn oil_core::Policy,
+    tracks: &[oil_sim::Track],
+    setup: &crate::setup::Setup,
+) -> Option<oil_sim::protocol::TrackScore> {
+    let copies: Vec<(&oil_sim::Track, oil_core::BoxedPolicy)> = tracks.iter().map(|t| (t, policy.boxed_clone())).collect();
+    let scores: Vec<_> = copies.into_par_iter().map(|(t, mut p)| evaluate_policy(t, setup, p.as_mut(), None).score).collect();
+    oil_sim::protocol::mean_score(&scores)
+}
+
 /// Says how many frames the perception model could not use on a flight, and why.
 pub fn warn_perception_failures(flight: &Flight, track: &oil_sim::Track) {
     if let Some(why) = &flight.first_failure {

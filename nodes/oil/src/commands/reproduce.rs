@@ -174,7 +174,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
 
     // Teachers: deterministic, evaluated once.
     let teachers = setup.teachers()?;
-    let unseen_tracks = oil_sim::track::generate::track_set(vehicle, super::tune::UNSEEN_SET, a.unseen)?;
+    let unseen_tracks = oil_sim::track::generate::track_set(vehicle, oil_sim::track::generate::UNSEEN_SET, a.unseen)?;
     let evaluate_on = |tracks: &[oil_sim::Track], policies: &[(String, BoxedPolicy)]| -> Vec<(String, Vec<EpisodeResult>)> {
         let copies: Vec<(String, BoxedPolicy)> = policies.iter().map(|(n, p)| (n.clone(), p.boxed_clone())).collect();
         copies
@@ -201,7 +201,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         .unwrap_or_else(|_| ProgressStyle::default_bar());
     let mut per_seed: Vec<Vec<(String, Vec<EpisodeResult>)>> = Vec::new();
     let mut results_json = Vec::new();
-    // Per seed: (beats every teacher and baseline, beats every teacher).
+    // Per seed, on the test and the unseen tracks: (the claim holds, OIL (all) beats every teacher).
     let mut held: Vec<(bool, bool)> = Vec::new();
     let mut held_unseen: Vec<(bool, bool)> = Vec::new();
     for seed in 0..a.seeds {

@@ -11,15 +11,16 @@
 //! The rule: most seeds in which it beats every teacher; then most
 //! (teacher, seed) pairs beaten; then the lower mean time.
 
+use super::eval::mean_over;
 use super::train::{run_config, train};
 use crate::defaults::Split;
-use crate::report::{beats, mean_sd};
+use crate::report::{beats, mean_sd, quality, time_of};
 use crate::setup::{load_tracks, VehicleArgs, NUM_TEACHERS};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use oil_core::{BoxedPolicy, Policy};
-use oil_sim::protocol::{mean_score, TrackScore};
+use oil_core::Policy;
+use oil_sim::protocol::TrackScore;
 use oil_sim::track::generate;
 use oil_sim::Track;
 use oil_train::Algorithm;
@@ -27,7 +28,7 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-pub use generate::{UNSEEN_SET, VALIDATION_SET};
+use generate::VALIDATION_SET;
 
 /// Where the combinations are scored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -102,12 +103,9 @@ pub fn validation_tracks(vehicle: oil_core::VehicleKind, on: ValidateOn, n: usiz
     }
 }
 
-/// The protocol's average over `tracks` (in parallel).
-pub fn score_on(policy: &dyn Policy, tracks: &[Track], setup: &crate::setup::Setup) -> Result<TrackScore> {
-    let copies: Vec<(&Track, BoxedPolicy)> = tracks.iter().map(|t| (t, policy.boxed_clone())).collect();
-    let scores: Vec<TrackScore> =
-        copies.into_par_iter().map(|(t, mut p)| super::eval::evaluate_policy(t, setup, p.as_mut(), None).score).collect();
-    mean_score(&scores).context("no validation track")
+/// The protocol's average over the validation tracks.
+fn score_on(policy: &dyn Policy, tracks: &[Track], setup: &crate::setup::Setup) -> Result<TrackScore> {
+    mean_over(policy, tracks, setup).context("no validation track")
 }
 
 /// One combination's results.
@@ -127,21 +125,8 @@ impl Row {
         self.seeds.iter().map(|(_, b)| b.iter().filter(|x| **x).count()).sum()
     }
     fn mean_time(&self) -> f64 {
-        let t: Vec<f64> = self.seeds.iter().map(|(s, _)| time(s)).collect();
+        let t: Vec<f64> = self.seeds.iter().map(|(s, _)| time_of(s)).collect();
         t.iter().sum::<f64>() / t.len().max(1) as f64
-    }
-}
-
-fn quality(s: &TrackScore) -> f64 {
-    match s {
-        TrackScore::Car { error_m, .. } => *error_m,
-        TrackScore::Uav { gates_passed, gates_total, .. } => 100.0 * *gates_passed as f64 / (*gates_total).max(1) as f64,
-    }
-}
-
-fn time(s: &TrackScore) -> f64 {
-    match s {
-        TrackScore::Car { time_s, .. } | TrackScore::Uav { time_s, .. } => *time_s,
     }
 }
 
@@ -239,11 +224,11 @@ pub fn run(a: TuneArgs) -> Result<()> {
     );
     let _ = writeln!(md, "|---|---:|---:|---|---:|---:|---|");
     for (name, s) in &teacher_scores {
-        let _ = writeln!(md, "| {name} | {:.3} | {:.2} | | | | |", quality(s), time(s));
+        let _ = writeln!(md, "| {name} | {:.3} | {:.2} | | | | |", quality(s), time_of(s));
     }
     for (i, r) in rows.iter().enumerate() {
         let q: Vec<f64> = r.seeds.iter().map(|(s, _)| quality(s)).collect();
-        let t: Vec<f64> = r.seeds.iter().map(|(s, _)| time(s)).collect();
+        let t: Vec<f64> = r.seeds.iter().map(|(s, _)| time_of(s)).collect();
         let per_teacher: Vec<String> = teacher_scores
             .iter()
             .enumerate()
@@ -350,7 +335,7 @@ mod tests {
             .collect();
         assert_eq!(v.len(), 2);
         assert!(v.iter().all(|t| !committed.contains(t)));
-        let unseen = generate::track_set(oil_core::VehicleKind::Car, UNSEEN_SET, 2).unwrap();
+        let unseen = generate::track_set(oil_core::VehicleKind::Car, generate::UNSEEN_SET, 2).unwrap();
         assert!(unseen.iter().all(|t| !v.contains(t)), "the unseen set is not the validation set");
     }
 }
