@@ -162,6 +162,50 @@ fn bad_flags_and_params_are_clear_errors() {
     let out = common::oil(&["eval", "-p", "simulator.rate_hz:=fast"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("rate_hz"), "{err}");
+    // Options with a fixed set of values list them (clap ValueEnum), before anything runs.
+    for (args, listed) in [
+        (&["launch", "--mode", "fast"][..], "[possible values: lockstep, realtime]"),
+        (&["launch", "--vehicle", "boat"][..], "boat"),
+        (&["dataset", "--split", "val", "--out", "never.mcap"][..], "[possible values: train, test]"),
+    ] {
+        let out = common::oil(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(listed), "{args:?}: {err}");
+    }
+    assert!(!common::root().join("never.mcap").exists());
+}
+
+/// Regression: the README's perception recipe (`oil dataset --out
+/// data/car_train.mcap`) stopped with "data/car_train.mcap.partial: No such
+/// file or directory" on a fresh clone, and `oil track generate --out` into
+/// a new folder likewise; every command that writes a file creates its folder.
+#[test]
+fn commands_that_write_a_file_create_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |rel: &str| dir.path().join(rel).display().to_string();
+    let out = common::oil_ok(&[
+        "dataset",
+        "--vehicle",
+        "car",
+        "--split",
+        "test",
+        "--samples-per-track",
+        "1",
+        "--input",
+        "64x96",
+        "--out",
+        &path("data/new/car.mcap"),
+    ]);
+    assert!(dir.path().join("data/new/car.mcap").is_file(), "{out}");
+    common::oil_ok(&["track", "generate", "--vehicle", "uav", "--seed", "7", "--out", &path("tracks/uav/mine.yaml")]);
+    assert!(dir.path().join("tracks/uav/mine.yaml").is_file());
+    common::oil_ok(&["render", "--vehicle", "car", "--at", "10", "--out", &path("frames/a/frame.png")]);
+    assert_eq!(png_size(&dir.path().join("frames/a/frame.png")), (320, 180));
+    let blocked = dir.path().join("file");
+    std::fs::write(&blocked, b"x").unwrap();
+    let out = common::oil(&["track", "generate", "--vehicle", "car", "--seed", "7", "--out", &path("file/t.yaml")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("creating the folder"), "{err}");
 }
 
 #[test]
@@ -373,9 +417,11 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
         String::from_utf8_lossy(&other.stderr)
     );
     let schedule = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m3"), "--lr-schedule", "step"]);
-    assert!(String::from_utf8_lossy(&schedule.stderr).contains("--lr-schedule step: constant or cosine"));
+    let err = String::from_utf8_lossy(&schedule.stderr);
+    assert!(err.contains("invalid value 'step' for '--lr-schedule") && err.contains("[possible values: constant, cosine]"), "{err}");
     let scale = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m6"), "--label-scale", "log"]);
-    assert!(String::from_utf8_lossy(&scale.stderr).contains("--label-scale log: standardise or uniform"));
+    let err = String::from_utf8_lossy(&scale.stderr);
+    assert!(err.contains("invalid value 'log' for '--label-scale") && err.contains("[possible values: standardise, uniform]"), "{err}");
     let shape = common::oil(&["train-perception", "--data", &d("train.mcap"), "--out", &d("m8"), "--shape-weight", "nan"]);
     assert!(String::from_utf8_lossy(&shape.stderr).contains("--shape-weight NaN: a weight of zero or more"));
     for share in ["0", "1.5", "nan"] {

@@ -11,6 +11,7 @@
 //!   [`rosgraph_msgs`], [`geometry_msgs`], [`sensor_msgs`], [`nav_msgs`] and
 //!   our own [`oil_msgs`], whose `.msg` files live in `msgs/msg/` with a
 //!   package.xml and CMakeLists.txt so a ROS install can `colcon build` them.
+//! * [`topics`]: the graph's topics in one catalogue (name, type, QoS class).
 
 pub mod builtin_interfaces;
 pub mod cdr;
@@ -22,6 +23,7 @@ pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod topics;
 
 pub use cdr::{decode, encode};
 pub use schema::{Message, Schema};

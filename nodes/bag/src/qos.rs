@@ -14,6 +14,11 @@ pub struct QosDescription {
 }
 
 impl QosDescription {
+    /// The QoS of a catalogue class (`oil_msgs::topics`), as our nodes offer it.
+    pub fn of(class: oil_msgs::topics::QosClass) -> QosDescription {
+        QosDescription { reliable: class.reliable(), transient_local: class.transient_local(), depth: class.depth() }
+    }
+
     /// rosbag2's `offered_qos_profiles` YAML for one publisher with this QoS.
     pub fn to_rosbag2_yaml(&self) -> String {
         let infinite = "\n    sec: 2147483647\n    nsec: 4294967295";

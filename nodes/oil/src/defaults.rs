@@ -4,7 +4,7 @@
 use oil_core::VehicleKind;
 
 /// Which set a committed track belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Split {
     Train,
     Test,

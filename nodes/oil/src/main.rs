@@ -7,6 +7,7 @@ mod image_io;
 mod memory;
 mod model_dir;
 mod nodes;
+mod out_path;
 mod plot;
 mod report;
 mod setup;
@@ -37,13 +38,15 @@ enum Command {
     Eval(commands::eval::EvalArgs),
     /// Train a controller with OIL, behaviour cloning, DAgger or DDPG.
     Train(commands::train::TrainArgs),
-    /// Render an auto-labelled perception dataset (images + ground-truth waypoints) into a bag.
-    Dataset(commands::perception::DatasetArgs),
-    /// Train the perception CNN on a dataset; export ONNX.
-    TrainPerception(commands::perception::TrainPerceptionArgs),
-    /// The perception network's waypoint error.
+    /// The perception CNN: `oil perception dataset|train|eval`.
     #[command(subcommand)]
     Perception(commands::perception::PerceptionCommand),
+    /// The old spelling of `oil perception dataset` (kept for scripts).
+    #[command(hide = true)]
+    Dataset(commands::perception::DatasetArgs),
+    /// The old spelling of `oil perception train` (kept for scripts).
+    #[command(hide = true)]
+    TrainPerception(commands::perception::TrainPerceptionArgs),
     /// The paper's comparison: teachers, BC, DAgger, OIL and ablations, tables and figures.
     Reproduce(commands::reproduce::ReproduceArgs),
     /// Choose OIL's free parameters on validation tracks (never the test tracks): sweep, train, score, compare.
@@ -80,11 +83,122 @@ fn main() -> Result<()> {
         Command::Train(a) => commands::train::run(a),
         Command::Dataset(a) => commands::perception::dataset(a),
         Command::TrainPerception(a) => commands::perception::train(a),
-        Command::Perception(commands::perception::PerceptionCommand::Eval(a)) => commands::perception::eval(a),
+        Command::Perception(c) => commands::perception::run(c),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Tune(a) => commands::tune::run(a),
         Command::Node(a) => nodes::run(a),
         Command::Launch(a) => commands::launch::run(a),
         Command::Bag(c) => commands::bag::run(c),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pages whose `sh` blocks show `oil` commands.
+    const DOCS: &[(&str, &str)] = &[
+        ("README.md", include_str!("../../../README.md")),
+        ("ARCHITECTURE.md", include_str!("../../../ARCHITECTURE.md")),
+        ("docs/bags.md", include_str!("../../../docs/bags.md")),
+        ("docs/oil-claim.md", include_str!("../../../docs/oil-claim.md")),
+        ("docs/perception.md", include_str!("../../../docs/perception.md")),
+        ("docs/performance.md", include_str!("../../../docs/performance.md")),
+        ("docs/protocol.md", include_str!("../../../docs/protocol.md")),
+        ("docs/ros2-nodes.md", include_str!("../../../docs/ros2-nodes.md")),
+    ];
+
+    /// Splits a shell line into words: whitespace, '...' and "..." quoting,
+    /// and a `#` that starts a word begins a comment.
+    fn shell_words(line: &str) -> Vec<String> {
+        let (mut words, mut word, mut quote, mut in_word) = (Vec::new(), String::new(), None, false);
+        for c in line.chars() {
+            match (quote, c) {
+                (Some(q), c) if c == q => quote = None,
+                (Some(_), c) => word.push(c),
+                (None, '\'' | '"') => {
+                    quote = Some(c);
+                    in_word = true;
+                }
+                (None, '#') if !in_word => break,
+                (None, c) if c.is_whitespace() => {
+                    if in_word {
+                        words.push(std::mem::take(&mut word));
+                        in_word = false;
+                    }
+                }
+                (None, c) => {
+                    word.push(c);
+                    in_word = true;
+                }
+            }
+        }
+        if in_word {
+            words.push(word);
+        }
+        words
+    }
+
+    /// Every `oil` command line in the `sh` blocks of `text` (continued
+    /// lines joined; `VAR=value` prefixes and `cargo run --release --` dropped),
+    /// with its line number.
+    fn commands_in(text: &str) -> Vec<(usize, Vec<String>)> {
+        let mut out = Vec::new();
+        let mut in_sh = false;
+        let mut pending: Option<(usize, String)> = None;
+        for (i, line) in text.lines().enumerate() {
+            let t = line.trim_start();
+            if t.starts_with("```") {
+                in_sh = t == "```sh" || t == "```bash";
+                continue;
+            }
+            if !in_sh {
+                continue;
+            }
+            let (n, mut joined) = pending.take().unwrap_or((i + 1, String::new()));
+            joined.push_str(t.trim_end().trim_end_matches('\\'));
+            joined.push(' ');
+            if t.trim_end().ends_with('\\') {
+                pending = Some((n, joined));
+                continue;
+            }
+            let mut words: Vec<String> = shell_words(&joined).into_iter().skip_while(|w| w.contains('=') && !w.starts_with('-')).collect();
+            if words.starts_with(&["cargo".into(), "run".into(), "--release".into(), "--".into()]) {
+                words.splice(0..4, ["oil".to_string()]);
+            }
+            if words.first().map(String::as_str) == Some("oil") {
+                out.push((n, words));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn shell_words_split_quotes_and_comments() {
+        assert_eq!(shell_words(r#"oil eval --policy 'teacher:1' "a b"  # note"#), ["oil", "eval", "--policy", "teacher:1", "a b"]);
+        assert_eq!(shell_words("oil track#1"), ["oil", "track#1"]);
+    }
+
+    /// Every `oil` command the README and docs/ show parses as written: the
+    /// subcommands, flags and values exist (a renamed flag or value fails here).
+    #[test]
+    fn every_command_the_docs_show_parses() {
+        let mut failures = Vec::new();
+        let mut count = 0;
+        for (page, text) in DOCS {
+            for (line, words) in commands_in(text) {
+                count += 1;
+                if let Some(w) = words.iter().find(|w| w.starts_with('[') || w.contains('|')) {
+                    failures.push(format!("{page}:{line}: `{w}` is synopsis, not a command line: {}", words.join(" ")));
+                }
+                if let Err(e) = Cli::try_parse_from(&words) {
+                    if !matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) {
+                        failures.push(format!("{page}:{line}: {}\n{e}", words.join(" ")));
+                    }
+                }
+            }
+        }
+        assert!(count >= 40, "only {count} documented commands found");
+        assert!(failures.is_empty(), "{} documented commands do not parse:\n{}", failures.len(), failures.join("\n"));
     }
 }

@@ -25,6 +25,7 @@ use oil_msgs::geometry_msgs::{Point, Pose, PoseStamped};
 use oil_msgs::nav_msgs::Path as PathMsg;
 use oil_msgs::sensor_msgs::Image;
 use oil_msgs::std_msgs::Header;
+use oil_msgs::topics;
 use oil_sim::camera::CameraConfig;
 use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
@@ -251,8 +252,8 @@ impl DatasetWriter {
         let opts = BagOptions { flush_every: std::time::Duration::MAX, ..BagOptions::default() };
         let mut bag = BagWriter::new(std::io::BufWriter::new(file), &opts)?.with_file_name(&name.to_string_lossy());
         let qos = QosDescription { reliable: true, transient_local: false, depth: 10 };
-        let images = bag.add_topic::<Image>("/camera/image_raw", &qos)?;
-        let paths = bag.add_topic::<PathMsg>("/waypoints", &qos)?;
+        let images = bag.add_topic::<Image>(topics::CAMERA_IMAGE.name, &qos)?;
+        let paths = bag.add_topic::<PathMsg>(topics::WAYPOINTS.name, &qos)?;
         Ok(DatasetWriter { bag: Some(bag), out: out.to_path_buf(), partial, images, paths, vehicle, input, n: 0 })
     }
 
@@ -512,13 +513,13 @@ impl DatasetReader {
             let (m, _) = item?;
             let n = self.n - first;
             match m.topic.as_str() {
-                "/camera/image_raw" => {
+                t if t == topics::CAMERA_IMAGE.name => {
                     let img: Image = m.decode()?;
                     img.check(Some((input.width as u32, input.height as u32, "rgb8")))
                         .map_err(|e| PerceptionError::Image(format!("{} sample {n}: {e}", path.display())))?;
                     pending = Some((img.header.stamp, img.data));
                 }
-                "/waypoints" => {
+                t if t == topics::WAYPOINTS.name => {
                     let p: PathMsg = m.decode()?;
                     let Some((stamp, data)) = pending.take() else {
                         return Err(PerceptionError::Dataset(format!(

@@ -3,9 +3,10 @@
 //! support subscribes with the wrong type, so this reads it itself).
 
 use crate::node::RosNode;
-use crate::{qos, RosError};
+use crate::RosError;
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
+use oil_msgs::topics;
 use ros2_client::Subscription;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -18,7 +19,7 @@ pub struct NodeClock {
 impl NodeClock {
     /// With `use_sim_time`, subscribes to `/clock` (resolved and remapped like any topic).
     pub fn new(node: &mut RosNode, use_sim_time: bool) -> Result<NodeClock, RosError> {
-        let sim = if use_sim_time { Some(node.subscription::<Clock>("/clock", qos::clock())?) } else { None };
+        let sim = if use_sim_time { Some(node.subscribe_to::<Clock>(&topics::CLOCK)?) } else { None };
         Ok(NodeClock { sim, latest: None })
     }
 

@@ -7,6 +7,7 @@
 use crate::args::RosArgs;
 use crate::env::DdsEnv;
 use crate::RosError;
+use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
 use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
 use rustdds::DomainParticipantBuilder;
@@ -23,6 +24,16 @@ pub struct RosNode {
 
 fn dds(what: &str, e: impl std::fmt::Display) -> RosError {
     RosError::Dds(format!("{what}: {e}"))
+}
+
+/// Refuses `M` on a catalogue topic that carries another type.
+fn check_type<M: Message>(topic: &Topic) -> Result<(), RosError> {
+    match topic.msg_type {
+        TopicType::Fixed(name) if name != M::SCHEMA.name => {
+            Err(RosError::Args(format!("topic {} carries {name}, not {}", topic.name, M::SCHEMA.name)))
+        }
+        _ => Ok(()),
+    }
 }
 
 impl RosNode {
@@ -83,6 +94,18 @@ impl RosNode {
         Ok(p)
     }
 
+    /// A publisher of `M` on a catalogue topic (resolved), with its QoS.
+    pub fn publish_on<M: Message + Serialize>(&mut self, topic: &Topic) -> Result<Publisher<M>, RosError> {
+        check_type::<M>(topic)?;
+        self.publisher(topic.name, crate::qos::of(topic.qos))
+    }
+
+    /// A subscription to `M` on a catalogue topic (resolved), with its QoS.
+    pub fn subscribe_to<M: Message + 'static>(&mut self, topic: &Topic) -> Result<Subscription<M>, RosError> {
+        check_type::<M>(topic)?;
+        self.subscription(topic.name, crate::qos::of(topic.qos))
+    }
+
     /// A subscription to `M` on topic `name` (resolved).
     pub fn subscription<M: Message + 'static>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>, RosError> {
         let (topic_name, full) = self.topic(name)?;
@@ -90,5 +113,21 @@ impl RosNode {
         let s = self.node.create_subscription::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("subscription to {full}"), e))?;
         tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "subscribed");
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_msgs::nav_msgs::{Odometry, Path};
+    use oil_msgs::oil_msgs::CarControl;
+    use oil_msgs::topics;
+
+    #[test]
+    fn a_catalogue_topic_refuses_another_message_type() {
+        assert!(check_type::<Odometry>(&topics::ODOM).is_ok());
+        let err = check_type::<Path>(&topics::ODOM).unwrap_err().to_string();
+        assert!(err.contains("/odom carries nav_msgs/msg/Odometry, not nav_msgs/msg/Path"), "{err}");
+        assert!(check_type::<CarControl>(&topics::CMD).is_ok(), "a command topic takes the vehicle's type");
     }
 }

@@ -2,8 +2,20 @@
 //! best-effort depth 1, not ROS's reliable depth 10, so nothing here relies
 //! on defaults).
 
+use oil_msgs::topics::QosClass;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::QosProfile;
+
+/// The profile of a catalogue QoS class (`oil_msgs::topics`).
+pub fn of(class: QosClass) -> QosProfile {
+    match class {
+        QosClass::SensorData => sensor_data(),
+        QosClass::Lockstep => lockstep(),
+        QosClass::Commands => commands(),
+        QosClass::Latched => latched(),
+        QosClass::Clock => clock(),
+    }
+}
 
 /// Sensor data (camera, odometry, waypoints): best effort, keep last 5.
 pub fn sensor_data() -> QosProfile {

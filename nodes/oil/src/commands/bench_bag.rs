@@ -71,7 +71,7 @@ fn throughput(images: &[Image]) -> Result<()> {
         let path = dir.join(format!("bench_{}.mcap", compression.mcap_name()));
         let start = Instant::now();
         let mut w = BagWriter::create(&path, &BagOptions { compression, ..BagOptions::default() })?;
-        let ch = w.add_topic::<Image>("/camera/image_raw", &QosDescription { reliable: false, transient_local: false, depth: 5 })?;
+        let ch = w.add_topic::<Image>(oil_msgs::topics::CAMERA_IMAGE.name, &QosDescription::of(oil_msgs::topics::CAMERA_IMAGE.qos))?;
         for (i, e) in encoded.iter().enumerate() {
             let t = i as u64 * 16_666_667;
             w.write_cdr(ch, e, t, t)?;

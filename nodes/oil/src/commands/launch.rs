@@ -20,12 +20,32 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// `--mode`: how the simulator node keeps time (its `mode` parameter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimMode {
+    /// Steps as soon as the command for its current frame arrives.
+    Lockstep,
+    /// Steps at its rate on the wall clock, whoever answers.
+    Realtime,
+}
+
+impl SimMode {
+    /// The simulator node's `mode` parameter value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SimMode::Lockstep => "lockstep",
+            SimMode::Realtime => "realtime",
+        }
+    }
+}
+
 #[derive(Args)]
 pub struct LaunchArgs {
     /// ROS 2 parameter file given to every node (default: the embedded params/<vehicle>.yaml).
     pub params: Option<PathBuf>,
+    /// Vehicle: car or uav.
     #[arg(long, default_value = "car")]
-    pub vehicle: String,
+    pub vehicle: oil_core::VehicleKind,
     /// Who drives the simulator: teacher:K, model:DIR, or oil (the
     /// supervisor trains the control node online and chooses the driver).
     #[arg(long, default_value = "teacher:1")]
@@ -40,9 +60,9 @@ pub struct LaunchArgs {
     /// With `--driver oil`: the supervisor's bag of every model and status.
     #[arg(long)]
     pub history: Option<PathBuf>,
-    /// lockstep or realtime.
-    #[arg(long, default_value = "lockstep")]
-    pub mode: String,
+    /// How the simulator keeps time.
+    #[arg(long, value_enum, default_value_t = SimMode::Lockstep)]
+    pub mode: SimMode,
     /// Render and publish the camera.
     #[arg(long)]
     pub camera: bool,
@@ -87,14 +107,14 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
     let sim_steps = if oil { 0 } else { a.steps };
     let mut specs = vec![ros(
         "simulator",
-        &[p(format!("mode:={}", a.mode)), p(format!("max_steps:={sim_steps}")), p(format!("camera:={}", a.camera))].concat(),
+        &[p(format!("mode:={}", a.mode.as_str())), p(format!("max_steps:={sim_steps}")), p(format!("camera:={}", a.camera))].concat(),
     )];
     let driver_teacher = match a.driver.split_once(':') {
         Some(("teacher", k)) => Some(k.parse::<usize>().with_context(|| format!("--driver {}: teacher number", a.driver))?),
         Some(("model", _)) => None,
         None if oil => {
-            if a.mode != "lockstep" {
-                bail!("--driver oil rolls its drivers out in lockstep: leave out --mode {}", a.mode);
+            if a.mode != SimMode::Lockstep {
+                bail!("--driver oil rolls its drivers out in lockstep: leave out --mode {}", a.mode.as_str());
             }
             None
         }
@@ -215,7 +235,7 @@ pub fn run(a: LaunchArgs) -> Result<()> {
     let ready_file = std::env::temp_dir().join(format!("oil-launch-{}-recorder-ready", std::process::id()));
     let _ = std::fs::remove_file(&ready_file);
     if let Some(bag) = &a.record {
-        let mut args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.clone()];
+        let mut args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.to_string()];
         args.extend(["--ready-file".to_string(), ready_file.display().to_string()]);
         specs.insert(0, (Spec { name: "recorder".into(), args }, "bag"));
     }

@@ -36,8 +36,8 @@ pub struct DatasetArgs {
     #[arg(long)]
     out: PathBuf,
     /// Tracks to sample: the committed `train` or `test` set.
-    #[arg(long, default_value = "train")]
-    split: String,
+    #[arg(long, value_enum, default_value_t = Split::Train)]
+    split: Split,
     /// Track files instead of a committed set (repeatable).
     #[arg(long = "track")]
     tracks: Vec<PathBuf>,
@@ -209,17 +209,28 @@ fn for_each_flight(
     Ok(())
 }
 
-fn split(s: &str) -> Result<Split> {
-    match s {
-        "train" => Ok(Split::Train),
-        "test" => Ok(Split::Test),
-        other => bail!("--split {other}: train or test"),
-    }
+/// `--lr-schedule`: how the learning rate moves over a perception training run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LrSchedule {
+    /// The learning rate throughout.
+    Constant,
+    /// A half cosine from the learning rate down to 1% of it over the whole run.
+    Cosine,
+}
+
+/// `--label-scale`: the scale the network learns the waypoints in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LabelScaleArg {
+    /// Each coordinate as (value - mean) / spread over the training data.
+    #[value(alias = "standardize")]
+    Standardise,
+    /// Plain metres / 10.
+    Uniform,
 }
 
 pub fn dataset(a: DatasetArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
-    let mut tracks = load_tracks(setup.vehicle, &a.tracks, split(&a.split)?)?;
+    let mut tracks = load_tracks(setup.vehicle, &a.tracks, a.split)?;
     tracks.extend(oil_sim::track::generate::track_set(setup.vehicle, a.seed, a.generated_tracks)?);
     let cfg = a.gates.apply(DatasetConfig {
         input: a.input()?,
@@ -227,6 +238,7 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
         seed: a.seed,
         ..DatasetConfig::default()
     })?;
+    crate::out_path::create_parent(&a.out)?;
     let start = Instant::now();
     let n = match &a.flights.flights {
         None => {
@@ -289,8 +301,8 @@ pub struct TrainPerceptionArgs {
     learning_rate: f64,
     /// constant, or cosine: a half cosine from the learning rate down to 1%
     /// of it over the whole run (usually a lower final loss than constant).
-    #[arg(long, default_value = "constant")]
-    lr_schedule: String,
+    #[arg(long, value_enum, default_value_t = LrSchedule::Constant)]
+    lr_schedule: LrSchedule,
     #[arg(long, default_value_t = 0.5)]
     dropout: f64,
     /// standardise: learn each waypoint coordinate as (value - mean) / spread
@@ -298,8 +310,8 @@ pub struct TrainPerceptionArgs {
     /// weigh in the loss as much as the far ones; uniform: plain metres / 10.
     /// The exported model gives metres either way; with --init the file's own
     /// scale is kept.
-    #[arg(long, default_value = "standardise")]
-    label_scale: String,
+    #[arg(long, value_enum, default_value_t = LabelScaleArg::Standardise)]
+    label_scale: LabelScaleArg,
     /// Add this times the squared error (m²) of the path's bends — the
     /// horizontal second differences from the vehicle through the waypoints,
     /// which a driver's corner speed reads — to the loss. 0: the paper's L2
@@ -368,10 +380,9 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let batch_size = a.batch_size.max(1);
-    let cosine_updates = match a.lr_schedule.as_str() {
-        "constant" => 0,
-        "cosine" => (a.epochs * data.len().div_ceil(batch_size)) as u64,
-        other => bail!("--lr-schedule {other}: constant or cosine"),
+    let cosine_updates = match a.lr_schedule {
+        LrSchedule::Constant => 0,
+        LrSchedule::Cosine => (a.epochs * data.len().div_ceil(batch_size)) as u64,
     };
     if !(a.shape_weight.is_finite() && a.shape_weight >= 0.0) {
         bail!("--shape-weight {}: a weight of zero or more", a.shape_weight);
@@ -391,10 +402,9 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     let mut trainer = match &a.init {
         None => {
             let fresh = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
-            match a.label_scale.as_str() {
-                "standardise" | "standardize" => fresh.with_label_scale(LabelScale::fit(data.labels(), outputs(data.vehicle))?)?,
-                "uniform" => fresh,
-                other => bail!("--label-scale {other}: standardise or uniform"),
+            match a.label_scale {
+                LabelScaleArg::Standardise => fresh.with_label_scale(LabelScale::fit(data.labels(), outputs(data.vehicle))?)?,
+                LabelScaleArg::Uniform => fresh,
             }
         }
         Some(p) => {
@@ -467,8 +477,21 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
 
 #[derive(Subcommand)]
 pub enum PerceptionCommand {
+    /// Render an auto-labelled dataset (images + ground-truth waypoints) into a bag.
+    Dataset(DatasetArgs),
+    /// Train the perception CNN on datasets; export ONNX.
+    Train(TrainPerceptionArgs),
     /// Waypoint error of a model on freshly rendered views of the test tracks.
     Eval(PerceptionEvalArgs),
+}
+
+/// Runs `oil perception ...`.
+pub fn run(cmd: PerceptionCommand) -> Result<()> {
+    match cmd {
+        PerceptionCommand::Dataset(a) => dataset(a),
+        PerceptionCommand::Train(a) => train(a),
+        PerceptionCommand::Eval(a) => eval(a),
+    }
 }
 
 #[derive(Args)]

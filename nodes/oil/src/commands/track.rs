@@ -45,7 +45,10 @@ pub fn run(cmd: TrackCommand) -> Result<()> {
             let name = a.name.unwrap_or_else(|| generate::default_name(a.vehicle, a.seed));
             let text = generate::track(a.vehicle, &name, a.seed)?.to_yaml();
             match a.out {
-                Some(p) => std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?,
+                Some(p) => {
+                    crate::out_path::create_parent(&p)?;
+                    std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?
+                }
                 None => print!("{text}"),
             }
         }

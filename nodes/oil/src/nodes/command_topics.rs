@@ -6,6 +6,7 @@ use anyhow::Result;
 use oil_core::{Command, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::{CarControl, UavControl};
+use oil_msgs::topics;
 use oil_ros::convert::{self, ControlMsg};
 use oil_ros::{qos, RosNode};
 use ros2_client::{Publisher, Subscription};
@@ -20,8 +21,8 @@ impl CommandSub {
     /// Subscribes to `topic` for `vehicle`'s command type.
     pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandSub> {
         Ok(match vehicle {
-            VehicleKind::Car => CommandSub::Car(node.subscription(topic, qos::lockstep())?),
-            VehicleKind::Uav => CommandSub::Uav(node.subscription(topic, qos::lockstep())?),
+            VehicleKind::Car => CommandSub::Car(node.subscription(topic, qos::of(topics::CMD.qos))?),
+            VehicleKind::Uav => CommandSub::Uav(node.subscription(topic, qos::of(topics::CMD.qos))?),
         })
     }
 
@@ -56,8 +57,8 @@ impl CommandPub {
     /// Publishes on `topic` for `vehicle`.
     pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandPub> {
         Ok(match vehicle {
-            VehicleKind::Car => CommandPub::Car(node.publisher(topic, qos::lockstep())?),
-            VehicleKind::Uav => CommandPub::Uav(node.publisher(topic, qos::lockstep())?),
+            VehicleKind::Car => CommandPub::Car(node.publisher(topic, qos::of(topics::CMD.qos))?),
+            VehicleKind::Uav => CommandPub::Uav(node.publisher(topic, qos::of(topics::CMD.qos))?),
         })
     }
 

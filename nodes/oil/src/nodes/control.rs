@@ -25,7 +25,8 @@ use oil_learn::{OnnxPolicy, FEATURE_VERSION};
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus};
 use oil_msgs::std_msgs::Header;
-use oil_ros::{convert, qos, ObservationSync, RosNode};
+use oil_msgs::topics;
+use oil_ros::{convert, ObservationSync, RosNode};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -55,11 +56,11 @@ pub fn run(args: &[String]) -> Result<()> {
     };
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("control", ns.ros.clone())?;
-    let paths = node.subscription::<Path>("/waypoints", qos::lockstep())?;
-    let odoms = node.subscription::<Odometry>("/odom", qos::lockstep())?;
-    let models = node.subscription::<ControlModel>("/control_model", qos::latched())?;
-    let out = CommandPub::new(&mut node, vehicle, "/control/cmd")?;
-    let model_status = node.publisher::<ModelStatus>("/control/model_status", qos::latched())?;
+    let paths = node.subscribe_to::<Path>(&topics::WAYPOINTS)?;
+    let odoms = node.subscribe_to::<Odometry>(&topics::ODOM)?;
+    let models = node.subscribe_to::<ControlModel>(&topics::CONTROL_MODEL)?;
+    let out = CommandPub::new(&mut node, vehicle, topics::CONTROL_CMD.name)?;
+    let model_status = node.publish_on::<ModelStatus>(&topics::CONTROL_MODEL_STATUS)?;
     let answer = |version: u32, active: bool, message: String| {
         let now = oil_msgs::builtin_interfaces::Time::from_secs_f64(super::wall_clock_ns() as f64 * 1e-9);
         let status = ModelStatus { header: Header::new(now, ""), version, active, message };

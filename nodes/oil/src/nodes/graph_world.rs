@@ -27,7 +27,8 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, SimControl, SimControlResult, SimStep};
 use oil_msgs::std_msgs::Header;
-use oil_ros::{convert, qos, RosNode};
+use oil_msgs::topics;
+use oil_ros::{convert, RosNode};
 use oil_sim::StepInfo;
 use oil_train::{Drive, Driver, OilWorld, WorldError};
 use ros2_client::{Publisher, Subscription};
@@ -128,15 +129,15 @@ impl GraphWorld {
         let teachers =
             teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &format!("/teacher_{k}/cmd"))).collect::<anyhow::Result<Vec<_>>>()?;
         let topics = Topics {
-            requests: node.publisher("/sim/control", qos::commands())?,
-            results: node.subscription("/sim/control_result", qos::commands())?,
-            paths: node.subscription("/waypoints", qos::lockstep())?,
-            odoms: node.subscription("/odom", qos::lockstep())?,
-            steps: node.subscription("/sim/step", qos::lockstep())?,
-            learner: CommandSub::new(node, vehicle, "/control/cmd")?,
-            drive: CommandPub::new(node, vehicle, "/cmd")?,
-            models: node.publisher("/control_model", qos::latched())?,
-            model_status: node.subscription("/control/model_status", qos::latched())?,
+            requests: node.publish_on(&topics::SIM_CONTROL)?,
+            results: node.subscribe_to(&topics::SIM_CONTROL_RESULT)?,
+            paths: node.subscribe_to(&topics::WAYPOINTS)?,
+            odoms: node.subscribe_to(&topics::ODOM)?,
+            steps: node.subscribe_to(&topics::SIM_STEP)?,
+            learner: CommandSub::new(node, vehicle, topics::CONTROL_CMD.name)?,
+            drive: CommandPub::new(node, vehicle, topics::CMD.name)?,
+            models: node.publish_on(&topics::CONTROL_MODEL)?,
+            model_status: node.subscribe_to(&topics::CONTROL_MODEL_STATUS)?,
             teachers,
         };
         let inbox = Inbox { commands: vec![BTreeMap::new(); teacher_ids.len() + 1], ..Inbox::default() };

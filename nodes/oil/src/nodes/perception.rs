@@ -21,8 +21,9 @@ use super::{shutdown_flag, stopping, NodeSetup};
 use anyhow::{bail, Context, Result};
 use oil_msgs::nav_msgs::Path;
 use oil_msgs::sensor_msgs::Image;
+use oil_msgs::topics;
 use oil_perception::{Kernels, PerceptionModel};
-use oil_ros::{convert, qos, RosNode};
+use oil_ros::{convert, RosNode};
 use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["model", "max_idle_s", "fit_frames", "kernels"];
@@ -42,8 +43,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let fit_frames: bool = ns.get("fit_frames", false)?;
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("perception", ns.ros.clone())?;
-    let images = node.subscription::<Image>("/camera/image_raw", qos::sensor_data())?;
-    let out = node.publisher::<Path>("/perception/waypoints", qos::lockstep())?;
+    let images = node.subscribe_to::<Image>(&topics::CAMERA_IMAGE)?;
+    let out = node.publish_on::<Path>(&topics::PERCEPTION_WAYPOINTS)?;
     let ours = model.direct_layers().join(",");
     tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames, ?kernels, on_our_kernels = %ours, "perception running");
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);

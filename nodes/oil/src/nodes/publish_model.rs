@@ -12,7 +12,8 @@ use crate::model_dir;
 use anyhow::{Context, Result};
 use oil_msgs::oil_msgs::ControlModel;
 use oil_msgs::std_msgs::Header;
-use oil_ros::{qos, NodeClock, RosNode};
+use oil_msgs::topics;
+use oil_ros::{NodeClock, RosNode};
 use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["model", "version", "hold_s"];
@@ -26,7 +27,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let hold = Duration::from_secs_f64(ns.get("hold_s", 5.0f64)?);
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("model_publisher", ns.ros.clone())?;
-    let publisher = node.publisher::<ControlModel>("/control_model", qos::latched())?;
+    let publisher = node.publish_on::<ControlModel>(&topics::CONTROL_MODEL)?;
     let mut clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
     let now = clock.wait_now(Duration::from_secs(10))?;
     let msg = ControlModel {

@@ -39,8 +39,9 @@ use oil_msgs::oil_msgs::{SimControl, SimControlResult, SimStep, TrackInfo};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
+use oil_msgs::topics;
 use oil_ros::convert;
-use oil_ros::{qos, RosNode};
+use oil_ros::RosNode;
 use oil_sim::render::SceneRenderer;
 use oil_sim::{Simulator, Track};
 use ros2_client::{Publisher, Subscription};
@@ -276,28 +277,21 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut node = RosNode::new("simulator", ns.ros.clone())?;
     let camera = if ns.get("camera", false)? {
         let renderer = SceneRenderer::for_simulator(&world.sim, sim_cfg.camera.clone());
-        Some((
-            node.publisher("/camera/image_raw", qos::sensor_data())?,
-            node.publisher("/camera/camera_info", qos::sensor_data())?,
-            renderer,
-        ))
+        Some((node.publish_on(&topics::CAMERA_IMAGE)?, node.publish_on(&topics::CAMERA_INFO)?, renderer))
     } else {
         None
     };
     let mut out = Outputs {
-        odom: node.publisher("/odom", qos::lockstep())?,
-        path: node.publisher("/waypoints", qos::lockstep())?,
-        clock: node.publisher("/clock", qos::clock())?,
+        odom: node.publish_on(&topics::ODOM)?,
+        path: node.publish_on(&topics::WAYPOINTS)?,
+        clock: node.publish_on(&topics::CLOCK)?,
         camera,
     };
-    let commands = CommandSub::new(&mut node, vehicle, "/cmd")?;
-    let step_pub: Publisher<SimStep> = node.publisher("/sim/step", qos::lockstep())?;
-    let control = Control {
-        requests: node.subscription("/sim/control", qos::commands())?,
-        results: node.publisher("/sim/control_result", qos::commands())?,
-    };
+    let commands = CommandSub::new(&mut node, vehicle, topics::CMD.name)?;
+    let step_pub: Publisher<SimStep> = node.publish_on(&topics::SIM_STEP)?;
+    let control = Control { requests: node.subscribe_to(&topics::SIM_CONTROL)?, results: node.publish_on(&topics::SIM_CONTROL_RESULT)? };
     // Latched, so that a recorder started later still learns what the run was driven on.
-    let track_pub: Publisher<TrackInfo> = node.publisher("/track", qos::latched())?;
+    let track_pub: Publisher<TrackInfo> = node.publish_on(&topics::TRACK)?;
     let publish_track = |world: &World| {
         if let Err(e) = track_pub.publish(track_info(&world.track, world.stamp())) {
             tracing::warn!(error = %e, "could not publish /track");

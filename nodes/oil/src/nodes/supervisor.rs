@@ -34,7 +34,8 @@ use oil_bag::{BagOptions, BagWriter, QosDescription};
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, OilStatus};
 use oil_msgs::std_msgs::Header;
-use oil_ros::{qos, NodeClock, RosNode};
+use oil_msgs::topics;
+use oil_ros::{NodeClock, RosNode};
 use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
 use std::cell::RefCell;
@@ -56,10 +57,10 @@ struct History {
 
 impl History {
     fn create(path: &std::path::Path) -> Result<History> {
+        crate::out_path::create_parent(path)?;
         let mut writer = BagWriter::create(path, &BagOptions::default())?;
-        let models =
-            writer.add_topic::<ControlModel>("/control_model", &QosDescription { reliable: true, transient_local: true, depth: 1 })?;
-        let status = writer.add_topic::<OilStatus>("/oil/status", &QosDescription { reliable: true, transient_local: false, depth: 10 })?;
+        let models = writer.add_topic::<ControlModel>(topics::CONTROL_MODEL.name, &QosDescription::of(topics::CONTROL_MODEL.qos))?;
+        let status = writer.add_topic::<OilStatus>(topics::OIL_STATUS.name, &QosDescription::of(topics::OIL_STATUS.qos))?;
         Ok(History { writer, models, status })
     }
 }
@@ -115,7 +116,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
     let stop = shutdown_flag()?;
     let mut node = RosNode::new("supervisor", ns.ros.clone())?;
-    let status = node.publisher::<OilStatus>("/oil/status", qos::commands())?;
+    let status = node.publish_on::<OilStatus>(&topics::OIL_STATUS)?;
     let clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
     let history = Rc::new(RefCell::new(match ns.own.get("bag") {
         Some(p) => Some(History::create(std::path::Path::new(p)).with_context(|| format!("bag:={p}"))?),
@@ -200,9 +201,9 @@ fn in_process(
     every: u64,
     hold: Duration,
 ) -> Result<serde_json::Value> {
-    let models = shell.node.publisher::<ControlModel>("/control_model", qos::latched())?;
+    let models = shell.node.publish_on::<ControlModel>(&topics::CONTROL_MODEL)?;
     // Control nodes answer every model they receive; the last one is waited for (see below).
-    let answers = shell.node.subscription::<ModelStatus>("/control/model_status", qos::latched())?;
+    let answers = shell.node.subscribe_to::<ModelStatus>(&topics::CONTROL_MODEL_STATUS)?;
     let (mut version, mut advantages) = (0u32, Vec::new());
     while !stopping(&shell.stop) && run.env_steps < cfg.max_env_steps {
         run.run_until(run.env_steps + every, &mut |_| {})?;

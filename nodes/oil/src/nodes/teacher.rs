@@ -12,7 +12,8 @@ use super::command_topics::CommandPub;
 use super::{shutdown_flag, stopping, NodeSetup};
 use anyhow::Result;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_ros::{convert, qos, ObservationSync, RosNode};
+use oil_msgs::topics;
+use oil_ros::{convert, ObservationSync, RosNode};
 use std::time::{Duration, Instant};
 
 const OWN: &[&str] = &["teacher_id", "max_idle_s"];
@@ -25,8 +26,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut teacher = ns.setup.teacher(id)?;
     let stop = shutdown_flag()?;
     let mut node = RosNode::new(&format!("teacher_{id}"), ns.ros.clone())?;
-    let paths = node.subscription::<Path>("/waypoints", qos::lockstep())?;
-    let odoms = node.subscription::<Odometry>("/odom", qos::lockstep())?;
+    let paths = node.subscribe_to::<Path>(&topics::WAYPOINTS)?;
+    let odoms = node.subscribe_to::<Odometry>(&topics::ODOM)?;
     let out = CommandPub::new(&mut node, vehicle, &format!("/teacher_{id}/cmd"))?;
     let dt_default = ns.setup.sim.dt() as f64;
     let mut sync = ObservationSync::new();

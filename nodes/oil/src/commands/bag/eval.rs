@@ -12,6 +12,7 @@ use oil_bag::BagReader;
 use oil_core::VehicleKind;
 use oil_msgs::nav_msgs::Odometry;
 use oil_msgs::oil_msgs::TrackInfo;
+use oil_msgs::topics;
 use oil_sim::protocol::{GateOutcome, TrackScore};
 use oil_sim::recorded::{score_recording, RecordedSample};
 use std::path::PathBuf;
@@ -20,7 +21,7 @@ use std::path::PathBuf;
 pub struct EvalArgs {
     file: PathBuf,
     /// Odometry topic of the vehicle.
-    #[arg(long, default_value = "/odom")]
+    #[arg(long, default_value = topics::ODOM.name)]
     odom: String,
     /// Track name (default: the one the bag's /track names).
     #[arg(long)]
@@ -42,10 +43,10 @@ pub struct EvalArgs {
     #[arg(long)]
     perception: Option<PathBuf>,
     /// Camera topic for --perception.
-    #[arg(long, default_value = "/camera/image_raw")]
+    #[arg(long, default_value = topics::CAMERA_IMAGE.name)]
     image_topic: String,
     /// Ground-truth waypoints topic for --perception.
-    #[arg(long, default_value = "/waypoints")]
+    #[arg(long, default_value = topics::WAYPOINTS.name)]
     waypoints_topic: String,
 }
 
@@ -57,7 +58,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let (mut info, mut samples, mut skipped) = (None::<TrackInfo>, Vec::new(), 0u64);
     for item in reader.messages() {
         let (m, _) = item?;
-        if m.topic == "/track" && info.is_none() {
+        if m.topic == topics::TRACK.name && info.is_none() {
             info = Some(m.decode::<TrackInfo>().with_context(|| format!("{}: /track", a.file.display()))?);
         } else if m.topic == a.odom {
             let odom = match m.decode::<Odometry>() {

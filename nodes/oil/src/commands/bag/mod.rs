@@ -60,6 +60,7 @@ fn info(a: InfoArgs) -> Result<()> {
 }
 
 fn recover(a: RecoverArgs) -> Result<()> {
+    crate::out_path::create_parent(&a.output)?;
     let report = oil_bag::recover(&a.input, &a.output, &BagOptions { compression: a.compression, ..BagOptions::default() })?;
     match &report.stopped {
         Some(why) => println!("recovered {} messages on {} topics; the rest is lost: {why}", report.messages, report.topics),

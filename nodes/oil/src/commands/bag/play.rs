@@ -12,7 +12,8 @@ use clap::Args;
 use oil_bag::{BagMessage, BagReader, Playback, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
-use oil_ros::{qos, RosArgs, RosNode};
+use oil_msgs::topics;
+use oil_ros::{RosArgs, RosNode};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -59,7 +60,7 @@ pub fn run(a: PlayArgs) -> Result<()> {
         match item {
             Ok((m, spec)) => {
                 let wanted = a.topics.is_empty() || a.topics.contains(&m.topic);
-                if wanted && !(a.clock && m.topic == "/clock") {
+                if wanted && !(a.clock && m.topic == topics::CLOCK.name) {
                     specs.entry((m.topic.clone(), m.type_name.clone())).or_insert(spec);
                     messages.push(m);
                 }
@@ -90,7 +91,7 @@ pub fn run(a: PlayArgs) -> Result<()> {
     if pubs.is_empty() {
         bail!("{}: none of its topics has a type oil can publish", a.file.display());
     }
-    let clock = if a.clock { Some(node.publisher::<Clock>("/clock", qos::clock())?) } else { None };
+    let clock = if a.clock { Some(node.publish_on::<Clock>(&topics::CLOCK)?) } else { None };
     std::thread::sleep(Duration::from_secs_f64(a.delay.max(0.0)));
     let start = Instant::now();
     let clock_period = Duration::from_secs_f64(1.0 / a.clock_hz);

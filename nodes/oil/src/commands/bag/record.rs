@@ -9,6 +9,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
 use oil_core::VehicleKind;
+use oil_msgs::oil_msgs::{CarControl, UavControl};
+use oil_msgs::topics::{self, TopicType};
+use oil_msgs::Message;
 use oil_ros::{RosArgs, RosNode};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -52,32 +55,19 @@ pub struct RecordArgs {
     ros: Vec<String>,
 }
 
-/// The graph's topics and their types (commands depend on the vehicle).
+/// The graph's topics and their types (commands depend on the vehicle):
+/// the catalogue of `oil_msgs::topics` and the five teachers' commands.
 pub fn graph_topics(vehicle: VehicleKind) -> Vec<(String, String)> {
     let cmd = match vehicle {
-        VehicleKind::Car => "oil_msgs/msg/CarControl",
-        VehicleKind::Uav => "oil_msgs/msg/UavControl",
+        VehicleKind::Car => CarControl::SCHEMA.name,
+        VehicleKind::Uav => UavControl::SCHEMA.name,
     };
-    let mut t: Vec<(String, String)> = [
-        ("/track", "oil_msgs/msg/TrackInfo"),
-        ("/odom", "nav_msgs/msg/Odometry"),
-        ("/waypoints", "nav_msgs/msg/Path"),
-        ("/clock", "rosgraph_msgs/msg/Clock"),
-        ("/camera/image_raw", "sensor_msgs/msg/Image"),
-        ("/camera/camera_info", "sensor_msgs/msg/CameraInfo"),
-        ("/cmd", cmd),
-        ("/control/cmd", cmd),
-        ("/control_model", "oil_msgs/msg/ControlModel"),
-        ("/oil/status", "oil_msgs/msg/OilStatus"),
-        ("/sim/step", "oil_msgs/msg/SimStep"),
-        ("/sim/control", "oil_msgs/msg/SimControl"),
-        ("/sim/control_result", "oil_msgs/msg/SimControlResult"),
-        ("/control/model_status", "oil_msgs/msg/ModelStatus"),
-    ]
-    .iter()
-    .map(|(a, b)| (a.to_string(), b.to_string()))
-    .collect();
-    t.extend((1..=5).map(|k| (format!("/teacher_{k}/cmd"), cmd.to_string())));
+    let type_of = |t: &TopicType| match t {
+        TopicType::Fixed(name) => *name,
+        TopicType::VehicleCommand => cmd,
+    };
+    let mut t: Vec<(String, String)> = topics::GRAPH.iter().map(|t| (t.name.to_string(), type_of(&t.msg_type).to_string())).collect();
+    t.extend((1..=5).map(|k| (topics::teacher_cmd(k), cmd.to_string())));
     t
 }
 
@@ -116,6 +106,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
     let mut node = RosNode::new("recorder", ros)?;
     let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
     let policy = SplitPolicy { max_bytes: a.max_bag_size, max_duration_ns: a.max_bag_duration.map(|s| (s.max(0.0) * 1e9) as u64) };
+    crate::out_path::create_parent(&a.output)?;
     let mut bag = SplitRecorder::create(&a.output, opts, policy)?;
     // A topic gets its channel with its first message, as rosbag2 records
     // only the topics it sees: no empty channels in the bag.
@@ -128,6 +119,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
     }
     tracing::info!(file = %a.output.display(), topics = topics.len(), "recording");
     if let Some(ready) = &a.ready_file {
+        crate::out_path::create_parent(ready)?;
         std::fs::write(ready, b"recording\n").with_context(|| format!("--ready-file {}", ready.display()))?;
     }
     let start = Instant::now();

@@ -146,3 +146,19 @@ pub fn subscribe(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfi
 pub fn advertise(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>> {
     with_known_types!(type_name, make_pub, node, topic, qos)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_msgs::topics::{self, TopicType};
+
+    #[test]
+    fn the_qos_offered_per_type_is_the_catalogues_for_every_graph_topic() {
+        for t in topics::GRAPH {
+            if let TopicType::Fixed(type_name) = t.msg_type {
+                assert!(KNOWN_TYPES.contains(&type_name), "{} ({type_name}) cannot be recorded", t.name);
+                assert_eq!(offered_qos(type_name), QosDescription::of(t.qos), "{}", t.name);
+            }
+        }
+    }
+}
