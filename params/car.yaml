@@ -67,7 +67,7 @@ supervisor:
     reward:
       alpha: 0.05                # car: zeta / (alpha * sum e + 1) (paper: 0.5, for its own units; chosen by
                                  # `oil tune` with max_rehearsals: lower trades centre error for speed)
-      uav_alpha: 1.0             # UAV only
+      uav_alpha: 0.3             # UAV only
       penalty: -15000.0
       ddpg_e_norm: 15.0
       ddpg_v_norm: 800.0

@@ -46,7 +46,7 @@ supervisor:
   ros__parameters:
     max_env_steps: 800000        # paper: train to convergence or at most 800k steps
     oil:
-      rollout_steps: 200          # N (paper: car 300, UAV 200)
+      rollout_steps: 225          # N (paper: UAV 200). Chosen by `oil tune` on validation tracks (docs/oil-claim.md)
       act_steps: 60              # J
       max_rehearsals: 5          # I (paper: 50). Chosen by `oil tune` on validation tracks, never the
                                  # test tracks (docs/oil-claim.md)
@@ -54,14 +54,16 @@ supervisor:
       updates_per_rehearsal: 100 # Adam updates on D after each rehearse rollout
       missed_gate_terminal: true # a gate flown past outside its opening ends a training rollout with the
                                  # penalty, as a crash does (the paper's S_end); the protocol is unchanged
-    train:                       # control MLP {64, 32, 16}, dropout 0.5 on the second layer
+    train:                       # control MLP {64, 32, 16}
       learning_rate: 0.0001      # paper: Adam, 1e-4
       batch_size: 64
-      dropout: 0.5
+      dropout: 0.0               # paper: 0.5 on the second layer; with it the MLP cannot imitate even one UAV
+                                 # teacher through the gates (DAgger from teacher1: 61% of the validation gates,
+                                 # 100% without). Every imitation learner (BC, DAgger, OIL) trains without it
       seed: 0
     reward:
       alpha: 0.05                # car only: zeta / (alpha * sum e + 1) (paper: 0.5)
-      uav_alpha: 1.0             # UAV: sum v_f / (uav_alpha * sum e + 1), e the distance to the racing line
+      uav_alpha: 0.3             # UAV: sum v_f / (uav_alpha * sum e + 1), e the distance to the racing line
                                  # (paper: the plain sum of forward speed, uav_alpha 0; chosen by `oil tune`)
       penalty: -15000.0
       ddpg_e_norm: 15.0

@@ -63,12 +63,9 @@ fn bad_track_files_name_the_file_and_the_field() {
 
 #[test]
 fn committed_supervisor_params_match_the_built_in_defaults() {
-    use oil_train::{OilConfig, RunConfig};
+    use oil_train::RunConfig;
     for vehicle in VehicleKind::ALL {
-        let mut defaults = RunConfig::default();
-        if vehicle == VehicleKind::Uav {
-            defaults.oil = OilConfig::uav();
-        }
+        let defaults = RunConfig::for_vehicle(vehicle);
         let file = common::params(vehicle);
         let cfg: RunConfig = file.params_for("/supervisor").overlay_on(&defaults).unwrap();
         assert_eq!(cfg, defaults, "params/{vehicle}.yaml `supervisor` and the built-in defaults disagree");

@@ -38,7 +38,7 @@ impl Default for RewardConfig {
     fn default() -> Self {
         RewardConfig {
             alpha: 0.05,
-            uav_alpha: 1.0,
+            uav_alpha: 0.3,
             penalty: -15000.0,
             ddpg_e_norm: 15.0,
             ddpg_v_norm: 800.0,

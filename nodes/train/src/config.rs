@@ -1,6 +1,7 @@
 //! Hyperparameters of OIL and the baselines (paper defaults; params/*.yaml
 //! sections `oil` and `training` override them).
 
+use oil_core::VehicleKind;
 use oil_learn::{DdpgConfig, TrainConfig};
 use oil_sim::reward::RewardConfig;
 use serde::{Deserialize, Serialize};
@@ -78,9 +79,10 @@ impl Default for OilConfig {
 }
 
 impl OilConfig {
-    /// The UAV's: the paper's N = 200, and a missed gate ends a rollout.
+    /// The UAV's: N = 225 (paper: 200) and a missed gate ends a rollout, both
+    /// chosen by `oil tune` on validation tracks (docs/oil-claim.md).
     pub fn uav() -> OilConfig {
-        OilConfig { rollout_steps: 200, missed_gate_terminal: true, ..OilConfig::default() }
+        OilConfig { rollout_steps: 225, missed_gate_terminal: true, ..OilConfig::default() }
     }
 }
 
@@ -101,6 +103,24 @@ pub struct RunConfig {
     pub dagger_steps_per_iter: usize,
     /// DDPG: its own hyperparameters (the reward's are in `reward`).
     pub ddpg: DdpgConfig,
+}
+
+impl RunConfig {
+    /// The committed defaults of `vehicle` (what params/<vehicle>.yaml
+    /// says): the car's are [`RunConfig::default`]; the UAV's take
+    /// [`OilConfig::uav`] and train the network without dropout (paper: 0.5
+    /// on the second layer). With dropout 0.5 the MLP could not imitate even
+    /// one teacher through the gates — DAgger from teacher1 flew 61% of the
+    /// validation gates, 100% without — so every imitation learner of the
+    /// UAV (BC, DAgger, OIL) trains without it (docs/oil-claim.md, U4).
+    pub fn for_vehicle(vehicle: VehicleKind) -> RunConfig {
+        match vehicle {
+            VehicleKind::Car => RunConfig::default(),
+            VehicleKind::Uav => {
+                RunConfig { oil: OilConfig::uav(), train: TrainConfig { dropout: 0.0, ..TrainConfig::default() }, ..RunConfig::default() }
+            }
+        }
+    }
 }
 
 impl Default for RunConfig {

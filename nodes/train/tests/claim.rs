@@ -7,7 +7,10 @@
 //!   with the return's penalty, when OIL's training asks for it;
 //! * OIL from all five teachers, trained as committed, beats every one of them
 //!   on both of the protocol's metrics on the validation tracks;
-//! * teacher1, which flies every gate, never ends a rollout at a missed gate.
+//! * teacher1, which flies every gate, never ends a rollout at a missed gate;
+//! * the UAV's network imitates one teacher through every gate only without
+//!   the paper's dropout, and OIL from all five, trained as committed, flies
+//!   nearly every validation gate and beats the teachers that skip gates.
 
 use oil_core::{BoxedPolicy, Command, Observation, Policy, UavCommand, VehicleKind};
 use oil_params::ParamFile;
@@ -18,7 +21,7 @@ use oil_sim::track::{generate, CarTrack};
 
 use oil_sim::{SimConfig, Simulator, Track};
 use oil_teacher::{CarTeacher, CarTeacherConfig};
-use oil_train::{observe, OilConfig, OilRun, RunConfig};
+use oil_train::{dagger, observe, OilRun, RunConfig};
 
 const CAR_YAML: &str = include_str!("../../../params/car.yaml");
 const UAV_YAML: &str = include_str!("../../../params/uav.yaml");
@@ -29,12 +32,11 @@ fn params(text: &str, node: &str) -> oil_params::Params {
 
 /// The committed run configuration of `vehicle` (the supervisor section over the defaults).
 fn run_config(vehicle: VehicleKind) -> RunConfig {
-    let (text, mut defaults) = match vehicle {
-        VehicleKind::Car => (CAR_YAML, RunConfig::default()),
-        VehicleKind::Uav => (UAV_YAML, RunConfig { oil: OilConfig::uav(), ..RunConfig::default() }),
+    let text = match vehicle {
+        VehicleKind::Car => CAR_YAML,
+        VehicleKind::Uav => UAV_YAML,
     };
-    defaults = params(text, "supervisor").overlay_on(&defaults).unwrap();
-    defaults
+    params(text, "supervisor").overlay_on(&RunConfig::for_vehicle(vehicle)).unwrap()
 }
 
 fn car_teacher(k: usize) -> CarTeacherConfig {
@@ -175,5 +177,74 @@ fn teacher1_which_flies_every_gate_never_ends_at_a_missed_gate() {
         let (flight, end) = rollout(&sim, &mut teacher, 60 * 200, false);
         assert!(!flight.stats.terminal, "track {seed}: ended {:?} after {:.0} m", end.terminal_reason(), flight.stats.progress_m);
         assert!(flight.stats.progress_m > 2.0 * lap, "two laps flown: {:.0} of {lap:.0} m", flight.stats.progress_m);
+    }
+}
+
+fn uav_teacher(k: usize) -> BoxedPolicy {
+    Box::new(oil_teacher::UavTeacher::new(params(UAV_YAML, &format!("teacher_{k}")).deserialize().unwrap()))
+}
+
+fn uav_training_tracks() -> Vec<Track> {
+    (1..=6)
+        .map(|k| Track::from_yaml(&std::fs::read_to_string(format!("../../params/tracks/uav/train_{k}.yaml")).unwrap(), "t").unwrap())
+        .collect()
+}
+
+/// Gates flown through, gates in all, and the mean time over the UAV validation tracks.
+fn uav_score(policy: &dyn Policy) -> (u32, u32, f64) {
+    let validation = generate::track_set(VehicleKind::Uav, generate::VALIDATION_SET, 4).unwrap();
+    let sim_cfg = SimConfig::for_vehicle(VehicleKind::Uav);
+    let (mut passed, mut total, mut time) = (0, 0, 0.0);
+    for track in &validation {
+        let r = evaluate(track, &sim_cfg, &ProtocolConfig::default(), policy.boxed_clone().as_mut());
+        let TrackScore::Uav { gates_passed, gates_total, time_s, .. } = r.score else { unreachable!("a UAV track") };
+        (passed, total, time) = (passed + gates_passed, total + gates_total, time + time_s / validation.len() as f64);
+    }
+    (passed, total, time)
+}
+
+/// Regression: with the paper's dropout (0.5 on the 32-unit layer) the
+/// control MLP could not imitate even one UAV teacher precisely enough to
+/// fly its gates (DAgger from teacher1, 800k steps: 61% of the validation
+/// gates), which capped OIL at ~90%. Without it, DAgger from teacher1 flies
+/// every gate teacher1 flies, with a fraction of the budget.
+#[test]
+fn the_uav_network_imitates_teacher1_through_every_gate_only_without_dropout() {
+    let committed = run_config(VehicleKind::Uav);
+    assert_eq!(committed.train.dropout, 0.0, "params/uav.yaml trains without dropout");
+    let flown = |dropout: f64| {
+        let cfg =
+            RunConfig { max_env_steps: 200_000, train: oil_learn::TrainConfig { dropout, ..committed.train.clone() }, ..committed.clone() };
+        let run = dagger(
+            VehicleKind::Uav,
+            &cfg,
+            &SimConfig::for_vehicle(VehicleKind::Uav),
+            &uav_training_tracks(),
+            &[uav_teacher(1)],
+            &mut |_| {},
+        );
+        uav_score(&run.learner.policy())
+    };
+    let (passed, total, _) = flown(0.0);
+    assert_eq!(passed, total, "without dropout DAgger flies every gate teacher1 flies");
+    let (passed_with_dropout, _, _) = flown(0.5);
+    assert!(passed_with_dropout < total, "with the paper's dropout it misses gates ({passed_with_dropout} of {total})");
+}
+
+#[test]
+fn oil_from_all_five_flies_nearly_every_uav_gate_and_beats_the_gate_skippers() {
+    // The committed UAV setup, 800k steps on the six training tracks (seed 0),
+    // on the validation tracks `oil tune` chose it on. Seed 0 is one of the
+    // two of five that miss gates there (80 of 82); 3 of 5 beat every teacher.
+    let cfg = run_config(VehicleKind::Uav);
+    assert_eq!(cfg.max_env_steps, 800_000);
+    let teachers: Vec<BoxedPolicy> = (1..=5).map(uav_teacher).collect();
+    let mut run = OilRun::new(VehicleKind::Uav, cfg, SimConfig::for_vehicle(VehicleKind::Uav), uav_training_tracks(), teachers);
+    run.run(&mut |_| {}).unwrap();
+    let (passed, total, time) = uav_score(&run.learner.policy());
+    assert!(passed * 100 >= total * 97, "OIL flies {passed} of {total} gates");
+    for k in [2, 4, 5] {
+        let (tp, _, tt) = uav_score(uav_teacher(k).as_ref());
+        assert!(passed > tp && time < tt, "OIL {passed} gates / {time:.2} s against teacher{k} {tp} / {tt:.2} s");
     }
 }

@@ -9,7 +9,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
-use oil_train::{behaviour_cloning, best_index, dagger, ddpg, rank_teachers, Algorithm, Metrics, OilConfig, OilRun, RunConfig};
+use oil_train::{behaviour_cloning, best_index, dagger, ddpg, rank_teachers, Algorithm, Metrics, OilRun, RunConfig};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -37,11 +37,7 @@ pub struct TrainArgs {
 
 /// The run configuration from the `supervisor` section over the defaults.
 pub fn run_config(setup: &Setup) -> Result<RunConfig> {
-    let mut defaults = RunConfig::default();
-    if setup.vehicle == oil_core::VehicleKind::Uav {
-        defaults.oil = OilConfig::uav();
-    }
-    Ok(setup.node_params("supervisor")?.overlay_on(&defaults)?)
+    Ok(setup.node_params("supervisor")?.overlay_on(&RunConfig::for_vehicle(setup.vehicle))?)
 }
 
 /// Resolves `--teachers` to 1-based teacher numbers.
