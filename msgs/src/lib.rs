@@ -12,6 +12,19 @@
 //!   our own [`oil_msgs`], whose `.msg` files live in `msgs/msg/` with a
 //!   package.xml and CMakeLists.txt so a ROS install can `colcon build` them.
 //! * [`topics`]: the graph's topics in one catalogue (name, type, QoS class).
+//!
+//! # Example
+//!
+//! ```
+//! use oil_msgs::{decode, encode, topics};
+//! use oil_msgs::std_msgs::Header;
+//! use oil_msgs::sensor_msgs::Image;
+//!
+//! let image = Image::rgb8(Header::default(), 2, 1, vec![255, 0, 0, 0, 255, 0]);
+//! let cdr = encode(&image).unwrap(); // what a bag or a DDS writer carries
+//! assert_eq!(decode::<Image>(&cdr).unwrap(), image);
+//! assert_eq!(topics::CAMERA_IMAGE.name, "/camera/image_raw");
+//! ```
 
 pub mod builtin_interfaces;
 pub mod cdr;

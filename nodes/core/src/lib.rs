@@ -5,6 +5,18 @@
 //! implement. No I/O, no clock, no randomness lives here.
 //!
 //! Frames follow ROS REP-103: x forward, y left, z up; a positive yaw turns left.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_core::{CarCommand, Command, VehicleKind};
+//!
+//! let vehicle: VehicleKind = "car".parse().unwrap();
+//! // A broken controller's NaN becomes the safe command, and says why.
+//! let (cmd, why) = Command::Car(CarCommand { throttle: 0.5, steering: f32::NAN }).sanitized(vehicle);
+//! assert_eq!(cmd, Command::safe(vehicle));
+//! assert!(why.is_some());
+//! ```
 
 pub mod command;
 pub mod observation;

@@ -7,6 +7,17 @@
 //! The typed configuration of every layer is obtained with
 //! [`Params::deserialize`], so a wrong value names the parameter and the file.
 //! This crate parses text; reading files is the caller's business.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_params::ParamFile;
+//!
+//! let file = ParamFile::parse("simulator:\n  ros__parameters:\n    rate_hz: 60.0\n    camera:\n      width: 320\n", "demo.yaml").unwrap();
+//! let mut p = file.params_for("/simulator");
+//! p.apply_override("camera.width:=160").unwrap();
+//! assert_eq!(p.get("camera.width").and_then(|v| v.as_i64()), Some(160));
+//! ```
 
 mod file;
 mod params;

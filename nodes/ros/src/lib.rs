@@ -6,6 +6,17 @@
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
 //! `/rosout` ([`rosout`]), and a node with typed, remapped topics ([`node`]). The nodes themselves
 //! are thin shells in the `oil` binary.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_ros::RosArgs;
+//!
+//! // A real camera in the simulator's place: a remap, as `ros2 run` takes it.
+//! let (ros, rest) = RosArgs::parse(&["--mode", "x", "--ros-args", "-r", "/camera/image_raw:=/front/image"]).unwrap();
+//! assert_eq!(rest, ["--mode", "x"]);
+//! assert_eq!(ros.resolve_topic("perception", "/camera/image_raw"), "/front/image");
+//! ```
 
 pub mod args;
 pub mod clock;

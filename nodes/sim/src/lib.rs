@@ -4,6 +4,20 @@
 //!
 //! Everything here is pure: no files, no sockets, no wall clock. Time is the
 //! simulation's own fixed step; every random draw comes from a seed.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_core::{CarCommand, Command, VehicleKind};
+//! use oil_sim::{track::generate, SimConfig, Simulator};
+//!
+//! let track = generate::track(VehicleKind::Car, "demo", 7).unwrap();
+//! let mut sim = Simulator::new(&track, SimConfig::for_vehicle(VehicleKind::Car));
+//! let before = sim.observe();
+//! let step = sim.step(Command::Car(CarCommand { throttle: 0.6, steering: 0.0 }));
+//! assert!(!step.terminal && step.progress_m > 0.0);
+//! assert_eq!(before.waypoints.0.len(), oil_core::NUM_WAYPOINTS);
+//! ```
 
 pub mod camera;
 pub mod car;

@@ -4,6 +4,18 @@
 //! Everything runs on the simulator library; OIL also runs over a ROS 2
 //! graph through [`OilWorld`], so the same code serves `oil train` and the
 //! online supervisor.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_core::VehicleKind;
+//! use oil_train::RunConfig;
+//!
+//! // Each vehicle's committed defaults (params/<vehicle>.yaml repeats them).
+//! let uav = RunConfig::for_vehicle(VehicleKind::Uav);
+//! assert_eq!((uav.oil.rollout_steps, uav.train.dropout, uav.max_env_steps), (225, 0.0, 800_000));
+//! assert_eq!(RunConfig::for_vehicle(VehicleKind::Car).oil.rollout_steps, 300);
+//! ```
 
 pub mod baselines;
 pub mod config;
