@@ -127,11 +127,6 @@ pub fn teacher_cmd(k: usize) -> String {
     format!("/teacher_{k}/cmd")
 }
 
-/// The catalogue's topic of this name, if it is one.
-pub fn find(name: &str) -> Option<&'static Topic> {
-    GRAPH.iter().find(|t| t.name == name)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,7 +136,6 @@ mod tests {
         for (i, t) in GRAPH.iter().enumerate() {
             assert!(t.name.starts_with('/') && !t.name.ends_with('/'), "{}", t.name);
             assert!(GRAPH[i + 1..].iter().all(|o| o.name != t.name), "{} twice", t.name);
-            assert_eq!(find(t.name), Some(t));
         }
         assert_eq!(teacher_cmd(3), "/teacher_3/cmd");
     }

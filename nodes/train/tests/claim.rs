@@ -141,10 +141,7 @@ fn oil_from_all_five_beats_every_teacher_on_the_validation_tracks() {
     let cfg = run_config(VehicleKind::Car);
     assert_eq!(cfg.max_env_steps, 800_000);
     let teachers: Vec<BoxedPolicy> = (1..=5).map(|k| Box::new(CarTeacher::new(car_teacher(k))) as BoxedPolicy).collect();
-    let training: Vec<Track> = (1..=6)
-        .map(|k| Track::from_yaml(&std::fs::read_to_string(format!("../../params/tracks/car/train_{k}.yaml")).unwrap(), "t").unwrap())
-        .collect();
-    let mut run = OilRun::new(VehicleKind::Car, cfg, SimConfig::default(), training, teachers);
+    let mut run = OilRun::new(VehicleKind::Car, cfg, SimConfig::default(), training_tracks(VehicleKind::Car), teachers);
     run.run(&mut |_| {}).unwrap();
     let validation = generate::track_set(VehicleKind::Car, generate::VALIDATION_SET, 4).unwrap();
     let mean = |policy: &dyn Policy| {
@@ -184,9 +181,10 @@ fn uav_teacher(k: usize) -> BoxedPolicy {
     Box::new(oil_teacher::UavTeacher::new(params(UAV_YAML, &format!("teacher_{k}")).deserialize().unwrap()))
 }
 
-fn uav_training_tracks() -> Vec<Track> {
+/// The six committed training tracks of `vehicle`.
+fn training_tracks(vehicle: VehicleKind) -> Vec<Track> {
     (1..=6)
-        .map(|k| Track::from_yaml(&std::fs::read_to_string(format!("../../params/tracks/uav/train_{k}.yaml")).unwrap(), "t").unwrap())
+        .map(|k| Track::from_yaml(&std::fs::read_to_string(format!("../../params/tracks/{vehicle}/train_{k}.yaml")).unwrap(), "t").unwrap())
         .collect()
 }
 
@@ -219,7 +217,7 @@ fn the_uav_network_imitates_teacher1_through_every_gate_only_without_dropout() {
             VehicleKind::Uav,
             &cfg,
             &SimConfig::for_vehicle(VehicleKind::Uav),
-            &uav_training_tracks(),
+            &training_tracks(VehicleKind::Uav),
             &[uav_teacher(1)],
             &mut |_| {},
         );
@@ -239,7 +237,7 @@ fn oil_from_all_five_flies_nearly_every_uav_gate_and_beats_the_gate_skippers() {
     let cfg = run_config(VehicleKind::Uav);
     assert_eq!(cfg.max_env_steps, 800_000);
     let teachers: Vec<BoxedPolicy> = (1..=5).map(uav_teacher).collect();
-    let mut run = OilRun::new(VehicleKind::Uav, cfg, SimConfig::for_vehicle(VehicleKind::Uav), uav_training_tracks(), teachers);
+    let mut run = OilRun::new(VehicleKind::Uav, cfg, SimConfig::for_vehicle(VehicleKind::Uav), training_tracks(VehicleKind::Uav), teachers);
     run.run(&mut |_| {}).unwrap();
     let (passed, total, time) = uav_score(&run.learner.policy());
     assert!(passed * 100 >= total * 97, "OIL flies {passed} of {total} gates");

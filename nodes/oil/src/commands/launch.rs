@@ -12,32 +12,15 @@
 //! bag recorder; `--history FILE` (with `--driver oil`) the supervisor's bag
 //! of models and status.
 
+use crate::nodes::simulator::SimMode;
 use crate::nodes::{self, NodeArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use oil_msgs::topics;
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// `--mode`: how the simulator node keeps time (its `mode` parameter).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimMode {
-    /// Steps as soon as the command for its current frame arrives.
-    Lockstep,
-    /// Steps at its rate on the wall clock, whoever answers.
-    Realtime,
-}
-
-impl SimMode {
-    /// The simulator node's `mode` parameter value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SimMode::Lockstep => "lockstep",
-            SimMode::Realtime => "realtime",
-        }
-    }
-}
 
 #[derive(Args)]
 pub struct LaunchArgs {
@@ -128,7 +111,7 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
     for k in 1..=5 {
         let mut extra = [p(format!("teacher_id:={k}")), p(idle.into())].concat();
         if driver_teacher == Some(k) {
-            extra.extend(["-r".to_string(), format!("/teacher_{k}/cmd:=/cmd")]);
+            extra.extend(["-r".to_string(), format!("{}:={}", topics::teacher_cmd(k), topics::CMD.name)]);
         }
         let mut s = ros("teacher_pid", &extra);
         s.name = format!("teacher_{k}");

@@ -127,7 +127,7 @@ impl GraphWorld {
     ) -> anyhow::Result<GraphWorld> {
         let GraphPlan { teacher_ids, tracks, timeout } = plan;
         let teachers =
-            teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &format!("/teacher_{k}/cmd"))).collect::<anyhow::Result<Vec<_>>>()?;
+            teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &topics::teacher_cmd(*k))).collect::<anyhow::Result<Vec<_>>>()?;
         let topics = Topics {
             requests: node.publish_on(&topics::SIM_CONTROL)?,
             results: node.subscribe_to(&topics::SIM_CONTROL_RESULT)?,

@@ -247,13 +247,32 @@ impl Control {
     }
 }
 
+/// How the simulator keeps time: its `mode` parameter, and `oil launch --mode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimMode {
+    /// Steps as soon as the command for its current frame arrives.
+    Lockstep,
+    /// Steps at its rate on the wall clock, whoever answers.
+    Realtime,
+}
+
+impl SimMode {
+    /// The simulator node's `mode` parameter value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SimMode::Lockstep => "lockstep",
+            SimMode::Realtime => "realtime",
+        }
+    }
+}
+
 pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::new(args, OWN)?;
     let vehicle = ns.setup.vehicle;
-    let mode = ns.get("mode", "lockstep".to_string())?;
-    if mode != "lockstep" && mode != "realtime" {
+    let mode: String = ns.get("mode", SimMode::Lockstep.as_str().to_string())?;
+    let Ok(mode) = <SimMode as clap::ValueEnum>::from_str(&mode, false) else {
         bail!("parameter mode:=`{mode}`: lockstep or realtime");
-    }
+    };
     let max_steps: u64 = ns.get("max_steps", 0)?;
     let watchdog = Duration::from_secs_f64(ns.get("watchdog_s", 0.5f64)?.max(1e-3));
     let episode_gap: f64 = ns.get("episode_gap_s", 1.0f64)?;
@@ -298,7 +317,7 @@ pub fn run(args: &[String]) -> Result<()> {
         }
     };
     publish_track(&world);
-    tracing::info!(track = world.track.name(), %mode, "simulator running");
+    tracing::info!(track = world.track.name(), mode = mode.as_str(), "simulator running");
     let dt = Duration::from_secs_f64(world.sim.dt() as f64);
     let (mut steps, mut progress, mut error_sum, mut resets, mut safe, mut rejected) = (0u64, 0.0f64, 0.0f64, 0u64, 0u64, 0u64);
     let mut latest: Option<(Command, Instant)> = None;
@@ -316,7 +335,7 @@ pub fn run(args: &[String]) -> Result<()> {
         }
         let stamp = world.stamp();
         out.publish(&world.sim, stamp);
-        let cmd = if mode == "lockstep" {
+        let cmd = if mode == SimMode::Lockstep {
             // Wait for the command answering this frame; send the frame again if it is slow.
             let mut sent = Instant::now();
             loop {
@@ -390,7 +409,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let summary = serde_json::json!({
         "node": node.name(),
         "track": world.track.name(),
-        "mode": mode,
+        "mode": mode.as_str(),
         "steps": steps,
         "sim_time_s": world.sim.time(),
         "progress_m": progress,

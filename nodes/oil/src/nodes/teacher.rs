@@ -28,7 +28,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut node = RosNode::new(&format!("teacher_{id}"), ns.ros.clone())?;
     let paths = node.subscribe_to::<Path>(&topics::WAYPOINTS)?;
     let odoms = node.subscribe_to::<Odometry>(&topics::ODOM)?;
-    let out = CommandPub::new(&mut node, vehicle, &format!("/teacher_{id}/cmd"))?;
+    let out = CommandPub::new(&mut node, vehicle, &topics::teacher_cmd(id))?;
     let dt_default = ns.setup.sim.dt() as f64;
     let mut sync = ObservationSync::new();
     let (mut last_input, mut last_warning) = (Instant::now(), None::<Instant>);

@@ -4,6 +4,7 @@
 
 use anyhow::{bail, Result};
 use oil_bag::{ChannelSpec, QosDescription};
+use oil_msgs::topics::{self, QosClass, TopicType};
 use oil_msgs::Message;
 use oil_ros::RosNode;
 use ros2_client::qos::{Durability, History, WhenFull};
@@ -98,17 +99,14 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/ModelStatus",
 ];
 
-/// The QoS our nodes offer for a type: camera and clock best effort,
-/// models and the track latched, everything else reliable.
+/// The QoS our nodes offer for a type: that of the catalogue topic
+/// (`oil_msgs::topics`) carrying it — camera and clock best effort, models
+/// and the track latched — and reliable, keep last 10 for any other type
+/// (the commands among them).
 pub fn offered_qos(type_name: &str) -> QosDescription {
-    match type_name {
-        "sensor_msgs/msg/Image" | "sensor_msgs/msg/CameraInfo" => QosDescription { reliable: false, transient_local: false, depth: 5 },
-        "rosgraph_msgs/msg/Clock" => QosDescription { reliable: false, transient_local: false, depth: 1 },
-        "oil_msgs/msg/ControlModel" | "oil_msgs/msg/TrackInfo" | "oil_msgs/msg/ModelStatus" => {
-            QosDescription { reliable: true, transient_local: true, depth: 1 }
-        }
-        _ => QosDescription { reliable: true, transient_local: false, depth: 10 },
-    }
+    let class =
+        topics::GRAPH.iter().find(|t| matches!(t.msg_type, TopicType::Fixed(n) if n == type_name)).map_or(QosClass::Commands, |t| t.qos);
+    QosDescription::of(class)
 }
 
 /// The DDS profile for a description; `depth` overrides its history depth.
@@ -150,7 +148,6 @@ pub fn advertise(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use oil_msgs::topics::{self, TopicType};
 
     #[test]
     fn the_qos_offered_per_type_is_the_catalogues_for_every_graph_topic() {
