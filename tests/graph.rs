@@ -148,11 +148,49 @@ fn bad_node_arguments_are_clear_errors() {
         (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),
         (vec!["warp_drive"], "unknown node"),
         (vec!["perception", "--ros-args"], "parameter model:=FILE"),
+        // Each node's own parameters are typed: a wrong value names the parameter and its source.
+        (vec!["teacher_pid", "--ros-args", "-p", "max_idle_s:=soon"], "command line (-p): parameter `max_idle_s`"),
+        (vec!["control", "--ros-args", "-p", "max_idle_s:=[1, 2]"], "command line (-p): parameter `max_idle_s`"),
+        (
+            vec!["perception", "--ros-args", "-p", "model:=x.onnx", "-p", "kernels:=fast"],
+            "unknown variant `fast`, expected one of `fastest`",
+        ),
+        (vec!["publish_model", "--ros-args", "-p", "version:=-1"], "command line (-p): parameter `version`"),
     ] {
         let out = oil_node(63, &args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains(needle), "{args:?}: {err}");
     }
+    // The same from a parameter file's section for the node, which the error names.
+    let dir = tempfile::tempdir().unwrap();
+    for (node, extra, section, needle) in [
+        ("control", "vehicle:=car", "control:\n  ros__parameters:\n    max_idle_s: soon\n", "parameter `max_idle_s`"),
+        ("teacher_pid", "teacher_id:=2", "teacher_2:\n  ros__parameters:\n    max_idle_s: [1]\n", "parameter `max_idle_s`"),
+        ("perception", "model:=x.onnx", "/**:\n  ros__parameters:\n    fit_frames: 3\n", "parameter `fit_frames`"),
+    ] {
+        let file = dir.path().join(format!("{node}.yaml"));
+        std::fs::write(&file, section).unwrap();
+        let f = file.to_str().unwrap();
+        let out = oil_node(63, &[node, "--ros-args", "--params-file", f, "-p", extra]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(&format!("{f}: {needle}")), "{node}: {err}");
+    }
+}
+
+#[test]
+fn a_teachers_node_parameters_in_its_section_are_not_taken_for_gains() {
+    // teacher_1's section holds its gains and, as ROS 2 reads it, the node's own parameters.
+    let mut yaml = common::read("params/car.yaml");
+    yaml = yaml.replacen("teacher_1:\n  ros__parameters:\n", "teacher_1:\n  ros__parameters:\n    max_idle_s: 1.5\n", 1);
+    assert!(yaml.contains("max_idle_s: 1.5"), "params/car.yaml has a teacher_1 section");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("car.yaml");
+    std::fs::write(&file, yaml).unwrap();
+    let start = std::time::Instant::now();
+    let teacher = oil_node(92, &["teacher_pid", "--ros-args", "--params-file", file.to_str().unwrap()]).spawn().unwrap();
+    let summary = finish(teacher, Duration::from_secs(20), "teacher_pid with max_idle_s from its section");
+    assert_eq!(summary["node"], "teacher_1");
+    assert!(start.elapsed() < Duration::from_secs(15), "max_idle_s 1.5 from the file ended the idle node");
 }
 
 #[test]
@@ -672,5 +710,42 @@ fn the_graph_supervisor_names_the_node_that_does_not_answer() {
     }
     for (c, what) in [(sim, "simulator"), (control, "control"), (teacher, "teacher")] {
         finish(c, Duration::from_secs(20), what);
+    }
+}
+
+/// CPU time (user + system) of process `pid` so far, in seconds.
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("reading /proc/PID/stat");
+    // The fields after the command name, which is in parentheses and may hold spaces.
+    let after = &stat[stat.rfind(')').expect("stat has a command name") + 2..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    // SAFETY: sysconf has no memory effects.
+    ticks / unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64
+}
+
+#[test]
+fn idle_nodes_sleep_in_the_executor_instead_of_polling() {
+    // Before the executor each of these used 8% of a core doing nothing (a
+    // 50 us sleep loop); now they block until an input arrives. A loose bound,
+    // not a benchmark: 3% of a core over 4 s, in a debug build.
+    let nodes: Vec<(&str, std::process::Child)> = [
+        ("teacher_pid", vec!["teacher_pid", "--ros-args", "-p", "vehicle:=car"]),
+        ("control", vec!["control", "--ros-args", "-p", "vehicle:=car"]),
+        ("simulator (lockstep, no driver)", vec!["simulator", "--ros-args", "-p", "vehicle:=car"]),
+    ]
+    .into_iter()
+    .map(|(what, args)| (what, oil_node(91, &args).spawn().unwrap()))
+    .collect();
+    std::thread::sleep(Duration::from_secs(2));
+    let before: Vec<f64> = nodes.iter().map(|(_, c)| cpu_seconds(c.id())).collect();
+    std::thread::sleep(Duration::from_secs(4));
+    let used: Vec<(&str, f64)> = nodes.iter().zip(&before).map(|((what, c), b)| (*what, (cpu_seconds(c.id()) - b) / 4.0)).collect();
+    for (what, child) in nodes {
+        common::interrupt(&child);
+        finish(child, Duration::from_secs(10), what);
+    }
+    for (what, share) in used {
+        assert!(share < 0.03, "{what} idles at {:.1}% of a core", share * 100.0);
     }
 }

@@ -97,7 +97,9 @@ impl Setup {
         if !(1..=NUM_TEACHERS).contains(&k) {
             bail!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}");
         }
-        let params = self.node_params(&format!("teacher_{k}"))?;
+        // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
+        let node_own = <oil_nodes::teacher::TeacherParams as oil_nodes::params::NodeParams>::names();
+        let params = self.node_params(&format!("teacher_{k}"))?.retain(|name| !node_own.iter().any(|n| n == name));
         if params.names().next().is_none() {
             bail!("{}: no `teacher_{k}` section", self.file.origin());
         }

@@ -57,6 +57,13 @@ impl Params {
         }
     }
 
+    /// The parameters whose name `keep` accepts (a node's own, out of a
+    /// section that also configures its libraries).
+    pub fn retain(&self, keep: impl Fn(&str) -> bool) -> Params {
+        let values = self.values.iter().filter(|(k, _)| keep(k)).map(|(k, v)| (k.clone(), v.clone())).collect();
+        Params { values, origin: self.origin.clone() }
+    }
+
     /// The parameters under `prefix.` with the prefix removed.
     pub fn section(&self, prefix: &str) -> Params {
         let dotted = format!("{prefix}.");
@@ -190,5 +197,21 @@ mod tests {
     fn section_strips_prefix() {
         let cam: Camera = sample().section("camera").deserialize().unwrap();
         assert_eq!(cam.width, 320);
+    }
+
+    #[test]
+    fn retain_keeps_the_named_parameters_and_their_sources() {
+        let mut p = sample();
+        p.apply_override("max_idle_s:=2.5").unwrap();
+        let own = p.retain(|k| k == "max_idle_s");
+        assert_eq!(own.names().collect::<Vec<_>>(), ["max_idle_s"]);
+        #[derive(Debug, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Own {
+            #[allow(dead_code)]
+            max_idle_s: u32,
+        }
+        let err = own.deserialize::<Own>().unwrap_err().to_string();
+        assert!(err.starts_with("command line (-p): parameter `max_idle_s`"), "{err}");
     }
 }

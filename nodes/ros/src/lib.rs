@@ -4,8 +4,10 @@
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
-//! `/rosout` ([`rosout`]), and a node with typed, remapped topics ([`node`]). The nodes themselves
-//! are thin shells in the `oil` binary.
+//! `/rosout` ([`rosout`]), a node with typed, remapped topics ([`node`]), and
+//! the one executor every node waits in ([`executor`]: readiness, not
+//! polling; the stop signal, idle timeouts, rate-limited warnings). The nodes
+//! themselves are types in `oil-nodes`.
 //!
 //! # Example
 //!
@@ -22,6 +24,7 @@ pub mod args;
 pub mod clock;
 pub mod convert;
 pub mod env;
+pub mod executor;
 pub mod node;
 pub mod qos;
 pub mod rosout;
@@ -30,6 +33,7 @@ pub mod sync;
 pub use args::RosArgs;
 pub use clock::NodeClock;
 pub use env::DdsEnv;
+pub use executor::{Executor, Throttle, Wake};
 pub use node::RosNode;
 pub use sync::ObservationSync;
 
@@ -42,4 +46,6 @@ pub enum RosError {
     Env(String),
     #[error("DDS: {0}")]
     Dds(String),
+    #[error("executor: {0}")]
+    Executor(String),
 }

@@ -20,7 +20,6 @@
 //! clock skips ahead on a restore), so a late message of an earlier rollout
 //! can never be taken for one of this rollout.
 
-use super::command_topics::{CommandPub, CommandSub};
 use oil_core::{Command, Observation, VehicleKind};
 use oil_learn::MlpPolicy;
 use oil_msgs::builtin_interfaces::Time;
@@ -28,15 +27,16 @@ use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, SimControl, SimControlResult, SimStep};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
+use oil_nodes::command_topics::{CommandPub, CommandSub};
+use oil_ros::executor::drain;
 use oil_ros::{convert, RosNode};
+use oil_ros::{Executor, Wake};
 use oil_sim::StepInfo;
 use oil_train::{Drive, Driver, OilWorld, WorldError};
 use ros2_client::{Publisher, Subscription};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::rc::Rc;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The simulator's slot for s1.
@@ -109,7 +109,8 @@ pub struct GraphWorld {
     s1: Option<(f64, f64)>,
     next_request: u32,
     timeout: Duration,
-    stop: Arc<AtomicBool>,
+    exec: Executor,
+    unreadable: u64,
     on_model: Box<dyn FnMut(&ControlModel)>,
     counts: Rc<RefCell<GraphCounts>>,
 }
@@ -121,14 +122,14 @@ impl GraphWorld {
         node: &mut RosNode,
         vehicle: VehicleKind,
         plan: GraphPlan,
-        stop: Arc<AtomicBool>,
+        mut exec: Executor,
         on_model: Box<dyn FnMut(&ControlModel)>,
         counts: Rc<RefCell<GraphCounts>>,
     ) -> anyhow::Result<GraphWorld> {
         let GraphPlan { teacher_ids, tracks, timeout } = plan;
         let teachers =
-            teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &topics::teacher_cmd(*k))).collect::<anyhow::Result<Vec<_>>>()?;
-        let topics = Topics {
+            teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &topics::teacher_cmd(*k))).collect::<Result<Vec<_>, _>>()?;
+        let mut topics = Topics {
             requests: node.publish_on(&topics::SIM_CONTROL)?,
             results: node.subscribe_to(&topics::SIM_CONTROL_RESULT)?,
             paths: node.subscribe_to(&topics::WAYPOINTS)?,
@@ -140,42 +141,84 @@ impl GraphWorld {
             model_status: node.subscribe_to(&topics::CONTROL_MODEL_STATUS)?,
             teachers,
         };
+        exec.watch(&mut topics.results)?;
+        exec.watch(&mut topics.paths)?;
+        exec.watch(&mut topics.odoms)?;
+        exec.watch(&mut topics.steps)?;
+        exec.watch(&mut topics.model_status)?;
+        for sub in topics.teachers.iter_mut().chain(std::iter::once(&mut topics.learner)) {
+            sub.watch(&mut exec)?;
+        }
         let inbox = Inbox { commands: vec![BTreeMap::new(); teacher_ids.len() + 1], ..Inbox::default() };
-        Ok(GraphWorld { vehicle, topics, teacher_ids, inbox, tracks, laps: 0, s1: None, next_request: 1, timeout, stop, on_model, counts })
+        Ok(GraphWorld {
+            vehicle,
+            topics,
+            teacher_ids,
+            inbox,
+            tracks,
+            laps: 0,
+            s1: None,
+            next_request: 1,
+            timeout,
+            exec,
+            unreadable: 0,
+            on_model,
+            counts,
+        })
     }
 
     /// Moves everything waiting into the inbox.
     fn pump(&mut self) {
-        let (t, inbox) = (&self.topics, &mut self.inbox);
+        let (t, inbox, bad) = (&self.topics, &mut self.inbox, &mut self.unreadable);
         let floor = inbox.floor;
-        while let Ok(Some((p, _))) = t.paths.take() {
-            if p.header.stamp >= floor {
-                inbox.paths.insert(p.header.stamp, p);
-            }
-        }
-        while let Ok(Some((o, _))) = t.odoms.take() {
-            if o.header.stamp >= floor {
-                inbox.odoms.insert(o.header.stamp, o);
-            }
-        }
-        while let Ok(Some((s, _))) = t.steps.take() {
-            if s.header.stamp >= floor {
-                inbox.steps.insert(s.header.stamp, s);
-            }
-        }
+        drain(
+            || t.paths.take(),
+            |(p, _)| {
+                if p.header.stamp >= floor {
+                    inbox.paths.insert(p.header.stamp, p);
+                }
+            },
+            bad,
+        );
+        drain(
+            || t.odoms.take(),
+            |(o, _)| {
+                if o.header.stamp >= floor {
+                    inbox.odoms.insert(o.header.stamp, o);
+                }
+            },
+            bad,
+        );
+        drain(
+            || t.steps.take(),
+            |(s, _)| {
+                if s.header.stamp >= floor {
+                    inbox.steps.insert(s.header.stamp, s);
+                }
+            },
+            bad,
+        );
         for (k, sub) in t.teachers.iter().chain(std::iter::once(&t.learner)).enumerate() {
-            for (c, stamp) in sub.drain() {
+            for (c, stamp) in sub.drain(bad) {
                 if stamp >= floor {
                     inbox.commands[k].insert(stamp, c);
                 }
             }
         }
-        while let Ok(Some((r, _))) = t.results.take() {
-            inbox.results.insert(r.request_id, r);
-        }
-        while let Ok(Some((m, _))) = t.model_status.take() {
-            inbox.model_status.insert(m.version, m);
-        }
+        drain(
+            || t.results.take(),
+            |(r, _)| {
+                inbox.results.insert(r.request_id, r);
+            },
+            bad,
+        );
+        drain(
+            || t.model_status.take(),
+            |(m, _)| {
+                inbox.model_status.insert(m.version, m);
+            },
+            bad,
+        );
     }
 
     /// Forgets everything stamped before `floor`.
@@ -199,13 +242,14 @@ impl GraphWorld {
                 self.counts.borrow_mut().wait_s += start.elapsed().as_secs_f64();
                 return Ok(v);
             }
-            if super::stopping(&self.stop) {
-                return Err(WorldError::Stopped);
-            }
             if start.elapsed() > timeout {
                 return Err(WorldError::Failed(format!("no {what} within {:.1} s", timeout.as_secs_f64())));
             }
-            std::thread::sleep(Duration::from_micros(20));
+            match self.exec.wait(Some(start + timeout)) {
+                Ok(Wake::Stop) => return Err(WorldError::Stopped),
+                Ok(_) => {}
+                Err(e) => return Err(WorldError::Failed(e.to_string())),
+            }
         }
     }
 

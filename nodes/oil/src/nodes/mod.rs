@@ -1,14 +1,15 @@
-//! `oil node NAME --ros-args ...`: the ROS 2 nodes, each a thin shell over
-//! the libraries (simulator, PID teacher, learned controller), on the
-//! runtime of `oil-ros`.
+//! `oil node NAME --ros-args ...`: the ROS 2 nodes. teacher_pid, control,
+//! perception and publish_model are types of `oil-nodes`, built here from
+//! the parameter file and `-p`; the simulator and the supervisor live here,
+//! on the same executor of `oil-ros`.
 //!
 //! Parameters: `--params-file FILE` (a ROS 2 parameter file; default: the
-//! embedded params/<vehicle>.yaml) and `-p name:=value`. The node's own
-//! parameters (below, per node; `vehicle` and `use_sim_time` for all) are
-//! read from `-p`; any other `-p` is a parameter of the simulator
-//! configuration (`-p rate_hz:=30`).
+//! embedded params/<vehicle>.yaml) and `-p name:=value`. A node's own
+//! parameters (a typed struct per node in `oil-nodes`; `vehicle` and
+//! `use_sim_time` for all) come from its section of the file and from `-p`;
+//! any other `-p` is a parameter of the simulator configuration
+//! (`-p rate_hz:=30`), checked there.
 
-pub mod command_topics;
 pub mod control;
 pub mod graph_world;
 pub mod perception;
@@ -21,6 +22,8 @@ use crate::setup::{Setup, VehicleArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
+use oil_nodes::params::NodeParams;
+use oil_params::Params;
 use oil_ros::RosArgs;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -70,6 +73,25 @@ impl NodeSetup {
         Ok(NodeSetup { ros, setup, own })
     }
 
+    /// The node whose own parameters are `P`'s fields.
+    pub fn for_node<P: NodeParams>(args: &[String]) -> Result<NodeSetup> {
+        let names = P::names();
+        NodeSetup::new(args, &names.iter().map(String::as_str).collect::<Vec<_>>())
+    }
+
+    /// The node's own parameters `P`: its section `node` of the parameter
+    /// file (namespaced as `--ros-args` says), then `-p`.
+    pub fn params<P: NodeParams>(&self, node: &str) -> Result<P> {
+        let fqn = format!("{}/{node}", self.ros.namespace_or_root().trim_end_matches('/'));
+        let mut p = self.setup.file.params_for(&fqn);
+        let mut cli = Params::new("command line (-p)");
+        for (k, v) in &self.own {
+            cli.apply_override(&format!("{k}:={v}"))?;
+        }
+        p.merge(&cli);
+        Ok(P::from_params(&p)?)
+    }
+
     /// Own parameter `key` parsed, or `default`.
     pub fn get<T: std::str::FromStr>(&self, key: &str, default: T) -> Result<T>
     where
@@ -94,24 +116,6 @@ pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
         signal_hook::flag::register(sig, Arc::clone(&flag)).context("installing the signal handler")?;
     }
     Ok(flag)
-}
-
-/// Moves every waiting Path and Odometry into `sync`; true when any arrived.
-pub fn drain_inputs(
-    paths: &ros2_client::Subscription<oil_msgs::nav_msgs::Path>,
-    odoms: &ros2_client::Subscription<oil_msgs::nav_msgs::Odometry>,
-    sync: &mut oil_ros::ObservationSync,
-) -> bool {
-    let mut got = false;
-    while let Ok(Some((p, _))) = paths.take() {
-        sync.push_path(p);
-        got = true;
-    }
-    while let Ok(Some((o, _))) = odoms.take() {
-        sync.push_odometry(o);
-        got = true;
-    }
-    got
 }
 
 /// True once a shutdown was requested.

@@ -27,8 +27,7 @@
 //! the track, mean centre error, resets, safe commands, rejected commands,
 //! control requests, and steps per second from the first step to the last.
 
-use super::command_topics::CommandSub;
-use super::{shutdown_flag, stopping, NodeSetup};
+use super::NodeSetup;
 use crate::defaults::Split;
 use crate::setup::{find_track, load_tracks};
 use anyhow::{bail, Result};
@@ -40,8 +39,10 @@ use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
+use oil_nodes::command_topics::CommandSub;
 use oil_ros::convert;
-use oil_ros::RosNode;
+use oil_ros::executor::drain;
+use oil_ros::{Executor, RosNode, Wake};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{Simulator, Track};
 use ros2_client::{Publisher, Subscription};
@@ -226,23 +227,19 @@ struct Control {
 
 impl Control {
     /// Answers every waiting request; true when the state changed.
-    fn serve(&self, world: &mut World, cfg: &oil_sim::SimConfig) -> bool {
+    fn serve(&self, world: &mut World, cfg: &oil_sim::SimConfig, unreadable: &mut u64) -> bool {
         let mut changed = false;
-        loop {
-            let req = match self.requests.take() {
-                Ok(Some((r, _))) => r,
-                Ok(None) => break,
-                Err(e) => {
-                    tracing::warn!(error = %e, "control request dropped: could not be read");
-                    break;
+        drain(
+            || self.requests.take(),
+            |(req, _)| {
+                let (result, c) = world.answer(&req, cfg);
+                changed |= c;
+                if let Err(e) = self.results.publish(result) {
+                    tracing::warn!(error = %e, "control result not published");
                 }
-            };
-            let (result, c) = world.answer(&req, cfg);
-            changed |= c;
-            if let Err(e) = self.results.publish(result) {
-                tracing::warn!(error = %e, "control result not published");
-            }
-        }
+            },
+            unreadable,
+        );
         changed
     }
 }
@@ -292,7 +289,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let sim = Simulator::new(&track, sim_cfg.clone());
     let mut world =
         World { sim, track, tracks, snapshots: BTreeMap::new(), clock_offset: 0.0, episode_gap, answered: VecDeque::new(), requests: 0 };
-    let stop = shutdown_flag()?;
+    let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("simulator", ns.ros.clone())?;
     let camera = if ns.get("camera", false)? {
         let renderer = SceneRenderer::for_simulator(&world.sim, sim_cfg.camera.clone());
@@ -306,9 +303,13 @@ pub fn run(args: &[String]) -> Result<()> {
         clock: node.publish_on(&topics::CLOCK)?,
         camera,
     };
-    let commands = CommandSub::new(&mut node, vehicle, topics::CMD.name)?;
+    let mut commands = CommandSub::new(&mut node, vehicle, topics::CMD.name)?;
+    commands.watch(&mut exec)?;
     let step_pub: Publisher<SimStep> = node.publish_on(&topics::SIM_STEP)?;
-    let control = Control { requests: node.subscribe_to(&topics::SIM_CONTROL)?, results: node.publish_on(&topics::SIM_CONTROL_RESULT)? };
+    let mut control =
+        Control { requests: node.subscribe_to(&topics::SIM_CONTROL)?, results: node.publish_on(&topics::SIM_CONTROL_RESULT)? };
+    exec.watch(&mut control.requests)?;
+    let mut unreadable = 0u64;
     // Latched, so that a recorder started later still learns what the run was driven on.
     let track_pub: Publisher<TrackInfo> = node.publish_on(&topics::TRACK)?;
     let publish_track = |world: &World| {
@@ -325,7 +326,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut shown_track = world.track.name().to_string();
     // From the first step to the last: the stepping rate, discovery left out.
     let (mut first_step, mut stepping) = (None::<Instant>, Duration::ZERO);
-    'frames: while !stopping(&stop) && (max_steps == 0 || steps < max_steps) {
+    'frames: while !exec.stopping() && (max_steps == 0 || steps < max_steps) {
         if world.track.name() != shown_track {
             shown_track = world.track.name().to_string();
             publish_track(&world);
@@ -339,31 +340,33 @@ pub fn run(args: &[String]) -> Result<()> {
             // Wait for the command answering this frame; send the frame again if it is slow.
             let mut sent = Instant::now();
             loop {
-                if stopping(&stop) {
-                    break None;
-                }
-                if control.serve(&mut world, &sim_cfg) {
+                if control.serve(&mut world, &sim_cfg, &mut unreadable) {
                     continue 'frames;
                 }
-                if let Some((c, _)) = commands.drain().into_iter().rev().find(|(_, t)| *t == stamp) {
+                if let Some((c, _)) = commands.drain(&mut unreadable).into_iter().rev().find(|(_, t)| *t == stamp) {
                     break Some(c);
                 }
-                if sent.elapsed() > watchdog {
-                    tracing::debug!(?stamp, "no command for this frame yet; sending it again");
-                    out.publish(&world.sim, stamp);
-                    sent = Instant::now();
+                match exec.wait(Some(sent + watchdog))? {
+                    Wake::Stop | Wake::Idle => break None,
+                    Wake::Ready => {}
+                    Wake::Deadline => {
+                        tracing::debug!(?stamp, "no command for this frame yet; sending it again");
+                        out.publish(&world.sim, stamp);
+                        sent = Instant::now();
+                    }
                 }
-                std::thread::sleep(Duration::from_micros(50));
             }
         } else {
             next_tick += dt;
-            if let Some(wait) = next_tick.checked_duration_since(Instant::now()) {
-                std::thread::sleep(wait);
+            // Inputs wait in their readers until the tick.
+            while !matches!(exec.wait(Some(next_tick))?, Wake::Deadline | Wake::Stop | Wake::Idle) {}
+            if exec.stopping() {
+                break;
             }
-            if control.serve(&mut world, &sim_cfg) {
+            if control.serve(&mut world, &sim_cfg, &mut unreadable) {
                 continue 'frames;
             }
-            for (c, _) in commands.drain() {
+            for (c, _) in commands.drain(&mut unreadable) {
                 latest = Some((c, Instant::now()));
             }
             match latest {

@@ -25,7 +25,7 @@
 //! a controller again).
 
 use super::graph_world::{GraphCounts, GraphPlan, GraphWorld};
-use super::{shutdown_flag, stopping, NodeSetup};
+use super::{stopping, NodeSetup};
 use crate::commands::train::{resolve_teachers, run_config};
 use crate::defaults::Split;
 use crate::setup::load_tracks;
@@ -35,6 +35,7 @@ use oil_core::{BoxedPolicy, VehicleKind};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
+use oil_ros::Executor;
 use oil_ros::{NodeClock, RosNode};
 use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
@@ -114,7 +115,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let numbers = resolve_teachers(&ns.setup, &ns.get("teachers", "all".to_string())?, &cfg, &tracks)?;
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| ns.setup.teacher(*k)).collect::<Result<_>>()?;
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
-    let stop = shutdown_flag()?;
+    let exec = Executor::new(None)?;
+    let stop = exec.stop_flag();
     let mut node = RosNode::new("supervisor", ns.ros.clone())?;
     let status = node.publish_on::<OilStatus>(&topics::OIL_STATUS)?;
     let clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
@@ -130,7 +132,7 @@ pub fn run(args: &[String]) -> Result<()> {
         }
         let timeout = Duration::from_secs_f64(ns.get("timeout_s", 30.0f64)?.max(0.1));
         let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
-        over_graph(&mut shell, vehicle, cfg, plan)
+        over_graph(&mut shell, exec, vehicle, cfg, plan)
     } else {
         let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
         let run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
@@ -151,7 +153,7 @@ pub fn run(args: &[String]) -> Result<()> {
 }
 
 /// OIL over the graph: the simulator, the teachers and the control node are other nodes.
-fn over_graph(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, plan: GraphPlan) -> Result<serde_json::Value> {
+fn over_graph(shell: &mut Shell, exec: Executor, vehicle: VehicleKind, cfg: RunConfig, plan: GraphPlan) -> Result<serde_json::Value> {
     let started = Instant::now();
     let counts = Rc::new(RefCell::new(GraphCounts::default()));
     let h = Rc::clone(&shell.history);
@@ -161,7 +163,7 @@ fn over_graph(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, plan: Gra
             tracing::warn!(error = %e, "model not recorded");
         }
     });
-    let world = GraphWorld::new(&mut shell.node, vehicle, plan, Arc::clone(&shell.stop), on_model, Rc::clone(&counts))?;
+    let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?;
     let mut run = OilRun::with_world(vehicle, cfg, Box::new(world));
     let mut advantages = Vec::new();
     let mut on_phase = |r: &PhaseReport| {

@@ -4,7 +4,7 @@
 //! SIGTERM finish the file (summary, indexes, `rosbag2` metadata).
 
 use super::types::{offered_qos, profile, subscribe, RawSubscription};
-use crate::nodes::{shutdown_flag, stopping, wall_clock_ns};
+use crate::nodes::wall_clock_ns;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
@@ -12,6 +12,7 @@ use oil_core::VehicleKind;
 use oil_msgs::oil_msgs::{CarControl, UavControl};
 use oil_msgs::topics::{self, TopicType};
 use oil_msgs::Message;
+use oil_ros::{Executor, Wake};
 use oil_ros::{RosArgs, RosNode};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -88,6 +89,11 @@ fn parse_topic(spec: &str, graph: &[(String, String)]) -> Result<(String, String
     }
 }
 
+/// How often a quiet recorder wakes to flush: the flush period, at most a second.
+fn quiet_wake_period(flush_every_s: f64) -> Duration {
+    Duration::from_secs_f64(flush_every_s.min(1.0))
+}
+
 /// Subscription depth of the recorder: room for bursts while a chunk is compressed.
 const RECORD_DEPTH: u32 = 200;
 
@@ -102,7 +108,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
     let graph = graph_topics(a.vehicle);
     let topics: Vec<(String, String)> =
         if a.topics.is_empty() { graph.clone() } else { a.topics.iter().map(|t| parse_topic(t, &graph)).collect::<Result<_>>()? };
-    let stop = shutdown_flag()?;
+    let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("recorder", ros)?;
     let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
     let policy = SplitPolicy { max_bytes: a.max_bag_size, max_duration_ns: a.max_bag_duration.map(|s| (s.max(0.0) * 1e9) as u64) };
@@ -113,7 +119,8 @@ pub fn run(a: RecordArgs) -> Result<()> {
     let mut taps: Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)> = Vec::new();
     for (topic, ty) in &topics {
         let offered = offered_qos(ty);
-        let sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH)).with_context(|| format!("topic {topic}"))?;
+        let mut sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH)).with_context(|| format!("topic {topic}"))?;
+        sub.watch(&mut exec)?;
         let spec = super::types::channel_spec(ty, &node.resolve(topic), &offered)?;
         taps.push((sub, spec, None));
     }
@@ -125,8 +132,15 @@ pub fn run(a: RecordArgs) -> Result<()> {
     let start = Instant::now();
     let mut batch = Vec::new();
     let mut done = false;
-    while !done && !stopping(&stop) && a.duration.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
-        let mut n = 0;
+    let end = a.duration.map(|d| start + Duration::from_secs_f64(d.max(0.0)));
+    let flush_every = quiet_wake_period(a.flush_every);
+    while !done {
+        // Wakes for samples, and at least once per flush period to flush what the bag holds.
+        match exec.wait(Some(end.map_or(Instant::now() + flush_every, |e| e.min(Instant::now() + flush_every))))? {
+            Wake::Stop | Wake::Idle => break,
+            Wake::Deadline if end.is_some_and(|e| Instant::now() >= e) => break,
+            Wake::Ready | Wake::Deadline => {}
+        }
         for (sub, spec, channel) in &mut taps {
             batch.clear();
             sub.take_all(&mut batch);
@@ -137,14 +151,10 @@ pub fn run(a: RecordArgs) -> Result<()> {
                 };
                 let log = wall_clock_ns();
                 bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
-                n += 1;
             }
         }
         bag.flush_if_due()?;
         done = a.max_messages.is_some_and(|m| bag.messages() >= m);
-        if n == 0 {
-            std::thread::sleep(Duration::from_micros(500));
-        }
     }
     let messages = bag.messages();
     let files = bag.finish().with_context(|| format!("finishing {}", a.output.display()))?;

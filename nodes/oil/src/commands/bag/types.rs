@@ -6,7 +6,8 @@ use anyhow::{bail, Result};
 use oil_bag::{ChannelSpec, QosDescription};
 use oil_msgs::topics::{self, QosClass, TopicType};
 use oil_msgs::Message;
-use oil_ros::RosNode;
+use oil_ros::executor::drain;
+use oil_ros::{Executor, RosNode};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Publisher, QosProfile, Subscription};
 
@@ -14,6 +15,8 @@ use ros2_client::{Publisher, QosProfile, Subscription};
 pub trait RawSubscription {
     /// Takes every waiting sample: (CDR, the sender's timestamp in ns if it gave one).
     fn take_all(&mut self, out: &mut Vec<(Vec<u8>, Option<u64>)>);
+    /// Wakes `exec` when a sample arrives.
+    fn watch(&mut self, exec: &mut Executor) -> Result<()>;
 }
 
 /// A publisher taking CDR payloads.
@@ -28,19 +31,20 @@ struct TypedSubscription<M: Message + 'static> {
 
 impl<M: Message + 'static> RawSubscription for TypedSubscription<M> {
     fn take_all(&mut self, out: &mut Vec<(Vec<u8>, Option<u64>)>) {
-        loop {
-            match self.sub.take() {
-                Ok(Some((m, info))) => match oil_msgs::encode(&m) {
-                    Ok(data) => out.push((data, info.source_timestamp().map(|t| t.to_nanos()).filter(|t| *t > 0).map(|t| t as u64))),
-                    Err(e) => tracing::warn!(topic = %self.topic, error = %e, "message dropped: could not be encoded"),
-                },
-                Ok(None) => return,
-                Err(e) => {
-                    tracing::warn!(topic = %self.topic, error = %e, "sample dropped: could not be read");
-                    return;
-                }
-            }
-        }
+        let topic = &self.topic;
+        let mut unreadable = 0;
+        drain(
+            || self.sub.take(),
+            |(m, info)| match oil_msgs::encode(&m) {
+                Ok(data) => out.push((data, info.source_timestamp().map(|t| t.to_nanos()).filter(|t| *t > 0).map(|t| t as u64))),
+                Err(e) => tracing::warn!(topic = %topic, error = %e, "message dropped: could not be encoded"),
+            },
+            &mut unreadable,
+        );
+    }
+
+    fn watch(&mut self, exec: &mut Executor) -> Result<()> {
+        Ok(exec.watch(&mut self.sub)?)
     }
 }
 

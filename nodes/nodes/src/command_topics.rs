@@ -2,13 +2,14 @@
 //! UavControl, chosen by `vehicle`), shared by the simulator (subscriber),
 //! the teachers and the control node (publishers).
 
-use anyhow::Result;
+use crate::NodeError;
 use oil_core::{Command, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::{CarControl, UavControl};
 use oil_msgs::topics;
 use oil_ros::convert::{self, ControlMsg};
-use oil_ros::{qos, RosNode};
+use oil_ros::executor::drain;
+use oil_ros::{qos, Executor, RosNode};
 use ros2_client::{Publisher, Subscription};
 
 /// The command subscription of either vehicle.
@@ -19,31 +20,31 @@ pub enum CommandSub {
 
 impl CommandSub {
     /// Subscribes to `topic` for `vehicle`'s command type.
-    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandSub> {
+    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandSub, NodeError> {
         Ok(match vehicle {
             VehicleKind::Car => CommandSub::Car(node.subscription(topic, qos::of(topics::CMD.qos))?),
             VehicleKind::Uav => CommandSub::Uav(node.subscription(topic, qos::of(topics::CMD.qos))?),
         })
     }
 
-    /// Every command waiting, with its stamp; undecodable samples are logged and dropped.
-    pub fn drain(&self) -> Vec<(Command, Time)> {
+    /// Every command waiting, with its stamp; undecodable samples are
+    /// counted in `unreadable`, logged and skipped.
+    pub fn drain(&self, unreadable: &mut u64) -> Vec<(Command, Time)> {
         let mut out = Vec::new();
-        loop {
-            let got = match self {
-                CommandSub::Car(s) => s.take().map(|m| m.map(|(c, _)| (convert::car_command(&c), c.header.stamp))),
-                CommandSub::Uav(s) => s.take().map(|m| m.map(|(c, _)| (convert::uav_command(&c), c.header.stamp))),
-            };
-            match got {
-                Ok(Some(c)) => out.push(c),
-                Ok(None) => break,
-                Err(e) => {
-                    tracing::warn!(error = %e, "command dropped: could not be read");
-                    break;
-                }
-            }
-        }
+        match self {
+            CommandSub::Car(s) => drain(|| s.take(), |(c, _)| out.push((convert::car_command(&c), c.header.stamp)), unreadable),
+            CommandSub::Uav(s) => drain(|| s.take(), |(c, _)| out.push((convert::uav_command(&c), c.header.stamp)), unreadable),
+        };
         out
+    }
+
+    /// Wakes `exec` when a command arrives.
+    pub fn watch(&mut self, exec: &mut Executor) -> Result<(), NodeError> {
+        match self {
+            CommandSub::Car(s) => exec.watch(s)?,
+            CommandSub::Uav(s) => exec.watch(s)?,
+        }
+        Ok(())
     }
 }
 
@@ -55,7 +56,7 @@ pub enum CommandPub {
 
 impl CommandPub {
     /// Publishes on `topic` for `vehicle`.
-    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandPub> {
+    pub fn new(node: &mut RosNode, vehicle: VehicleKind, topic: &str) -> Result<CommandPub, NodeError> {
         Ok(match vehicle {
             VehicleKind::Car => CommandPub::Car(node.publisher(topic, qos::of(topics::CMD.qos))?),
             VehicleKind::Uav => CommandPub::Uav(node.publisher(topic, qos::of(topics::CMD.qos))?),

@@ -1,0 +1,51 @@
+//! The ROS 2 nodes of OIL as types. Each node is built from its typed
+//! parameters ([`params`]) and the libraries' objects (a teacher, a
+//! network, a perception model); its logic is a handler per input that
+//! returns what to publish — testable without DDS (each module's tests:
+//! given these messages, it publishes these). Each module's `spin` wires the
+//! node to its topics (the catalogue in `oil_msgs::topics`) and runs it on
+//! the one executor of `oil-ros`, which sleeps until an input arrives.
+//!
+//! Nodes here: [`teacher`] (`teacher_pid`), [`control`], [`perception`] and
+//! [`publish_model`]. The simulator and the OIL supervisor run in the `oil`
+//! binary on the same executor.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_nodes::params::NodeParams;
+//! use oil_nodes::teacher::TeacherParams;
+//!
+//! let mut p = oil_params::Params::new("demo");
+//! p.apply_override("teacher_id:=4").unwrap();
+//! assert_eq!(TeacherParams::from_params(&p).unwrap().teacher_id, 4);
+//! ```
+
+pub mod command_topics;
+pub mod control;
+pub mod observation_inputs;
+pub mod params;
+pub mod perception;
+pub mod publish_model;
+pub mod teacher;
+#[cfg(test)]
+mod testing;
+
+use oil_msgs::builtin_interfaces::Time;
+
+/// What stops a node.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Ros(#[from] oil_ros::RosError),
+    #[error(transparent)]
+    Params(#[from] oil_params::ParamError),
+    #[error("publishing {0}")]
+    Publish(String),
+}
+
+/// The system clock as a message stamp (a ModelStatus's time).
+pub fn wall_clock() -> Time {
+    let ns = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
+    Time::from_nanos(ns)
+}
