@@ -506,3 +506,22 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
     assert!(err.contains("--flight-perception") && err.contains("the perception model is for the car, not the uav"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_vehicle_binary_depends_on_neither_burn_nor_plotters() {
+    // What `cargo build -p oil-vehicle` links: the nodes a vehicle runs, without the training stack.
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["tree", "--offline", "--locked", "-p", "oil-vehicle", "-e", "normal", "--prefix", "none"])
+        .current_dir(common::root())
+        .output()
+        .expect("running cargo tree");
+    assert!(out.status.success(), "cargo tree: {}", String::from_utf8_lossy(&out.stderr));
+    let tree = String::from_utf8_lossy(&out.stdout);
+    for name in ["oil-nodes", "oil-ros", "tract-onnx", "rustdds"] {
+        assert!(tree.lines().any(|l| l.starts_with(&format!("{name} "))), "oil-vehicle should link {name}:\n{tree}");
+    }
+    for name in ["burn", "plotters", "oil-train", "indicatif"] {
+        let found: Vec<&str> = tree.lines().filter(|l| l.starts_with(&format!("{name} ")) || l.starts_with(&format!("{name}-"))).collect();
+        assert!(found.is_empty(), "oil-vehicle links {found:?}");
+    }
+}

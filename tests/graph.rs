@@ -142,7 +142,7 @@ fn a_cyclone_peer_receives_odometry_waypoints_and_images() {
 #[test]
 fn bad_node_arguments_are_clear_errors() {
     for (args, needle) in [
-        (vec!["simulator", "--ros-args", "-p", "mode:=fast"], "lockstep or realtime"),
+        (vec!["simulator", "--ros-args", "-p", "mode:=fast"], "expected `lockstep` or `realtime`"),
         (vec!["simulator", "--ros-args", "-p", "track:=nowhere"], "no car track `nowhere`"),
         (vec!["simulator", "--ros-args", "-r", "oops"], "NAME:=VALUE"),
         (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),

@@ -2,31 +2,40 @@
 //! layers {64, 32, 16} and dropout 0.5 on the second, regressing the vehicle's
 //! commands from waypoints plus vehicle state with an L2 loss and Adam.
 //!
-//! Training runs on burn (`flex` CPU backend, see [`trainer`]); the trained
+//! Training runs on burn (`flex` CPU backend, see `trainer`); the trained
 //! weights leave burn as plain [`MlpWeights`], which run in-process for fast
 //! rollouts ([`MlpPolicy`]), save as safetensors ([`store`]) and export to ONNX
 //! ([`onnx`]) for deployment with tract-onnx ([`OnnxPolicy`]). All three give
 //! the same outputs (tested).
 //!
-//! The DDPG baseline's actor and critic ([`ddpg`]) reuse the same network
+//! The DDPG baseline's actor and critic (`ddpg`) reuse the same network
 //! shape and training backend, with a [`replay`] buffer.
+//!
+//! Feature `train` (default) brings burn, the trainer and DDPG; without it
+//! the crate is what a vehicle needs to drive a trained network (features,
+//! weights, ONNX, tract) — the lean `oil-vehicle` binary builds it so.
 
 pub mod dataset;
+#[cfg(feature = "train")]
 pub mod ddpg;
 pub mod features;
 pub mod mlp;
+pub mod model_dir;
 pub mod onnx;
 pub mod policy;
 pub mod replay;
 pub mod store;
+#[cfg(feature = "train")]
 pub mod trainer;
 
 pub use dataset::Dataset;
+#[cfg(feature = "train")]
 pub use ddpg::{ActionSpace, DdpgConfig, DdpgTrainer};
 pub use features::{feature_len, features, FEATURE_VERSION};
 pub use mlp::MlpWeights;
 pub use policy::{MlpPolicy, OnnxPolicy};
 pub use replay::{Batch, ReplayBuffer};
+#[cfg(feature = "train")]
 pub use trainer::{ControlTrainer, TrainConfig};
 
 /// Hidden layer sizes of the paper's control network.
@@ -39,6 +48,15 @@ pub enum LearnError {
     Onnx(String),
     #[error("weights: {0}")]
     Weights(String),
+    #[error("{what} {}: {source}", path.display())]
+    Io {
+        what: String,
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("model directory: {0}")]
+    ModelDir(String),
     #[error("dataset: {0}")]
     Dataset(String),
 }

@@ -12,6 +12,7 @@
 //! (brake, or level hover) for the stamp, with a warning at most once a second.
 
 use crate::command_topics::CommandPub;
+use crate::config::NodeConfig;
 use crate::observation_inputs::{ObservationInputs, Observes};
 use crate::params::NodeParams;
 use crate::NodeError;
@@ -201,6 +202,17 @@ pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Res
     let summary = logic.summary(node.name());
     print_summary(&summary);
     Ok(summary)
+}
+
+/// `control` from its command line: `vehicle` and [`ControlParams`]
+/// (`model`, a model directory from `oil train`; `max_idle_s`).
+pub fn main(args: &[String]) -> Result<(), NodeError> {
+    let config = NodeConfig::for_node::<ControlParams>(args)?;
+    let params: ControlParams = config.params("control")?;
+    let vehicle = config.vehicle;
+    let policy = params.model.as_deref().map(|dir| oil_learn::model_dir::load_policy(std::path::Path::new(dir), vehicle)).transpose()?;
+    spin(ControlNode::new(vehicle, policy, config.sim.dt()), &params, config.ros)?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -22,11 +22,13 @@
 //! ```
 
 pub mod command_topics;
+pub mod config;
 pub mod control;
 pub mod observation_inputs;
 pub mod params;
 pub mod perception;
 pub mod publish_model;
+pub mod simulator_params;
 pub mod teacher;
 #[cfg(test)]
 mod testing;
@@ -42,6 +44,19 @@ pub enum NodeError {
     Params(#[from] oil_params::ParamError),
     #[error("publishing {0}")]
     Publish(String),
+    #[error("{0}")]
+    Config(String),
+    #[error("{what} {}: {source}", path.display())]
+    Io {
+        what: &'static str,
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Model(#[from] oil_learn::LearnError),
+    #[error(transparent)]
+    Perception(#[from] oil_perception::PerceptionError),
 }
 
 /// The system clock as a message stamp (a ModelStatus's time).

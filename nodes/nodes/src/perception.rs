@@ -9,6 +9,7 @@
 //! node keeps running. The summary on exit names the layers that ran on our
 //! kernels.
 
+use crate::config::NodeConfig;
 use crate::params::NodeParams;
 use crate::NodeError;
 use oil_msgs::nav_msgs::Path;
@@ -143,6 +144,27 @@ pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) 
     let summary = logic.summary(node.name());
     print_summary(&summary);
     Ok(summary)
+}
+
+/// `perception` from its command line: [`PerceptionParams`] (`model`
+/// required; with `vehicle` given, the model must be for it).
+pub fn main(args: &[String]) -> Result<(), NodeError> {
+    let config = NodeConfig::for_node::<PerceptionParams>(args)?;
+    let params: PerceptionParams = config.params("perception")?;
+    let Some(file) = params.model.as_deref() else {
+        return Err(NodeError::Config("parameter model:=FILE (a perception.onnx from `oil perception train`) is required".into()));
+    };
+    let model = PerceptionModel::from_file_with(std::path::Path::new(file), params.kernels.into())
+        .map_err(|e| NodeError::Config(format!("model:={file}: {e}")))?;
+    if config.own.contains_key("vehicle") && model.vehicle() != config.vehicle {
+        return Err(NodeError::Config(format!(
+            "model:={file} is a {} model, the node was told vehicle:={}",
+            model.vehicle(),
+            config.vehicle
+        )));
+    }
+    spin(PerceptionNode::new(model, params.fit_frames), &params, config.ros)?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 //! `use_sim_time` the model is stamped with the time on `/clock` (waiting up
 //! to 10 s for it).
 
+use crate::config::NodeConfig;
 use crate::params::NodeParams;
 use crate::NodeError;
 use oil_core::VehicleKind;
@@ -84,6 +85,21 @@ pub fn spin(release: &ModelRelease, params: &PublishModelParams, use_sim_time: b
     let summary = serde_json::json!({ "node": node.name(), "version": params.version, "bytes": size, "stamp_s": now.as_secs_f64() });
     print_summary(&summary);
     Ok(summary)
+}
+
+/// `publish_model` from its command line: `vehicle`, `use_sim_time` and
+/// [`PublishModelParams`] (`model` required, `version`, `hold_s`).
+pub fn main(args: &[String]) -> Result<(), NodeError> {
+    let config = NodeConfig::for_node::<PublishModelParams>(args)?;
+    let params: PublishModelParams = config.params("model_publisher")?;
+    let dir =
+        std::path::PathBuf::from(params.model.as_deref().ok_or_else(|| NodeError::Config("parameter model:=DIR is required".into()))?);
+    let info = oil_learn::model_dir::info(&dir)?;
+    let path = dir.join("model.onnx");
+    let onnx = std::fs::read(&path).map_err(|source| NodeError::Io { what: "reading", path: path.clone(), source })?;
+    let release = ModelRelease { vehicle: info.vehicle, feature_version: info.feature_version, onnx };
+    spin(&release, &params, config.get("use_sim_time", false)?, config.ros)?;
+    Ok(())
 }
 
 #[cfg(test)]

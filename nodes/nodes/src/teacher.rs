@@ -6,6 +6,7 @@
 //! the node keeps running.
 
 use crate::command_topics::CommandPub;
+use crate::config::NodeConfig;
 use crate::observation_inputs::{ObservationInputs, Observes};
 use crate::params::NodeParams;
 use crate::NodeError;
@@ -115,6 +116,17 @@ pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams
     let summary = logic.summary(node.name());
     print_summary(&summary);
     Ok(summary)
+}
+
+/// `teacher_pid` from its command line: `vehicle` and [`TeacherParams`]
+/// (`teacher_id`, `max_idle_s`), its gains from the file's `teacher_K` section.
+pub fn main(args: &[String]) -> Result<(), NodeError> {
+    let config = NodeConfig::for_node::<TeacherParams>(args)?;
+    let id = config.params::<TeacherParams>("teacher_pid")?.teacher_id;
+    let params: TeacherParams = config.params(&format!("teacher_{id}"))?;
+    let logic = TeacherNode::new(config.teacher(params.teacher_id)?, config.sim.dt());
+    spin(logic, config.vehicle, &params, config.ros)?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -52,11 +52,3 @@ pub const TRACKS: &[EmbeddedTrack] = &[
     track!(Uav, Test, "uav/test_3.yaml"),
     track!(Uav, Test, "uav/test_4.yaml"),
 ];
-
-/// The default parameter file of `vehicle`: (path, text).
-pub fn params(vehicle: VehicleKind) -> (&'static str, &'static str) {
-    match vehicle {
-        VehicleKind::Car => ("params/car.yaml", include_str!("../../../params/car.yaml")),
-        VehicleKind::Uav => ("params/uav.yaml", include_str!("../../../params/uav.yaml")),
-    }
-}

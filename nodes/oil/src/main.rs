@@ -5,7 +5,6 @@ mod commands;
 mod defaults;
 mod image_io;
 mod memory;
-mod model_dir;
 mod nodes;
 mod out_path;
 mod plot;
@@ -21,7 +20,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "oil", version, about, long_about = None)]
 struct Cli {
     /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`; DDS internals: `rustdds=warn`.
-    #[arg(long, global = true, default_value = "warn,rustdds=off,ros2_client::distributions=error")]
+    #[arg(long, global = true, default_value = oil_ros::rosout::DEFAULT_LOG)]
     log: String,
     #[command(subcommand)]
     command: Command,
@@ -65,16 +64,7 @@ enum Command {
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(&cli.log));
-    // stderr as the filter says; /rosout gets our nodes' INFO and above (oil_ros::rosout).
-    use tracing_subscriber::layer::SubscriberExt;
-    use tracing_subscriber::util::SubscriberInitExt;
-    use tracing_subscriber::Layer;
-    let filter = filter.add_directive("ros2_client::rosout=off".parse()?);
-    tracing_subscriber::registry()
-        .with(tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_filter(filter))
-        .with(oil_ros::rosout::layer())
-        .init();
+    oil_ros::rosout::init_logging(&cli.log)?;
     match cli.command {
         Command::Track(c) => commands::track::run(c),
         Command::Render(a) => commands::render::run(a),

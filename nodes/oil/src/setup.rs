@@ -9,11 +9,10 @@ use oil_core::{BoxedPolicy, VehicleKind};
 use oil_params::{ParamFile, Params};
 use oil_sim::protocol::ProtocolConfig;
 use oil_sim::{SimConfig, Track};
-use oil_teacher::{CarTeacher, CarTeacherConfig, UavTeacher, UavTeacherConfig};
 use std::path::PathBuf;
 
 /// Number of PID teachers per vehicle.
-pub const NUM_TEACHERS: usize = 5;
+pub use oil_nodes::config::NUM_TEACHERS;
 
 /// Flags shared by every command that runs a vehicle.
 #[derive(Args, Debug, Clone)]
@@ -41,32 +40,20 @@ pub struct Setup {
 impl VehicleArgs {
     /// Reads the parameter file and builds the configuration.
     pub fn setup(&self) -> Result<Setup> {
-        let (origin, text) = match &self.params {
-            Some(p) => {
-                (p.display().to_string(), std::fs::read_to_string(p).with_context(|| format!("reading parameter file {}", p.display()))?)
-            }
-            None => {
-                let (path, text) = defaults::params(self.vehicle);
-                (format!("{path} (embedded)"), text.to_string())
-            }
-        };
-        let file = ParamFile::parse(&text, &origin)?;
-        let mut setup = Setup {
-            vehicle: self.vehicle,
-            file,
-            overrides: self.overrides.clone(),
-            sim: SimConfig::default(),
-            protocol: ProtocolConfig::default(),
-        };
-        let sim = setup.node_params("simulator")?.overlay_on(&SimConfig::for_vehicle(self.vehicle))?;
-        sim.validate().map_err(|e| anyhow::anyhow!("{origin}: simulator: {e}"))?;
-        setup.sim = sim;
-        setup.protocol = setup.node_params("evaluator")?.overlay_on(&ProtocolConfig::default())?;
-        Ok(setup)
+        let file = oil_nodes::config::read_param_file(self.params.as_deref(), self.vehicle)?;
+        Setup::from_file(self.vehicle, file, self.overrides.clone())
     }
 }
 
 impl Setup {
+    /// The configuration `file` and `overrides` give `vehicle`.
+    pub fn from_file(vehicle: VehicleKind, file: ParamFile, overrides: Vec<String>) -> Result<Setup> {
+        let sim = oil_nodes::config::sim_config(&file, &overrides, vehicle)?;
+        let mut setup = Setup { vehicle, file, overrides, sim, protocol: ProtocolConfig::default() };
+        setup.protocol = setup.node_params("evaluator")?.overlay_on(&ProtocolConfig::default())?;
+        Ok(setup)
+    }
+
     /// The perception model at `path` (`--perception` and the like), refused
     /// when it predicts another vehicle's waypoints.
     pub fn perception_model(&self, path: Option<&std::path::Path>) -> Result<Option<oil_perception::PerceptionModel>> {
@@ -80,33 +67,12 @@ impl Setup {
 
     /// The parameters of node `name`, with `-p name.param:=value` overrides applied.
     pub fn node_params(&self, name: &str) -> Result<Params> {
-        let mut p = self.file.params_for(&format!("/{name}"));
-        let prefix = format!("{name}.");
-        for o in &self.overrides {
-            if let Some(rest) = o.strip_prefix(&prefix) {
-                p.apply_override(rest)?;
-            } else if !o.contains('.') || o.split_once(":=").is_none() {
-                bail!("override `{o}` must be node.param:=value");
-            }
-        }
-        Ok(p)
+        Ok(oil_nodes::config::node_params(&self.file, &self.overrides, name)?)
     }
 
     /// Teacher `k` (1-based) as a policy.
     pub fn teacher(&self, k: usize) -> Result<BoxedPolicy> {
-        if !(1..=NUM_TEACHERS).contains(&k) {
-            bail!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}");
-        }
-        // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
-        let node_own = <oil_nodes::teacher::TeacherParams as oil_nodes::params::NodeParams>::names();
-        let params = self.node_params(&format!("teacher_{k}"))?.retain(|name| !node_own.iter().any(|n| n == name));
-        if params.names().next().is_none() {
-            bail!("{}: no `teacher_{k}` section", self.file.origin());
-        }
-        Ok(match self.vehicle {
-            VehicleKind::Car => Box::new(CarTeacher::new(params.deserialize::<CarTeacherConfig>()?)),
-            VehicleKind::Uav => Box::new(UavTeacher::new(params.deserialize::<UavTeacherConfig>()?)),
-        })
+        Ok(oil_nodes::config::teacher(&self.file, &self.overrides, self.vehicle, k)?)
     }
 
     /// All five teachers, in order.
@@ -130,7 +96,7 @@ impl Setup {
                 .collect();
         }
         if let Some(dir) = spec.strip_prefix("model:") {
-            return Ok(vec![crate::model_dir::load_policy(std::path::Path::new(dir), self.vehicle)?]);
+            return Ok(vec![oil_learn::model_dir::load_policy(std::path::Path::new(dir), self.vehicle)?]);
         }
         bail!("unknown policy `{spec}`: use teacher:K (K = 1..{NUM_TEACHERS}), teacher:1,3,4, teachers or model:DIR")
     }

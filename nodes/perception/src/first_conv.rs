@@ -62,7 +62,7 @@ pub fn split_per_channel(model: &mut pb::ModelProto, width: usize) -> Result<boo
     if (dh, dw) != (kh, kw) || channels < 2 || channels * taps <= MAX_DIRECT_INPUTS || outputs % 4 != 0 || !direct_alone {
         return Ok(false);
     }
-    let w = crate::onnx::tensor_floats(&graph.initializer[w_at]);
+    let w = tensor_floats(&graph.initializer[w_at]);
     if w.len() != outputs * channels * taps {
         return Err(PerceptionError::Onnx(format!("`{weight_name}` holds {} values for its shape {dims:?}", w.len())));
     }
@@ -126,7 +126,17 @@ pub fn split_per_channel(model: &mut pb::ModelProto, width: usize) -> Result<boo
     Ok(true)
 }
 
-#[cfg(test)]
+/// A float tensor's values, whether the file keeps them as `float_data` or as
+/// little-endian `raw_data`.
+pub(crate) fn tensor_floats(t: &pb::TensorProto) -> Vec<f32> {
+    if !t.float_data.is_empty() {
+        t.float_data.clone()
+    } else {
+        t.raw_data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+    }
+}
+
+#[cfg(all(test, feature = "train"))]
 mod tests {
     use super::*;
     use crate::{InputSize, PerceptionTrainConfig, PerceptionTrainer};

@@ -9,8 +9,8 @@
 //!
 //! The network is the paper's: five convolutions with {20, 24, 28, 30, 32}
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
-//! L2 loss ([`architecture`], [`net`]), trained with burn on the CPU
-//! ([`trainer`]), exported to ONNX ([`onnx`]) and run with tract-onnx
+//! L2 loss ([`architecture`], `net`), trained with burn on the CPU
+//! (`trainer`), exported to ONNX (`onnx`) and run with tract-onnx
 //! ([`runtime`]; on CPUs with AVX-512 or AVX2 its convolutions and fully
 //! connected layers by kernels of ours inside tract's plan, [`direct_conv`],
 //! [`direct_dense`], [`direct_ops`]; elsewhere, on wide images, its first
@@ -29,9 +29,12 @@ pub mod direct_ops;
 pub mod first_conv;
 pub mod flights;
 pub mod labels;
+#[cfg(feature = "train")]
 pub mod net;
+#[cfg(feature = "train")]
 pub mod onnx;
 pub mod runtime;
+#[cfg(feature = "train")]
 pub mod trainer;
 
 pub use approach::{approach_errors, approach_summary, ApproachError, APPROACH_WINDOW_S};
@@ -40,6 +43,7 @@ pub use dataset::{announced_samples, dataset_headers, DatasetConfig, DatasetHead
 pub use flights::{fly, fly_traced, Flight, KeepViews, TraceStep};
 pub use labels::LabelScale;
 pub use runtime::{Kernels, PerceptionModel};
+#[cfg(feature = "train")]
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
 
 /// What can go wrong in this crate.

@@ -145,16 +145,6 @@ fn label_scale_of(proto: &pb::ModelProto, outputs: usize) -> Result<LabelScale, 
     Ok(scale)
 }
 
-/// A float tensor's values, whether the file keeps them as `float_data` or as
-/// little-endian `raw_data`.
-pub(crate) fn tensor_floats(t: &pb::TensorProto) -> Vec<f32> {
-    if !t.float_data.is_empty() {
-        t.float_data.clone()
-    } else {
-        t.raw_data.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
-    }
-}
-
 /// The layers of a file this module exported, read back for training on.
 pub type FileWeights = (Vec<(crate::net::LayerValues, crate::net::LayerValues)>, LabelScale);
 
@@ -171,7 +161,7 @@ pub fn weights_of(bytes: &[u8]) -> Result<FileWeights, PerceptionError> {
             .iter()
             .find(|t| t.name == name)
             .ok_or_else(|| PerceptionError::Onnx(format!("no tensor `{name}`: not a network `oil train-perception` wrote")))?;
-        let values = tensor_floats(t);
+        let values = crate::first_conv::tensor_floats(t);
         let dims = t.dims.iter().map(|d| usize::try_from(*d).unwrap_or(0)).collect();
         Ok((values, dims))
     };

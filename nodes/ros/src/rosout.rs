@@ -81,6 +81,26 @@ where
     RosoutLayer.with_filter(filter_fn(wanted as fn(&Metadata<'_>) -> bool))
 }
 
+/// The log filter of our binaries when neither `RUST_LOG` nor `--log` says otherwise.
+pub const DEFAULT_LOG: &str = "warn,rustdds=off,ros2_client::distributions=error";
+
+/// Installs the process's logging: stderr as `RUST_LOG` (or else `filter`)
+/// says, and our nodes' INFO and above on `/rosout` ([`layer`]).
+pub fn init_logging(filter: &str) -> Result<(), crate::RosError> {
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    let bad = |e: &dyn std::fmt::Display| crate::RosError::Args(format!("log filter `{filter}`: {e}"));
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .or_else(|_| tracing_subscriber::EnvFilter::try_new(filter))
+        .map_err(|e| bad(&e))?;
+    let filter = filter.add_directive("ros2_client::rosout=off".parse().map_err(|e| bad(&e))?);
+    tracing_subscriber::registry()
+        .with(tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_filter(filter))
+        .with(layer())
+        .try_init()
+        .map_err(|e| bad(&e))
+}
+
 /// The events the layer publishes: INFO and above from our crates.
 fn wanted(meta: &Metadata<'_>) -> bool {
     ours(meta.target()) && *meta.level() <= Level::INFO

@@ -8,7 +8,6 @@
 
 use super::train::{resolve_teachers, run_config, train};
 use crate::defaults::Split;
-use crate::model_dir;
 use crate::plot::{plot_learning_curve, plot_trajectory};
 use crate::report::{beats, markdown_table, seeds_table, PolicyScores};
 use crate::setup::{load_tracks, VehicleArgs};
@@ -16,6 +15,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
+use oil_learn::model_dir;
 use oil_sim::protocol::{mean_score, EpisodeResult, TrackScore};
 use oil_train::Algorithm;
 use rayon::prelude::*;

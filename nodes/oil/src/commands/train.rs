@@ -2,13 +2,13 @@
 //! writing a model directory (ONNX + safetensors, config, metrics, curve).
 
 use crate::defaults::Split;
-use crate::model_dir::{self, ModelInfo};
 use crate::plot::plot_learning_curve;
 use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
+use oil_learn::model_dir::{self, ModelInfo};
 use oil_train::{behaviour_cloning, best_index, dagger, ddpg, rank_teachers, Algorithm, Metrics, OilRun, RunConfig};
 use std::path::PathBuf;
 

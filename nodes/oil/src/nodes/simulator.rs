@@ -40,6 +40,7 @@ use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
 use oil_nodes::command_topics::CommandSub;
+pub use oil_nodes::simulator_params::{SimMode, SimulatorParams};
 use oil_ros::convert;
 use oil_ros::executor::drain;
 use oil_ros::{Executor, RosNode, Wake};
@@ -48,12 +49,6 @@ use oil_sim::{Simulator, Track};
 use ros2_client::{Publisher, Subscription};
 use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
-
-const OWN: &[&str] = &["mode", "track", "track_file", "max_steps", "camera", "watchdog_s", "episode_gap_s"];
-
-fn pick_track(ns: &NodeSetup) -> Result<Track> {
-    find_track(ns.setup.vehicle, ns.own.get("track").map(String::as_str), ns.own.get("track_file").map(std::path::Path::new))
-}
 
 struct Outputs {
     odom: Publisher<Odometry>,
@@ -244,42 +239,19 @@ impl Control {
     }
 }
 
-/// How the simulator keeps time: its `mode` parameter, and `oil launch --mode`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimMode {
-    /// Steps as soon as the command for its current frame arrives.
-    Lockstep,
-    /// Steps at its rate on the wall clock, whoever answers.
-    Realtime,
-}
-
-impl SimMode {
-    /// The simulator node's `mode` parameter value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SimMode::Lockstep => "lockstep",
-            SimMode::Realtime => "realtime",
-        }
-    }
-}
-
 pub fn run(args: &[String]) -> Result<()> {
-    let ns = NodeSetup::new(args, OWN)?;
+    let ns = NodeSetup::for_node::<SimulatorParams>(args)?;
+    let params: SimulatorParams = ns.config.params("simulator")?;
     let vehicle = ns.setup.vehicle;
-    let mode: String = ns.get("mode", SimMode::Lockstep.as_str().to_string())?;
-    let Ok(mode) = <SimMode as clap::ValueEnum>::from_str(&mode, false) else {
-        bail!("parameter mode:=`{mode}`: lockstep or realtime");
-    };
-    let max_steps: u64 = ns.get("max_steps", 0)?;
-    let watchdog = Duration::from_secs_f64(ns.get("watchdog_s", 0.5f64)?.max(1e-3));
-    let episode_gap: f64 = ns.get("episode_gap_s", 1.0f64)?;
+    let (mode, max_steps, episode_gap) = (params.mode, params.max_steps, params.episode_gap_s);
+    let watchdog = Duration::from_secs_f64(params.watchdog_s.max(1e-3));
     if episode_gap.is_nan() || episode_gap <= oil_ros::sync::SKIP_AHEAD_S {
         bail!(
             "parameter episode_gap_s:=`{episode_gap}`: more than {} s, so that controllers see the new episode",
             oil_ros::sync::SKIP_AHEAD_S
         );
     }
-    let track = pick_track(&ns)?;
+    let track = find_track(vehicle, params.track.as_deref(), params.track_file.as_deref().map(std::path::Path::new))?;
     let mut tracks = load_tracks(vehicle, &[], Split::Test)?;
     tracks.extend(load_tracks(vehicle, &[], Split::Train)?);
     if !tracks.iter().any(|t| t.name() == track.name()) {
@@ -290,8 +262,8 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut world =
         World { sim, track, tracks, snapshots: BTreeMap::new(), clock_offset: 0.0, episode_gap, answered: VecDeque::new(), requests: 0 };
     let mut exec = Executor::new(None)?;
-    let mut node = RosNode::new("simulator", ns.ros.clone())?;
-    let camera = if ns.get("camera", false)? {
+    let mut node = RosNode::new("simulator", ns.config.ros.clone())?;
+    let camera = if params.camera {
         let renderer = SceneRenderer::for_simulator(&world.sim, sim_cfg.camera.clone());
         Some((node.publish_on(&topics::CAMERA_IMAGE)?, node.publish_on(&topics::CAMERA_INFO)?, renderer))
     } else {

@@ -26,7 +26,7 @@
 
 use super::graph_world::{GraphCounts, GraphPlan, GraphWorld};
 use super::{stopping, NodeSetup};
-use crate::commands::train::{resolve_teachers, run_config};
+use crate::commands::train::resolve_teachers;
 use crate::defaults::Split;
 use crate::setup::load_tracks;
 use anyhow::{bail, Context, Result};
@@ -35,10 +35,12 @@ use oil_core::{BoxedPolicy, VehicleKind};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, OilStatus};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
+use oil_nodes::params::NodeParams;
 use oil_ros::Executor;
 use oil_ros::{NodeClock, RosNode};
 use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::fs::File;
 use std::io::BufWriter;
@@ -47,7 +49,63 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-const OWN: &[&str] = &["teachers", "max_env_steps", "publish_every", "seed", "bag", "rollouts", "timeout_s", "hold_s"];
+/// Where the supervisor's rollouts run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rollouts {
+    /// On the supervisor's own in-process simulator copies (fast).
+    #[default]
+    InProcess,
+    /// Over the graph: the simulator, teacher and control nodes.
+    Graph,
+}
+
+/// The supervisor's own parameters (the rest of its section is OIL's `RunConfig`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SupervisorParams {
+    /// all, best or a list like 1,3,4.
+    #[serde(deserialize_with = "text_or_number")]
+    pub teachers: String,
+    /// The training budget; default the section's `max_env_steps`.
+    pub max_env_steps: Option<u64>,
+    pub rollouts: Rollouts,
+    /// in_process: environment steps between two published models.
+    pub publish_every: u64,
+    /// in_process: how long to wait at the end for a control node to answer the last model, seconds.
+    pub hold_s: f64,
+    /// graph: how long to wait for a node's answer, seconds.
+    pub timeout_s: f64,
+    pub seed: u64,
+    /// A ROS 2 MCAP file that gets every model and status published.
+    pub bag: Option<String>,
+}
+
+impl Default for SupervisorParams {
+    fn default() -> Self {
+        SupervisorParams {
+            teachers: "all".into(),
+            max_env_steps: None,
+            rollouts: Rollouts::InProcess,
+            publish_every: 50_000,
+            hold_s: 5.0,
+            timeout_s: 30.0,
+            seed: 0,
+            bag: None,
+        }
+    }
+}
+
+impl NodeParams for SupervisorParams {}
+
+/// `teachers:=3` is read as a number, `teachers:=1,3` as text: both are a teacher list.
+fn text_or_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    match serde_json::Value::deserialize(d)? {
+        serde_json::Value::String(s) => Ok(s),
+        serde_json::Value::Number(n) => Ok(n.to_string()),
+        other => Err(serde::de::Error::custom(format!("`{other}`: all, best or a list like 1,3,4"))),
+    }
+}
 
 /// The supervisor's own bag: its two topics.
 struct History {
@@ -102,41 +160,44 @@ impl Shell {
 }
 
 pub fn run(args: &[String]) -> Result<()> {
-    let ns = NodeSetup::new(args, OWN)?;
+    let ns = NodeSetup::for_node::<SupervisorParams>(args)?;
+    let params: SupervisorParams = ns.config.params("supervisor")?;
     let vehicle = ns.setup.vehicle;
-    let mut cfg = run_config(&ns.setup)?;
-    cfg.train.seed = ns.get("seed", 0u64)?;
-    cfg.max_env_steps = ns.get("max_env_steps", cfg.max_env_steps)?;
-    let rollouts = ns.get("rollouts", "in_process".to_string())?;
-    if rollouts != "in_process" && rollouts != "graph" {
-        bail!("parameter rollouts:=`{rollouts}`: in_process or graph");
-    }
+    // The section holds OIL's configuration and, as ROS 2 reads it, the node's own parameters.
+    let own = SupervisorParams::names();
+    let mut cfg = ns
+        .setup
+        .node_params("supervisor")?
+        .retain(|n| n == "max_env_steps" || !own.iter().any(|o| o == n))
+        .overlay_on(&RunConfig::for_vehicle(vehicle))?;
+    cfg.train.seed = params.seed;
+    cfg.max_env_steps = params.max_env_steps.unwrap_or(cfg.max_env_steps);
     let tracks = load_tracks(vehicle, &[], Split::Train)?;
-    let numbers = resolve_teachers(&ns.setup, &ns.get("teachers", "all".to_string())?, &cfg, &tracks)?;
+    let numbers = resolve_teachers(&ns.setup, &params.teachers, &cfg, &tracks)?;
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| ns.setup.teacher(*k)).collect::<Result<_>>()?;
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
     let exec = Executor::new(None)?;
     let stop = exec.stop_flag();
-    let mut node = RosNode::new("supervisor", ns.ros.clone())?;
+    let mut node = RosNode::new("supervisor", ns.config.ros.clone())?;
     let status = node.publish_on::<OilStatus>(&topics::OIL_STATUS)?;
     let clock = NodeClock::new(&mut node, ns.get("use_sim_time", false)?)?;
-    let history = Rc::new(RefCell::new(match ns.own.get("bag") {
+    let history = Rc::new(RefCell::new(match &params.bag {
         Some(p) => Some(History::create(std::path::Path::new(p)).with_context(|| format!("bag:={p}"))?),
         None => None,
     }));
     let mut shell = Shell { node, status, clock, history, stop, names };
-    let summary = if rollouts == "graph" {
+    let summary = if params.rollouts == Rollouts::Graph {
         if vehicle == VehicleKind::Uav && cfg.oil.missed_gate_terminal {
             // The simulator node's rollouts end only where its own state says so.
             tracing::warn!("rollouts:=graph: a missed gate does not end a rollout over the graph (supervisor.oil.missed_gate_terminal applies to in_process rollouts)");
         }
-        let timeout = Duration::from_secs_f64(ns.get("timeout_s", 30.0f64)?.max(0.1));
+        let timeout = Duration::from_secs_f64(params.timeout_s.max(0.1));
         let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
         over_graph(&mut shell, exec, vehicle, cfg, plan)
     } else {
-        let every: u64 = ns.get::<u64>("publish_every", 50_000)?.max(1);
+        let every = params.publish_every.max(1);
         let run = OilRun::new(vehicle, cfg.clone(), ns.setup.sim.clone(), tracks, teachers);
-        let hold = Duration::from_secs_f64(ns.get("hold_s", 5.0f64)?.max(0.0));
+        let hold = Duration::from_secs_f64(params.hold_s.max(0.0));
         in_process(&mut shell, vehicle, cfg, run, every, hold)
     };
     // The bag is finished whether the run succeeded or not: what it holds stays readable.
@@ -144,7 +205,7 @@ pub fn run(args: &[String]) -> Result<()> {
         h.writer.finish()?;
     }
     let summary = summary?;
-    if rollouts == "graph" {
+    if params.rollouts == Rollouts::Graph {
         // Give late subscribers of the latched model a moment before leaving.
         std::thread::sleep(Duration::from_millis(500));
     }

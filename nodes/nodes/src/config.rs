@@ -1,0 +1,199 @@
+//! A node's configuration from its command line, as `ros2 run` gives it:
+//! `--ros-args` (remaps, namespace, `-p`, `--params-file`), the parameter
+//! file (the embedded params/<vehicle>.yaml by default), the node's own
+//! parameters (`vehicle`, `use_sim_time` and its [`NodeParams`] struct's
+//! fields) and the simulator configuration that any other `-p` sets
+//! (`-p rate_hz:=30`, checked there). Also the teachers, whose gains are
+//! their sections of the file.
+
+use crate::params::NodeParams;
+use crate::NodeError;
+use oil_core::{BoxedPolicy, VehicleKind};
+use oil_params::{ParamFile, Params};
+use oil_ros::RosArgs;
+use oil_sim::SimConfig;
+use oil_teacher::{CarTeacher, CarTeacherConfig, UavTeacher, UavTeacherConfig};
+use std::collections::BTreeMap;
+
+/// Number of PID teachers per vehicle.
+pub const NUM_TEACHERS: usize = 5;
+
+/// The default parameter file of `vehicle`, compiled in: (path, text).
+pub fn embedded_params(vehicle: VehicleKind) -> (&'static str, &'static str) {
+    match vehicle {
+        VehicleKind::Car => ("params/car.yaml", include_str!("../../../params/car.yaml")),
+        VehicleKind::Uav => ("params/uav.yaml", include_str!("../../../params/uav.yaml")),
+    }
+}
+
+/// The parameter file at `path`, or the embedded one of `vehicle`.
+pub fn read_param_file(path: Option<&std::path::Path>, vehicle: VehicleKind) -> Result<ParamFile, NodeError> {
+    let (origin, text) = match path {
+        Some(p) => (
+            p.display().to_string(),
+            std::fs::read_to_string(p).map_err(|source| NodeError::Io { what: "reading parameter file", path: p.to_path_buf(), source })?,
+        ),
+        None => {
+            let (path, text) = embedded_params(vehicle);
+            (format!("{path} (embedded)"), text.to_string())
+        }
+    };
+    Ok(ParamFile::parse(&text, &origin)?)
+}
+
+/// The parameters of node `name` in `file`, with `name.param:=value` of `overrides` applied.
+pub fn node_params(file: &ParamFile, overrides: &[String], name: &str) -> Result<Params, NodeError> {
+    let mut p = file.params_for(&format!("/{name}"));
+    let prefix = format!("{name}.");
+    for o in overrides {
+        if let Some(rest) = o.strip_prefix(&prefix) {
+            p.apply_override(rest)?;
+        } else if !o.contains('.') || o.split_once(":=").is_none() {
+            return Err(NodeError::Config(format!("override `{o}` must be node.param:=value")));
+        }
+    }
+    Ok(p)
+}
+
+/// The simulator configuration of `vehicle` that `file` and `overrides` give, checked.
+pub fn sim_config(file: &ParamFile, overrides: &[String], vehicle: VehicleKind) -> Result<SimConfig, NodeError> {
+    // The section also holds the simulator node's own parameters (mode, track, ...).
+    let node_own = crate::simulator_params::SimulatorParams::names();
+    let sim = node_params(file, overrides, "simulator")?
+        .retain(|name| !node_own.iter().any(|n| n == name))
+        .overlay_on(&SimConfig::for_vehicle(vehicle))?;
+    sim.validate().map_err(|e| NodeError::Config(format!("{}: simulator: {e}", file.origin())))?;
+    Ok(sim)
+}
+
+/// Teacher `k` (1-based) of `vehicle`, its gains from its section of `file`.
+pub fn teacher(file: &ParamFile, overrides: &[String], vehicle: VehicleKind, k: usize) -> Result<BoxedPolicy, NodeError> {
+    if !(1..=NUM_TEACHERS).contains(&k) {
+        return Err(NodeError::Config(format!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}")));
+    }
+    // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
+    let node_own = crate::teacher::TeacherParams::names();
+    let params = node_params(file, overrides, &format!("teacher_{k}"))?.retain(|name| !node_own.iter().any(|n| n == name));
+    if params.names().next().is_none() {
+        return Err(NodeError::Config(format!("{}: no `teacher_{k}` section", file.origin())));
+    }
+    Ok(match vehicle {
+        VehicleKind::Car => Box::new(CarTeacher::new(params.deserialize::<CarTeacherConfig>()?)),
+        VehicleKind::Uav => Box::new(UavTeacher::new(params.deserialize::<UavTeacherConfig>()?)),
+    })
+}
+
+/// Everything a node's command line configures.
+pub struct NodeConfig {
+    /// `--ros-args` as parsed.
+    pub ros: RosArgs,
+    /// `-p vehicle:=` (default car).
+    pub vehicle: VehicleKind,
+    /// The parameter file.
+    pub file: ParamFile,
+    /// The node's own `-p` parameters, by name.
+    pub own: BTreeMap<String, String>,
+    /// Every other `-p`, as `simulator.name:=value`.
+    pub overrides: Vec<String>,
+    /// The simulator configuration (a node's control period is its step).
+    pub sim: SimConfig,
+}
+
+impl NodeConfig {
+    /// Splits `-p` into the node's `own_keys` (and `vehicle`, `use_sim_time`)
+    /// and simulator parameters, and reads the parameter file.
+    pub fn from_args(args: &[String], own_keys: &[&str]) -> Result<NodeConfig, NodeError> {
+        let (ros, rest) = RosArgs::parse(args)?;
+        if !rest.is_empty() {
+            return Err(NodeError::Config(format!("unexpected arguments {rest:?}: node arguments go after --ros-args")));
+        }
+        let mut own = BTreeMap::new();
+        let mut overrides = Vec::new();
+        for p in &ros.params {
+            let Some((k, v)) = p.split_once(":=") else { return Err(NodeError::Config(format!("`-p {p}`: expected name:=value"))) };
+            if k == "vehicle" || k == "use_sim_time" || own_keys.contains(&k) {
+                own.insert(k.to_string(), v.to_string());
+            } else {
+                overrides.push(format!("simulator.{p}"));
+            }
+        }
+        let vehicle = match own.get("vehicle") {
+            Some(v) => v.parse().map_err(|e| NodeError::Config(format!("-p vehicle: {e}")))?,
+            None => VehicleKind::Car,
+        };
+        if ros.params_files.len() > 1 {
+            return Err(NodeError::Config(format!("one --params-file at most (got {})", ros.params_files.len())));
+        }
+        let file = read_param_file(ros.params_files.first().map(std::path::PathBuf::as_path), vehicle)?;
+        let sim = sim_config(&file, &overrides, vehicle)?;
+        Ok(NodeConfig { ros, vehicle, file, own, overrides, sim })
+    }
+
+    /// The same for a node whose own parameters are `P`'s fields.
+    pub fn for_node<P: NodeParams>(args: &[String]) -> Result<NodeConfig, NodeError> {
+        let names = P::names();
+        NodeConfig::from_args(args, &names.iter().map(String::as_str).collect::<Vec<_>>())
+    }
+
+    /// The node's own parameters `P`: its section `node` of the parameter
+    /// file (in the namespace `--ros-args` gives), then `-p`.
+    pub fn params<P: NodeParams>(&self, node: &str) -> Result<P, NodeError> {
+        let fqn = format!("{}/{node}", self.ros.namespace_or_root().trim_end_matches('/'));
+        let mut p = self.file.params_for(&fqn);
+        let mut cli = Params::new("command line (-p)");
+        for (k, v) in &self.own {
+            cli.apply_override(&format!("{k}:={v}"))?;
+        }
+        p.merge(&cli);
+        Ok(P::from_params(&p)?)
+    }
+
+    /// Own parameter `key` parsed, or `default`.
+    pub fn get<T: std::str::FromStr>(&self, key: &str, default: T) -> Result<T, NodeError>
+    where
+        T::Err: std::fmt::Display,
+    {
+        match self.own.get(key) {
+            None => Ok(default),
+            Some(v) => v.parse().map_err(|e| NodeError::Config(format!("parameter {key}:=`{v}`: {e}"))),
+        }
+    }
+
+    /// Teacher `k` of this node's vehicle.
+    pub fn teacher(&self, k: usize) -> Result<BoxedPolicy, NodeError> {
+        teacher(&self.file, &self.overrides, self.vehicle, k)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn own_parameters_and_simulator_parameters_are_told_apart() {
+        let c = NodeConfig::from_args(
+            &args(&["--ros-args", "-p", "vehicle:=uav", "-p", "teacher_id:=2", "-p", "rate_hz:=30"]),
+            &["teacher_id"],
+        )
+        .unwrap();
+        assert_eq!(
+            (c.vehicle, c.own["teacher_id"].as_str(), c.overrides.as_slice()),
+            (VehicleKind::Uav, "2", &["simulator.rate_hz:=30".to_string()][..])
+        );
+        assert!((c.sim.dt() - 1.0 / 30.0).abs() < 1e-6);
+        assert_eq!(c.teacher(2).unwrap().name(), "teacher2");
+        assert!(c.teacher(6).err().unwrap().to_string().contains("teacher 6 does not exist"));
+    }
+
+    #[test]
+    fn a_simulator_parameter_that_does_not_exist_is_refused() {
+        let err = NodeConfig::from_args(&args(&["--ros-args", "-p", "rate_hx:=30"]), &[]).err().unwrap().to_string();
+        assert!(err.contains("rate_hx"), "{err}");
+        let err = NodeConfig::from_args(&args(&["stray", "--ros-args"]), &[]).err().unwrap().to_string();
+        assert!(err.contains("node arguments go after --ros-args"), "{err}");
+    }
+}
