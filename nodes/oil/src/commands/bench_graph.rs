@@ -1,6 +1,7 @@
 //! `oil bench graph`: DDS latency on this machine, in one process with two
 //! participants on loopback. A "camera" node publishes 320x180 rgb8 images
-//! (best effort, depth 5) at each rate; a "controller" node answers each one
+//! (best effort, depth 5) at each rate; a "controller" node, waiting in the
+//! executor as every node does, answers each one
 //! with a CarControl carrying the image's stamp (reliable); the camera side
 //! measures image publish -> command received, and the controller side the
 //! first hop (publish -> image received). Percentiles over all frames.
@@ -13,7 +14,8 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::CarControl;
 use oil_msgs::sensor_msgs::Image;
 use oil_msgs::std_msgs::Header;
-use oil_ros::{qos, DdsEnv, RosArgs, RosNode};
+use oil_ros::executor::drain;
+use oil_ros::{qos, DdsEnv, Executor, RosArgs, RosNode};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -97,20 +99,28 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
     let controller = {
         let (stop, first_hop) = (stop.clone(), first_hop.clone());
         let mut node = RosNode::new("bench_controller", RosArgs::default())?;
-        let sub = node.subscription::<Image>("/bench/image_raw", qos::sensor_data())?;
+        let mut sub = node.subscription::<Image>("/bench/image_raw", qos::sensor_data())?;
         let publisher = node.publisher::<CarControl>("/bench/cmd", qos::commands())?;
+        // Waits as every node does: in the executor, woken by the sample.
+        let mut exec = Executor::without_signals(None)?;
+        exec.watch(&mut sub)?;
         std::thread::spawn(move || {
+            let mut unreadable = 0;
             while !stop.load(Ordering::Relaxed) {
-                match sub.take() {
-                    Ok(Some((img, _))) => {
+                if exec.wait(Some(Instant::now() + Duration::from_millis(50))).is_err() {
+                    break;
+                }
+                drain(
+                    || sub.take(),
+                    |(img, _)| {
                         let stamp = img.header.stamp;
                         if let Ok(mut v) = first_hop.lock() {
                             v.push((now_ns() - stamp.as_nanos()) as f64 * 1e-6);
                         }
                         let _ = publisher.publish(CarControl { header: Header::new(stamp, "base_link"), throttle: 0.5, steering: 0.0 });
-                    }
-                    _ => std::thread::sleep(Duration::from_micros(20)),
-                }
+                    },
+                    &mut unreadable,
+                );
             }
             node
         })
