@@ -7,6 +7,24 @@
 //! recorder's file ([`recover`]); a finished bag's summary ([`info`]); the
 //! timing of a replay ([`playback`]). No DDS here: the `oil bag` commands
 //! put these types on the graph.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_bag::{BagOptions, BagReader, BagWriter, QosDescription};
+//! use oil_msgs::rosgraph_msgs::Clock;
+//! use oil_msgs::builtin_interfaces::Time;
+//! use oil_msgs::topics::{QosClass, CLOCK};
+//!
+//! let path = std::env::temp_dir().join(format!("oil_bag_doc_{}.mcap", std::process::id()));
+//! let mut bag = BagWriter::create(&path, &BagOptions::default()).unwrap();
+//! let ch = bag.add_topic::<Clock>(CLOCK.name, &QosDescription::of(QosClass::Clock)).unwrap();
+//! bag.write(ch, &Clock { clock: Time::from_secs_f64(1.5) }, 1, 1).unwrap();
+//! bag.finish().unwrap();
+//! let read = BagReader::open(&path).unwrap().read_all().unwrap();
+//! assert_eq!(read[0].decode::<Clock>().unwrap().clock.as_secs_f64(), 1.5);
+//! std::fs::remove_file(path).unwrap();
+//! ```
 
 pub mod info;
 pub mod metadata;

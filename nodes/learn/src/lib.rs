@@ -14,6 +14,18 @@
 //! Feature `train` (default) brings burn, the trainer and DDPG; without it
 //! the crate is what a vehicle needs to drive a trained network (features,
 //! weights, ONNX, tract) — the lean `oil-vehicle` binary builds it so.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_core::{Observation, VehicleKind};
+//! use oil_learn::{feature_len, features};
+//!
+//! // What the network sees of an observation: a fixed-length, scaled vector.
+//! let f = features(VehicleKind::Uav, &Observation::default());
+//! assert_eq!(f.len(), feature_len(VehicleKind::Uav));
+//! assert!(f.iter().all(|x| x.is_finite()));
+//! ```
 
 pub mod dataset;
 #[cfg(feature = "train")]

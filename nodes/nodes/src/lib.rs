@@ -6,8 +6,8 @@
 //! node to its topics (the catalogue in `oil_msgs::topics`) and runs it on
 //! the one executor of `oil-ros`, which sleeps until an input arrives.
 //!
-//! Nodes here: [`teacher`] (`teacher_pid`), [`control`], [`perception`] and
-//! [`publish_model`]. The simulator and the OIL supervisor run in the `oil`
+//! Nodes here: [`teacher`] (`teacher_pid`), [`control`], [`perception`],
+//! [`publish_model`] and the bag [`recorder`]. The simulator and the OIL supervisor run in the `oil`
 //! binary on the same executor.
 //!
 //! # Example
@@ -21,13 +21,16 @@
 //! assert_eq!(TeacherParams::from_params(&p).unwrap().teacher_id, 4);
 //! ```
 
+pub mod bag_types;
 pub mod command_topics;
 pub mod config;
 pub mod control;
 pub mod observation_inputs;
+pub mod out_path;
 pub mod params;
 pub mod perception;
 pub mod publish_model;
+pub mod recorder;
 pub mod simulator_params;
 pub mod teacher;
 #[cfg(test)]
@@ -55,6 +58,8 @@ pub enum NodeError {
     },
     #[error(transparent)]
     Model(#[from] oil_learn::LearnError),
+    #[error(transparent)]
+    Bag(#[from] oil_bag::BagError),
     #[error(transparent)]
     Perception(#[from] oil_perception::PerceptionError),
 }

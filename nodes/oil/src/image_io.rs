@@ -6,7 +6,7 @@ use std::path::Path;
 
 /// Writes `img` to `path` as an 8-bit RGB PNG.
 pub fn write_png(img: &RgbImage, path: &Path) -> Result<()> {
-    crate::out_path::create_parent(path)?;
+    oil_nodes::out_path::create_parent(path)?;
     let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), img.width, img.height);
     enc.set_color(png::ColorType::Rgb);

@@ -6,7 +6,6 @@ mod defaults;
 mod image_io;
 mod memory;
 mod nodes;
-mod out_path;
 mod plot;
 mod report;
 mod setup;

@@ -18,6 +18,17 @@
 //! network's size, [`camera_frame`]). Labels are the waypoints' (x, y) in the heading frame for
 //! the car and (x, y, z) for the UAV ([`labels`]). A traced UAV flight
 //! says how far off its view was as it approached each gate ([`approach`]).
+//!
+//! # Example
+//!
+//! ```
+//! use oil_perception::InputSize;
+//!
+//! // The sizes `--input` takes: the paper's, the fast preset, or any HxW.
+//! assert_eq!(InputSize::parse("paper").unwrap(), InputSize::PAPER);
+//! assert_eq!(InputSize::parse("90x160").unwrap(), InputSize { height: 90, width: 160 });
+//! assert!(InputSize::parse("wide").is_err());
+//! ```
 
 pub mod approach;
 pub mod architecture;

@@ -6,6 +6,20 @@
 //! Teachers see exactly what every other policy sees (an
 //! [`oil_core::Observation`]), so they can drive from ground truth, from the
 //! perception network or over ROS 2 topics alike.
+//!
+//! # Example
+//!
+//! ```
+//! use oil_core::{Waypoint, Waypoints};
+//! use oil_teacher::{corner_speed, waypoint_curvature};
+//!
+//! // Straight ahead: no curvature, so the teacher may cruise.
+//! let straight = Waypoints(std::array::from_fn(|i| Waypoint { x: 5.0 * (i + 1) as f32, y: 0.0, z: 0.0 }));
+//! assert!(waypoint_curvature(&straight) < 1e-6);
+//! assert_eq!(corner_speed(20.0, 8.0, waypoint_curvature(&straight)), 20.0);
+//! // A 50 m radius turn at 8 m/s^2 of lateral acceleration: 20 m/s.
+//! assert!((corner_speed(30.0, 8.0, 1.0 / 50.0) - 20.0).abs() < 1e-3);
+//! ```
 
 mod car;
 mod pid;

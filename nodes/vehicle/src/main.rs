@@ -1,46 +1,57 @@
 //! `oil-vehicle NODE --ros-args ...`: the nodes a vehicle runs, the same
-//! types and parameters as `oil node NODE` (crate `oil-nodes`), in a binary
+//! types and parameters as `oil node NODE` (crate `oil-nodes`), and
+//! `oil-vehicle record ...`, the recorder of `oil bag record`, in a binary
 //! without the training stack (no burn, no plotters; `cargo tree -p
 //! oil-vehicle` shows it, a test holds it so).
 
 use anyhow::Result;
-use clap::{Parser, ValueEnum};
+use clap::{Args, Parser, Subcommand};
+use oil_nodes::recorder::RecordArgs;
+
+/// `--ros-args ...` of a node.
+#[derive(Args, Debug)]
+struct NodeArgs {
+    /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    args: Vec<String>,
+}
 
 /// A node this binary runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-#[value(rename_all = "snake_case")]
+#[derive(Subcommand)]
 enum Node {
     /// One PID teacher: /waypoints + /odom -> /teacher_K/cmd.
-    TeacherPid,
+    #[command(name = "teacher_pid")]
+    TeacherPid(NodeArgs),
     /// The learned controller: /waypoints + /odom -> /control/cmd; swaps models from /control_model.
-    Control,
+    Control(NodeArgs),
     /// The perception network: /camera/image_raw -> /perception/waypoints.
-    Perception,
+    Perception(NodeArgs),
     /// Publishes a model directory on /control_model (latched).
-    PublishModel,
+    #[command(name = "publish_model")]
+    PublishModel(NodeArgs),
+    /// Records the graph's topics into a ROS 2 MCAP bag (`oil bag record`).
+    Record(RecordArgs),
 }
 
 #[derive(Parser)]
 #[command(name = "oil-vehicle", version, about = "The OIL nodes a vehicle runs, without the training stack")]
 struct Cli {
     /// Log filter (also from RUST_LOG), e.g. `info` or `oil=debug`; DDS internals: `rustdds=warn`.
-    #[arg(long, default_value = oil_ros::rosout::DEFAULT_LOG)]
+    #[arg(long, global = true, default_value = oil_ros::rosout::DEFAULT_LOG)]
     log: String,
-    /// The node to run.
+    #[command(subcommand)]
     node: Node,
-    /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    args: Vec<String>,
 }
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
     oil_ros::rosout::init_logging(&cli.log)?;
     match cli.node {
-        Node::TeacherPid => oil_nodes::teacher::main(&cli.args)?,
-        Node::Control => oil_nodes::control::main(&cli.args)?,
-        Node::Perception => oil_nodes::perception::main(&cli.args)?,
-        Node::PublishModel => oil_nodes::publish_model::main(&cli.args)?,
+        Node::TeacherPid(a) => oil_nodes::teacher::main(&a.args)?,
+        Node::Control(a) => oil_nodes::control::main(&a.args)?,
+        Node::Perception(a) => oil_nodes::perception::main(&a.args)?,
+        Node::PublishModel(a) => oil_nodes::publish_model::main(&a.args)?,
+        Node::Record(a) => oil_nodes::recorder::run(a)?,
     }
     Ok(())
 }
@@ -52,7 +63,9 @@ mod tests {
     #[test]
     fn every_node_parses_with_its_ros_arguments() {
         let cli = Cli::try_parse_from(["oil-vehicle", "teacher_pid", "--ros-args", "-p", "teacher_id:=3"]).unwrap();
-        assert_eq!((cli.node, cli.args.len()), (Node::TeacherPid, 3));
+        assert!(matches!(cli.node, Node::TeacherPid(a) if a.args.len() == 3));
+        let cli = Cli::try_parse_from(["oil-vehicle", "record", "-o", "drive.mcap", "--duration", "5"]).unwrap();
+        assert!(matches!(cli.node, Node::Record(_)));
         for name in ["control", "perception", "publish_model"] {
             assert!(Cli::try_parse_from(["oil-vehicle", name]).is_ok(), "{name}");
         }

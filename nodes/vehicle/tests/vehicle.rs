@@ -66,7 +66,8 @@ fn the_lean_binary_refuses_bad_parameters_as_oil_node_does() {
         (vec!["teacher_pid", "--ros-args", "-p", "teacher_id:=9"], "teacher 9 does not exist"),
         (vec!["control", "--ros-args", "-p", "max_idle_s:=soon"], "command line (-p): parameter `max_idle_s`"),
         (vec!["perception", "--ros-args"], "parameter model:=FILE"),
-        (vec!["simulator"], "invalid value 'simulator'"),
+        (vec!["simulator"], "unrecognized subcommand 'simulator'"),
+        (vec!["record", "--topic", "/nowhere"], "is not one of the graph's"),
     ] {
         let out = vehicle_node(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

@@ -238,7 +238,7 @@ pub fn dataset(a: DatasetArgs) -> Result<()> {
         seed: a.seed,
         ..DatasetConfig::default()
     })?;
-    crate::out_path::create_parent(&a.out)?;
+    oil_nodes::out_path::create_parent(&a.out)?;
     let start = Instant::now();
     let n = match &a.flights.flights {
         None => {

@@ -46,7 +46,7 @@ pub fn run(cmd: TrackCommand) -> Result<()> {
             let text = generate::track(a.vehicle, &name, a.seed)?.to_yaml();
             match a.out {
                 Some(p) => {
-                    crate::out_path::create_parent(&p)?;
+                    oil_nodes::out_path::create_parent(&p)?;
                     std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?
                 }
                 None => print!("{text}"),

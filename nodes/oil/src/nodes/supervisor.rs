@@ -116,7 +116,7 @@ struct History {
 
 impl History {
     fn create(path: &std::path::Path) -> Result<History> {
-        crate::out_path::create_parent(path)?;
+        oil_nodes::out_path::create_parent(path)?;
         let mut writer = BagWriter::create(path, &BagOptions::default())?;
         let models = writer.add_topic::<ControlModel>(topics::CONTROL_MODEL.name, &QosDescription::of(topics::CONTROL_MODEL.qos))?;
         let status = writer.add_topic::<OilStatus>(topics::OIL_STATUS.name, &QosDescription::of(topics::OIL_STATUS.qos))?;

@@ -5,8 +5,6 @@
 pub mod eval;
 pub mod eval_perception;
 pub mod play;
-pub mod record;
-pub mod types;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
@@ -16,7 +14,7 @@ use std::path::PathBuf;
 #[derive(Subcommand)]
 pub enum BagCommand {
     /// Record topics of the graph into a ROS 2 MCAP bag until SIGINT/SIGTERM (or --duration).
-    Record(record::RecordArgs),
+    Record(oil_nodes::recorder::RecordArgs),
     /// Topics, types, message counts and duration of a bag, like `ros2 bag info`.
     Info(InfoArgs),
     /// Publish a bag's messages over DDS with their recorded timing.
@@ -60,7 +58,7 @@ fn info(a: InfoArgs) -> Result<()> {
 }
 
 fn recover(a: RecoverArgs) -> Result<()> {
-    crate::out_path::create_parent(&a.output)?;
+    oil_nodes::out_path::create_parent(&a.output)?;
     let report = oil_bag::recover(&a.input, &a.output, &BagOptions { compression: a.compression, ..BagOptions::default() })?;
     match &report.stopped {
         Some(why) => println!("recovered {} messages on {} topics; the rest is lost: {why}", report.messages, report.topics),
@@ -75,7 +73,7 @@ fn recover(a: RecoverArgs) -> Result<()> {
 
 pub fn run(c: BagCommand) -> Result<()> {
     match c {
-        BagCommand::Record(a) => record::run(a),
+        BagCommand::Record(a) => Ok(oil_nodes::recorder::run(a)?),
         BagCommand::Info(a) => info(a),
         BagCommand::Play(a) => play::run(a),
         BagCommand::Recover(a) => recover(a),

@@ -5,7 +5,6 @@
 //! `--ros-args -r FROM:=TO` remaps them (e.g. a recorded camera onto a live
 //! perception node's input).
 
-use super::types::{advertise, offered_qos, profile, RawPublisher};
 use crate::nodes::{shutdown_flag, stopping};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -13,6 +12,7 @@ use oil_bag::{BagMessage, BagReader, Playback, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::topics;
+use oil_nodes::bag_types::{advertise, offered_qos, profile, RawPublisher};
 use oil_ros::{RosArgs, RosNode};
 use std::collections::HashMap;
 use std::path::PathBuf;

@@ -2,16 +2,18 @@
 //! into first, as `oil eval --plot DIR` always did, so a recipe that names a
 //! new folder (`--out data/car_train.mcap`) works on a fresh clone.
 
-use anyhow::{Context, Result};
+use crate::NodeError;
 use std::path::Path;
 
 /// Creates the folder `path` is to be written into (and its parents), if it
 /// names one that does not exist yet; a bare file name needs none.
-pub fn create_parent(path: &Path) -> Result<()> {
+pub fn create_parent(path: &Path) -> Result<(), NodeError> {
     match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating the folder {} for {}", dir.display(), path.display()))
-        }
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir).map_err(|source| NodeError::Io {
+            what: "creating the folder for",
+            path: path.to_path_buf(),
+            source,
+        }),
         _ => Ok(()),
     }
 }
@@ -35,6 +37,6 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("a"), b"x").unwrap();
         let err = create_parent(&dir.path().join("a/c.mcap")).unwrap_err();
-        assert!(format!("{err:#}").contains("creating the folder"), "{err:#}");
+        assert!(err.to_string().contains("creating the folder for"), "{err}");
     }
 }

@@ -1,11 +1,10 @@
-//! `oil bag record`: a node that subscribes to the graph's topics and writes
+//! The recorder (`oil bag record`, `oil-vehicle record`): a node that subscribes to the graph's topics and writes
 //! them into a ROS 2 MCAP bag. Chunks are closed every `--flush-every`
 //! seconds, so a killed recorder loses at most that much; SIGINT and
 //! SIGTERM finish the file (summary, indexes, `rosbag2` metadata).
 
-use super::types::{offered_qos, profile, subscribe, RawSubscription};
-use crate::nodes::wall_clock_ns;
-use anyhow::{bail, Context, Result};
+use crate::bag_types::{channel_spec, offered_qos, profile, subscribe, RawSubscription};
+use crate::NodeError;
 use clap::Args;
 use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
 use oil_core::VehicleKind;
@@ -17,6 +16,7 @@ use oil_ros::{RosArgs, RosNode};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// The recorder's command line, the same in both binaries.
 #[derive(Args)]
 pub struct RecordArgs {
     /// Topic to record, `NAME` for one of the graph's topics or `NAME:TYPE`
@@ -73,19 +73,19 @@ pub fn graph_topics(vehicle: VehicleKind) -> Vec<(String, String)> {
 }
 
 /// `NAME` (a graph topic) or `NAME:TYPE`.
-fn parse_topic(spec: &str, graph: &[(String, String)]) -> Result<(String, String)> {
+fn parse_topic(spec: &str, graph: &[(String, String)]) -> Result<(String, String), NodeError> {
     if let Some((name, ty)) = spec.split_once(':') {
         if !ty.contains("/msg/") {
-            bail!("topic `{spec}`: the type must be a ROS 2 name like nav_msgs/msg/Odometry");
+            return Err(NodeError::Config(format!("topic `{spec}`: the type must be a ROS 2 name like nav_msgs/msg/Odometry")));
         }
         return Ok((name.to_string(), ty.to_string()));
     }
     match graph.iter().find(|(n, _)| n == spec) {
         Some(t) => Ok(t.clone()),
-        None => bail!(
+        None => Err(NodeError::Config(format!(
             "topic `{spec}` is not one of the graph's ({}); give its type as `{spec}:TYPE`",
             graph.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
-        ),
+        ))),
     }
 }
 
@@ -97,17 +97,18 @@ fn quiet_wake_period(flush_every_s: f64) -> Duration {
 /// Subscription depth of the recorder: room for bursts while a chunk is compressed.
 const RECORD_DEPTH: u32 = 200;
 
-pub fn run(a: RecordArgs) -> Result<()> {
+/// Records until stopped (SIGINT/SIGTERM, `--duration`, `--max-messages`); prints the summary.
+pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     let (ros, rest) = RosArgs::parse(&a.ros)?;
     if !rest.is_empty() {
-        bail!("unexpected arguments {rest:?}");
+        return Err(NodeError::Config(format!("unexpected arguments {rest:?}")));
     }
     if !(a.flush_every.is_finite() && a.flush_every > 0.0) {
-        bail!("--flush-every must be a positive number of seconds");
+        return Err(NodeError::Config("--flush-every must be a positive number of seconds".into()));
     }
     let graph = graph_topics(a.vehicle);
     let topics: Vec<(String, String)> =
-        if a.topics.is_empty() { graph.clone() } else { a.topics.iter().map(|t| parse_topic(t, &graph)).collect::<Result<_>>()? };
+        if a.topics.is_empty() { graph.clone() } else { a.topics.iter().map(|t| parse_topic(t, &graph)).collect::<Result<_, _>>()? };
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("recorder", ros)?;
     let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
@@ -119,15 +120,20 @@ pub fn run(a: RecordArgs) -> Result<()> {
     let mut taps: Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)> = Vec::new();
     for (topic, ty) in &topics {
         let offered = offered_qos(ty);
-        let mut sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH)).with_context(|| format!("topic {topic}"))?;
+        let mut sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH))
+            .map_err(|e| NodeError::Config(format!("topic {topic}: {e}")))?;
         sub.watch(&mut exec)?;
-        let spec = super::types::channel_spec(ty, &node.resolve(topic), &offered)?;
+        let spec = channel_spec(ty, &node.resolve(topic), &offered)?;
         taps.push((sub, spec, None));
     }
     tracing::info!(file = %a.output.display(), topics = topics.len(), "recording");
     if let Some(ready) = &a.ready_file {
         crate::out_path::create_parent(ready)?;
-        std::fs::write(ready, b"recording\n").with_context(|| format!("--ready-file {}", ready.display()))?;
+        std::fs::write(ready, b"recording\n").map_err(|source| NodeError::Io {
+            what: "writing --ready-file",
+            path: ready.clone(),
+            source,
+        })?;
     }
     let start = Instant::now();
     let mut batch = Vec::new();
@@ -149,7 +155,7 @@ pub fn run(a: RecordArgs) -> Result<()> {
                     Some(c) => c,
                     None => *channel.insert(bag.add_channel(spec.clone())?),
                 };
-                let log = wall_clock_ns();
+                let log = crate::wall_clock().as_nanos().max(0) as u64;
                 bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
             }
         }
@@ -157,8 +163,8 @@ pub fn run(a: RecordArgs) -> Result<()> {
         done = a.max_messages.is_some_and(|m| bag.messages() >= m);
     }
     let messages = bag.messages();
-    let files = bag.finish().with_context(|| format!("finishing {}", a.output.display()))?;
+    let files = bag.finish()?;
     let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    println!("{}", serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
+    oil_ros::executor::print_summary(&serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
     Ok(())
 }

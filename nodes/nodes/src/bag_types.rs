@@ -1,8 +1,8 @@
-//! The message types `oil bag` can record and play, by ROS 2 type name:
+//! The message types the recorder and `oil bag play` handle, by ROS 2 type name:
 //! type-erased subscriptions (typed message -> CDR) and publishers (CDR ->
 //! typed message), and the QoS each type is offered with on our graph.
 
-use anyhow::{bail, Result};
+use crate::NodeError;
 use oil_bag::{ChannelSpec, QosDescription};
 use oil_msgs::topics::{self, QosClass, TopicType};
 use oil_msgs::Message;
@@ -16,12 +16,12 @@ pub trait RawSubscription {
     /// Takes every waiting sample: (CDR, the sender's timestamp in ns if it gave one).
     fn take_all(&mut self, out: &mut Vec<(Vec<u8>, Option<u64>)>);
     /// Wakes `exec` when a sample arrives.
-    fn watch(&mut self, exec: &mut Executor) -> Result<()>;
+    fn watch(&mut self, exec: &mut Executor) -> Result<(), NodeError>;
 }
 
 /// A publisher taking CDR payloads.
 pub trait RawPublisher {
-    fn publish_cdr(&self, data: &[u8]) -> Result<()>;
+    fn publish_cdr(&self, data: &[u8]) -> Result<(), NodeError>;
 }
 
 struct TypedSubscription<M: Message + 'static> {
@@ -43,7 +43,7 @@ impl<M: Message + 'static> RawSubscription for TypedSubscription<M> {
         );
     }
 
-    fn watch(&mut self, exec: &mut Executor) -> Result<()> {
+    fn watch(&mut self, exec: &mut Executor) -> Result<(), NodeError> {
         Ok(exec.watch(&mut self.sub)?)
     }
 }
@@ -53,9 +53,9 @@ struct TypedPublisher<M: Message + serde::Serialize + 'static> {
 }
 
 impl<M: Message + serde::Serialize + 'static> RawPublisher for TypedPublisher<M> {
-    fn publish_cdr(&self, data: &[u8]) -> Result<()> {
-        let m: M = oil_msgs::decode(data)?;
-        self.publisher.publish(m).map_err(|e| anyhow::anyhow!("publish: {e}"))
+    fn publish_cdr(&self, data: &[u8]) -> Result<(), NodeError> {
+        let m: M = oil_msgs::decode(data).map_err(|e| NodeError::Config(format!("{}: {e}", M::SCHEMA.name)))?;
+        self.publisher.publish(m).map_err(|e| NodeError::Publish(format!("{}: {e}", M::SCHEMA.name)))
     }
 }
 
@@ -80,7 +80,7 @@ macro_rules! with_known_types {
             n if n == SimControlResult::SCHEMA.name => $f::<SimControlResult>($($arg),*),
             n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
             n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
-            other => bail!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")),
+            other => Err(NodeError::Config(format!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")))),
         }
     }};
 }
@@ -121,31 +121,35 @@ pub fn profile(q: &QosDescription, depth: u32) -> QosProfile {
     p.history(History::KeepLast { depth: depth.max(1) as usize })
 }
 
-fn make_sub<M: Message + 'static>(node: &mut RosNode, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>> {
+fn make_sub<M: Message + 'static>(node: &mut RosNode, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>, NodeError> {
     let sub = node.subscription::<M>(topic, qos)?;
     Ok(Box::new(TypedSubscription { topic: node.resolve(topic), sub }))
 }
 
-fn make_pub<M: Message + serde::Serialize + 'static>(node: &mut RosNode, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>> {
+fn make_pub<M: Message + serde::Serialize + 'static>(
+    node: &mut RosNode,
+    topic: &str,
+    qos: QosProfile,
+) -> Result<Box<dyn RawPublisher>, NodeError> {
     Ok(Box::new(TypedPublisher { publisher: node.publisher::<M>(topic, qos)? }))
 }
 
-fn make_spec<M: Message>(topic: &str, qos: &QosDescription) -> Result<ChannelSpec> {
+fn make_spec<M: Message>(topic: &str, qos: &QosDescription) -> Result<ChannelSpec, NodeError> {
     Ok(ChannelSpec::of::<M>(topic, qos))
 }
 
 /// The bag channel for `topic` of type `type_name`.
-pub fn channel_spec(type_name: &str, topic: &str, qos: &QosDescription) -> Result<ChannelSpec> {
+pub fn channel_spec(type_name: &str, topic: &str, qos: &QosDescription) -> Result<ChannelSpec, NodeError> {
     with_known_types!(type_name, make_spec, topic, qos)
 }
 
 /// A subscription to `topic` of type `type_name`.
-pub fn subscribe(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>> {
+pub fn subscribe(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawSubscription>, NodeError> {
     with_known_types!(type_name, make_sub, node, topic, qos)
 }
 
 /// A publisher on `topic` of type `type_name`.
-pub fn advertise(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>> {
+pub fn advertise(node: &mut RosNode, type_name: &str, topic: &str, qos: QosProfile) -> Result<Box<dyn RawPublisher>, NodeError> {
     with_known_types!(type_name, make_pub, node, topic, qos)
 }
 
