@@ -511,7 +511,7 @@ fn dataset_train_perception_and_eval_run_end_to_end() {
 fn the_vehicle_binary_depends_on_neither_burn_nor_plotters() {
     // What `cargo build -p oil-vehicle` links: the nodes a vehicle runs, without the training stack.
     let out = std::process::Command::new(env!("CARGO"))
-        .args(["tree", "--offline", "--locked", "-p", "oil-vehicle", "-e", "normal", "--prefix", "none"])
+        .args(["tree", "--locked", "-p", "oil-vehicle", "-e", "normal", "--prefix", "none"])
         .current_dir(common::root())
         .output()
         .expect("running cargo tree");

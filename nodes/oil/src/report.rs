@@ -28,16 +28,7 @@ impl PolicyScores {
     }
 }
 
-/// The paper's claim between two track averages: `a` beats `b` on both
-/// metrics at once — car: lower centre error and lower lap time; UAV: at
-/// least as many gates and a lower time.
-pub fn beats(a: &TrackScore, b: &TrackScore) -> bool {
-    match (a, b) {
-        (TrackScore::Car { error_m: e1, time_s: t1, .. }, TrackScore::Car { error_m: e2, time_s: t2, .. }) => e1 < e2 && t1 < t2,
-        (TrackScore::Uav { gates_passed: g1, time_s: t1, .. }, TrackScore::Uav { gates_passed: g2, time_s: t2, .. }) => g1 >= g2 && t1 < t2,
-        _ => false,
-    }
-}
+pub use oil_sim::protocol::beats;
 
 fn mean_json(m: &TrackScore) -> Value {
     match m {

@@ -331,6 +331,17 @@ fn run_uav(
     EpisodeResult { score, trajectory: rec.trajectory, steps: rec.steps, rejected_commands: rec.rejected, terminals: rec.terminals, gates }
 }
 
+/// The paper's claim between two track averages: `a` beats `b` on both
+/// metrics at once — car: lower centre error and lower lap time; UAV: at
+/// least as many gates and a lower time.
+pub fn beats(a: &TrackScore, b: &TrackScore) -> bool {
+    match (a, b) {
+        (TrackScore::Car { error_m: e1, time_s: t1, .. }, TrackScore::Car { error_m: e2, time_s: t2, .. }) => e1 < e2 && t1 < t2,
+        (TrackScore::Uav { gates_passed: g1, time_s: t1, .. }, TrackScore::Uav { gates_passed: g2, time_s: t2, .. }) => g1 >= g2 && t1 < t2,
+        _ => false,
+    }
+}
+
 /// The per-track scores' average, in the same metrics (gates summed).
 pub fn mean_score(scores: &[TrackScore]) -> Option<TrackScore> {
     let n = scores.len() as f64;

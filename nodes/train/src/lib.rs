@@ -18,6 +18,7 @@
 //! ```
 
 pub mod baselines;
+pub mod claim;
 pub mod config;
 pub mod ddpg;
 pub mod in_process;
@@ -27,6 +28,7 @@ pub mod progress;
 pub mod world;
 
 pub use baselines::{behaviour_cloning, best_index, dagger, rank_teachers, BaselineRun};
+pub use claim::{claim, plan, Claim, Job};
 pub use config::{Algorithm, OilConfig, RunConfig};
 pub use ddpg::{ddpg, DdpgRun};
 pub use in_process::InProcessWorld;
