@@ -33,19 +33,41 @@ pub struct UavCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "vehicle", rename_all = "lowercase")]
 pub enum Command {
+    /// Throttle / brake and steering.
     Car(CarCommand),
+    /// Thrust and attitude.
     Uav(UavCommand),
 }
 
 /// Why a command could not be used as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CommandError {
+    /// The command is for the other vehicle.
     #[error("command for a {got} sent to a {expected}")]
-    WrongVehicle { expected: VehicleKind, got: VehicleKind },
+    WrongVehicle {
+        /// The vehicle driven.
+        expected: VehicleKind,
+        /// The vehicle the command is for.
+        got: VehicleKind,
+    },
+    /// A field is NaN or infinite.
     #[error("command field {field} is not finite ({value})")]
-    NotFinite { field: &'static str, value: f32 },
+    NotFinite {
+        /// The field's name.
+        field: &'static str,
+        /// Its value.
+        value: f32,
+    },
+    /// A raw command (a network's output) of the wrong length.
     #[error("command has {got} values, a {vehicle} command has {expected}")]
-    WrongLength { vehicle: VehicleKind, expected: usize, got: usize },
+    WrongLength {
+        /// The vehicle driven.
+        vehicle: VehicleKind,
+        /// Its command's length.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
 }
 
 impl CarCommand {

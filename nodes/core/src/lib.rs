@@ -18,6 +18,8 @@
 //! assert!(why.is_some());
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod command;
 pub mod observation;
 pub mod policy;

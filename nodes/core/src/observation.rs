@@ -12,8 +12,11 @@ pub const NUM_WAYPOINTS: usize = 5;
 /// `z` the height above the vehicle (zero for the car).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Waypoint {
+    /// Forward, metres.
     pub x: f32,
+    /// Left, metres.
     pub y: f32,
+    /// Up, metres.
     pub z: f32,
 }
 
@@ -25,8 +28,11 @@ pub struct Waypoints(pub [Waypoint; NUM_WAYPOINTS]);
 /// Roll, pitch and yaw in radians (ZYX convention, REP-103).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Orientation {
+    /// About the forward axis, radians.
     pub roll: f32,
+    /// About the left axis, radians (nose down positive, REP-103).
     pub pitch: f32,
+    /// About the up axis, radians (counter-clockwise positive).
     pub yaw: f32,
 }
 
@@ -49,7 +55,9 @@ pub struct VehicleState {
 /// Everything a policy is given at one control step.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
+    /// Where to go: the next waypoints in the heading frame.
     pub waypoints: Waypoints,
+    /// How the vehicle moves now.
     pub state: VehicleState,
 }
 

@@ -21,6 +21,7 @@ pub trait RawSubscription {
 
 /// A publisher taking CDR payloads.
 pub trait RawPublisher {
+    /// Decodes `data` as the topic's type and publishes it.
     fn publish_cdr(&self, data: &[u8]) -> Result<(), NodeError>;
 }
 

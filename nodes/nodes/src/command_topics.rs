@@ -14,7 +14,9 @@ use ros2_client::{Publisher, Subscription};
 
 /// The command subscription of either vehicle.
 pub enum CommandSub {
+    /// oil_msgs/CarControl.
     Car(Subscription<CarControl>),
+    /// oil_msgs/UavControl.
     Uav(Subscription<UavControl>),
 }
 
@@ -50,7 +52,9 @@ impl CommandSub {
 
 /// The command publisher of either vehicle.
 pub enum CommandPub {
+    /// oil_msgs/CarControl.
     Car(Publisher<CarControl>),
+    /// oil_msgs/UavControl.
     Uav(Publisher<UavControl>),
 }
 

@@ -21,6 +21,8 @@
 //! assert_eq!(TeacherParams::from_params(&p).unwrap().teacher_id, 4);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod bag_types;
 pub mod command_topics;
 pub mod config;
@@ -41,25 +43,36 @@ use oil_msgs::builtin_interfaces::Time;
 /// What stops a node.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {
+    /// DDS, `--ros-args` or the ROS environment.
     #[error(transparent)]
     Ros(#[from] oil_ros::RosError),
+    /// A parameter file or a `-p` value.
     #[error(transparent)]
     Params(#[from] oil_params::ParamError),
+    /// A message that could not go out.
     #[error("publishing {0}")]
     Publish(String),
+    /// A configuration the node cannot run with (the message says which and why).
     #[error("{0}")]
     Config(String),
+    /// A file that could not be read or written.
     #[error("{what} {}: {source}", path.display())]
     Io {
+        /// What was being done.
         what: &'static str,
+        /// The file.
         path: std::path::PathBuf,
+        /// Why it failed.
         #[source]
         source: std::io::Error,
     },
+    /// A control model (directory, ONNX) that does not load.
     #[error(transparent)]
     Model(#[from] oil_learn::LearnError),
+    /// A bag that cannot be written.
     #[error(transparent)]
     Bag(#[from] oil_bag::BagError),
+    /// A perception model that does not load.
     #[error(transparent)]
     Perception(#[from] oil_perception::PerceptionError),
 }

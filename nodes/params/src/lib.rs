@@ -19,6 +19,8 @@
 //! assert_eq!(p.get("camera.width").and_then(|v| v.as_i64()), Some(160));
 //! ```
 
+#![warn(missing_docs)]
+
 mod file;
 mod params;
 
@@ -28,12 +30,33 @@ pub use params::Params;
 /// What went wrong reading parameters. Every variant names where the text came from.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
+    /// The text is not YAML.
     #[error("{origin}: not valid YAML: {message}")]
-    Yaml { origin: String, message: String },
+    Yaml {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// YAML, but not a ROS 2 parameter file (`node: ros__parameters: ...`).
     #[error("{origin}: {message}")]
-    Layout { origin: String, message: String },
+    Layout {
+        /// Where the text came from.
+        origin: String,
+        /// What is wrong with its layout.
+        message: String,
+    },
+    /// A parameter with a value its configuration does not take.
     #[error("{origin}: parameter `{name}`: {message}")]
-    Value { origin: String, name: String, message: String },
+    Value {
+        /// Where the value came from (a file, `command line (-p)`, `defaults`).
+        origin: String,
+        /// The parameter's dotted name.
+        name: String,
+        /// Why the value does not fit.
+        message: String,
+    },
+    /// A `-p` that is not `name:=value`.
     #[error("override `{0}` is not of the form name:=value")]
     Override(String),
 }

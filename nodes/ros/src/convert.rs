@@ -93,8 +93,10 @@ pub fn path(waypoints: &Waypoints, vehicle: VehicleKind, stamp: Time) -> Path {
 /// Why a Path cannot be used as waypoints.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PathError {
+    /// Not [`NUM_WAYPOINTS`] poses.
     #[error("path has {0} poses, the policy needs {NUM_WAYPOINTS}")]
     Length(usize),
+    /// The pose at this index has a NaN or infinite coordinate.
     #[error("path pose {0} is not finite")]
     NotFinite(usize),
 }
@@ -122,7 +124,9 @@ pub fn observation(path: &Path, odom: &Odometry) -> Result<Observation, PathErro
 
 /// A vehicle command as a message.
 pub enum ControlMsg {
+    /// oil_msgs/CarControl.
     Car(CarControl),
+    /// oil_msgs/UavControl.
     Uav(UavControl),
 }
 

@@ -8,6 +8,7 @@ use crate::RosError;
 /// Where DDS may talk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DdsEnv {
+    /// `ROS_DOMAIN_ID` (0 when unset).
     pub domain_id: u16,
     /// Bind to loopback only (127.0.0.1).
     pub localhost_only: bool,

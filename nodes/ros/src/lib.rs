@@ -20,6 +20,8 @@
 //! assert_eq!(ros.resolve_topic("perception", "/camera/image_raw"), "/front/image");
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod args;
 pub mod clock;
 pub mod convert;
@@ -40,12 +42,16 @@ pub use sync::ObservationSync;
 /// What can go wrong setting up or running a node.
 #[derive(Debug, thiserror::Error)]
 pub enum RosError {
+    /// `--ros-args`, a remap, a node or topic name, a log filter.
     #[error("ROS arguments: {0}")]
     Args(String),
+    /// `ROS_DOMAIN_ID` and the localhost switches.
     #[error("environment: {0}")]
     Env(String),
+    /// rustdds or ros2-client refused (participant, topic, reader, writer).
     #[error("DDS: {0}")]
     Dds(String),
+    /// The poll the executor waits in.
     #[error("executor: {0}")]
     Executor(String),
 }

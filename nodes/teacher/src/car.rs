@@ -19,7 +19,9 @@ pub struct CarTeacherConfig {
     pub lookahead: usize,
     /// Steering PID on the bearing (rad) of that waypoint.
     pub steer_kp: f32,
+    /// Its integral gain.
     pub steer_ki: f32,
+    /// Its derivative gain.
     pub steer_kd: f32,
     /// Speed on straights, m/s.
     pub cruise_speed: f32,
@@ -29,6 +31,7 @@ pub struct CarTeacherConfig {
     pub min_speed: f32,
     /// Speed PID on (target - speed), output in throttle units.
     pub speed_kp: f32,
+    /// Its integral gain.
     pub speed_ki: f32,
 }
 

@@ -21,6 +21,8 @@
 //! assert!((corner_speed(30.0, 8.0, 1.0 / 50.0) - 20.0).abs() < 1e-3);
 //! ```
 
+#![warn(missing_docs)]
+
 mod car;
 mod pid;
 mod uav;

@@ -5,8 +5,11 @@ use serde::{Deserialize, Serialize};
 /// PID gains and state.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pid {
+    /// Proportional gain.
     pub kp: f32,
+    /// Integral gain.
     pub ki: f32,
+    /// Derivative gain.
     pub kd: f32,
     /// Bound on the integral term's contribution.
     pub i_limit: f32,

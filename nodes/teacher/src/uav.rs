@@ -10,20 +10,26 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavTeacherConfig {
+    /// Shown in tables, e.g. `teacher1`.
     pub name: String,
+    /// What kind of pilot it is, in words (its imperfection).
     #[serde(default)]
     pub character: String,
     /// Index (0-4) of the waypoint it yaws towards.
     pub lookahead: usize,
     /// Rudder from the bearing of that waypoint (rad), damped by the yaw rate.
     pub yaw_kp: f32,
+    /// Its damping on the yaw rate.
     pub yaw_kd: f32,
     /// Aileron from the lateral offset of the first waypoint (m), damped by lateral speed.
     pub lateral_kp: f32,
+    /// Its damping on the lateral speed.
     pub lateral_kd: f32,
     /// Throttle from the height of the first waypoints (m), damped by climb rate.
     pub altitude_kp: f32,
+    /// Its integral gain.
     pub altitude_ki: f32,
+    /// Its damping on the climb rate.
     pub altitude_kd: f32,
     /// Throttle that hovers (the airframe's thrust-to-weight inverse).
     pub hover_throttle: f32,
