@@ -6,9 +6,9 @@
 //! node to its topics (the catalogue in `oil_msgs::topics`) and runs it on
 //! the one executor of `oil-ros`, which sleeps until an input arrives.
 //!
-//! Nodes here: [`teacher`] (`teacher_pid`), [`control`], [`perception`],
-//! [`publish_model`] and the bag [`recorder`]. The simulator and the OIL supervisor run in the `oil`
-//! binary on the same executor.
+//! Nodes here: [`simulator`], [`teacher`] (`teacher_pid`), [`control`],
+//! [`perception`], [`publish_model`] and the bag [`recorder`]. The OIL
+//! supervisor runs in the `oil` binary (it trains) on the same executor.
 //!
 //! # Example
 //!
@@ -33,6 +33,7 @@ pub mod params;
 pub mod perception;
 pub mod publish_model;
 pub mod recorder;
+pub mod simulator;
 pub mod simulator_params;
 pub mod teacher;
 #[cfg(test)]

@@ -1,0 +1,602 @@
+//! `simulator`: the vehicle simulator as a ROS 2 node (run by `oil node
+//! simulator`, which gives it the committed tracks). Publishes
+//! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry),
+//! `/waypoints` (nav_msgs/Path, ground truth in the heading frame), `/clock`
+//! (rosgraph_msgs/Clock), `/sim/step` (oil_msgs/SimStep: what each step did,
+//! for scoring over the graph) and, with `-p camera:=true`,
+//! `/camera/image_raw` (rgb8) and `/camera/camera_info`; subscribes to
+//! `/cmd` (oil_msgs/CarControl or UavControl) and `/sim/control`
+//! (oil_msgs/SimControl: snapshot, restore, reset, forget — what OIL's
+//! supervisor rolls its drivers out with), answered on `/sim/control_result`.
+//!
+//! Time: the published stamps never repeat. After a restore or a reset the
+//! clock skips ahead by `episode_gap_s` (the simulated state's own time, which
+//! the scoring protocol uses, is restored with it), so every frame has its
+//! own stamp and controllers see a new episode by the gap.
+//!
+//! Modes ([`SimulatorParams`]): `lockstep`, a step as soon as the command
+//! stamped with the current frame's time arrives — faster than real time
+//! and deterministic; `realtime`, steps at `rate_hz` with the newest
+//! command and the safe command (brake, or level hover) once commands are
+//! older than `watchdog_s`.
+//!
+//! On exit it prints one JSON line: steps, simulated time, distance along
+//! the track, mean centre error, resets, safe commands, rejected commands,
+//! control requests, and steps per second from the first step to the last.
+
+use crate::command_topics::CommandSub;
+use crate::simulator_params::{SimMode, SimulatorParams};
+use crate::NodeError;
+use oil_core::{Command, VehicleKind};
+use oil_msgs::builtin_interfaces::Time;
+use oil_msgs::nav_msgs::{Odometry, Path};
+use oil_msgs::oil_msgs::{SimControl, SimControlResult, SimStep, TrackInfo};
+use oil_msgs::rosgraph_msgs::Clock;
+use oil_msgs::sensor_msgs::{CameraInfo, Image};
+use oil_msgs::std_msgs::Header;
+use oil_msgs::topics;
+use oil_ros::executor::{drain, print_summary};
+use oil_ros::{convert, Executor, RosArgs, RosNode, Wake};
+use oil_sim::render::SceneRenderer;
+use oil_sim::{SimConfig, Simulator, Track};
+use ros2_client::{Publisher, Subscription};
+use std::collections::{BTreeMap, VecDeque};
+use std::time::{Duration, Instant};
+
+struct Outputs {
+    odom: Publisher<Odometry>,
+    path: Publisher<Path>,
+    clock: Publisher<Clock>,
+    camera: Option<(Publisher<Image>, Publisher<CameraInfo>, SceneRenderer)>,
+}
+
+impl Outputs {
+    fn publish(&self, sim: &Simulator, stamp: Time) {
+        let obs = sim.observe();
+        let mut failures = Vec::new();
+        if let Err(e) = self.clock.publish(Clock { clock: stamp }) {
+            failures.push(format!("clock: {e}"));
+        }
+        if let Some((image, info, renderer)) = &self.camera {
+            let frame = renderer.render(sim);
+            let (w, h) = (frame.width, frame.height);
+            let header = Header::new(stamp, "camera");
+            if let Err(e) = image.publish(Image::rgb8(header.clone(), w, h, frame.data)) {
+                failures.push(format!("image: {e}"));
+            }
+            let c = renderer.camera();
+            let mut camera_info = CameraInfo::pinhole(header, w, h, c.fx as f64);
+            camera_info.k = [c.fx as f64, 0.0, c.cx as f64, 0.0, c.fy as f64, c.cy as f64, 0.0, 0.0, 1.0];
+            camera_info.p = [c.fx as f64, 0.0, c.cx as f64, 0.0, 0.0, c.fy as f64, c.cy as f64, 0.0, 0.0, 0.0, 1.0, 0.0];
+            if let Err(e) = info.publish(camera_info) {
+                failures.push(format!("camera_info: {e}"));
+            }
+        }
+        if let Err(e) = self.path.publish(convert::path(&obs.waypoints, sim.vehicle(), stamp)) {
+            failures.push(format!("waypoints: {e}"));
+        }
+        if let Err(e) = self.odom.publish(convert::odometry(&obs.state, sim.position(), stamp)) {
+            failures.push(format!("odom: {e}"));
+        }
+        if !failures.is_empty() {
+            tracing::warn!(?failures, "publishing failed");
+        }
+    }
+}
+
+/// What `/track` says about `track`.
+pub fn track_info(track: &Track, stamp: Time) -> TrackInfo {
+    let header = Header { stamp, frame_id: "map".into() };
+    match track {
+        Track::Car(t) => TrackInfo {
+            header,
+            name: t.name.clone(),
+            vehicle: "car".into(),
+            lap_length_m: t.length() as f64,
+            width_m: t.width_m as f64,
+            gates: 0,
+        },
+        Track::Uav(t) => TrackInfo {
+            header,
+            name: t.name.clone(),
+            vehicle: "uav".into(),
+            lap_length_m: t.length() as f64,
+            width_m: 0.0,
+            gates: t.gates.len() as u32,
+        },
+    }
+}
+
+/// What the simulator node keeps between steps: the simulation, the states
+/// kept for `/sim/control`, and the offset of its published clock.
+struct World {
+    sim: Simulator,
+    track: Track,
+    /// The committed tracks a reset may name.
+    tracks: Vec<Track>,
+    snapshots: BTreeMap<u32, Simulator>,
+    /// Published stamp = simulated time + offset (0 until the first restore or reset).
+    clock_offset: f64,
+    episode_gap: f64,
+    /// The latest answers, so that a repeated request is answered, not redone.
+    answered: VecDeque<SimControlResult>,
+    requests: u64,
+}
+
+impl World {
+    fn stamp(&self) -> Time {
+        Time::from_secs_f64(self.sim.time() + self.clock_offset)
+    }
+
+    /// Answers `req`: a request seen before gets its first answer again
+    /// (nothing is redone); a new one is carried out. True when the state
+    /// changed (a new episode starts).
+    fn answer(&mut self, req: &SimControl, cfg: &oil_sim::SimConfig) -> (SimControlResult, bool) {
+        if let Some(a) = self.answered.iter().find(|a| a.request_id == req.request_id && a.op == req.op) {
+            return (a.clone(), false);
+        }
+        self.requests += 1;
+        let (result, changed) = self.handle(req, cfg);
+        if !result.ok {
+            tracing::warn!(op = %req.op, reason = %result.message, "control request refused");
+        }
+        self.answered.push_back(result.clone());
+        if self.answered.len() > 64 {
+            self.answered.pop_front();
+        }
+        (result, changed)
+    }
+
+    /// Carries out `req`; true when the state changed (a new episode starts).
+    fn handle(&mut self, req: &SimControl, cfg: &oil_sim::SimConfig) -> (SimControlResult, bool) {
+        let before = self.stamp();
+        let (ok, message, changed) = match req.op.as_str() {
+            "snapshot" => {
+                self.snapshots.insert(req.snapshot_id, self.sim.clone());
+                (true, String::new(), false)
+            }
+            "forget" => match self.snapshots.remove(&req.snapshot_id) {
+                Some(_) => (true, String::new(), false),
+                None => (false, format!("no snapshot {}", req.snapshot_id), false),
+            },
+            "restore" => match self.snapshots.get(&req.snapshot_id) {
+                Some(s) => {
+                    self.sim = s.clone();
+                    if let Some(t) = self.tracks.iter().find(|t| t.name() == self.sim.track_name()) {
+                        self.track = t.clone();
+                    }
+                    (true, String::new(), true)
+                }
+                None => (false, format!("no snapshot {}", req.snapshot_id), false),
+            },
+            "reset" => {
+                let name = if req.track.is_empty() { self.track.name().to_string() } else { req.track.clone() };
+                match self.tracks.iter().find(|t| t.name() == name) {
+                    Some(t) => {
+                        self.track = t.clone();
+                        self.sim = Simulator::new(t, cfg.clone());
+                        if req.progress_m > 0.0 && req.progress_m.is_finite() {
+                            self.sim.place_at(req.progress_m);
+                        }
+                        (true, String::new(), true)
+                    }
+                    None => {
+                        let names: Vec<&str> = self.tracks.iter().map(|t| t.name()).collect();
+                        (false, format!("no {} track `{name}`: one of {}", self.sim.vehicle(), names.join(", ")), false)
+                    }
+                }
+            }
+            other => (false, format!("unknown op `{other}`: snapshot, restore, reset or forget"), false),
+        };
+        if changed {
+            // The new episode starts episode_gap after the frame it replaces.
+            self.clock_offset = before.as_secs_f64() + self.episode_gap - self.sim.time();
+        }
+        let result = SimControlResult {
+            header: Header::new(self.stamp(), "map"),
+            request_id: req.request_id,
+            op: req.op.clone(),
+            snapshot_id: req.snapshot_id,
+            ok,
+            message,
+            track: self.track.name().to_string(),
+            progress_m: self.sim.track_position().progress,
+            lap_length_m: self.sim.lap_length() as f64,
+        };
+        (result, changed)
+    }
+}
+
+/// The `/sim/control` side of the node.
+struct Control {
+    requests: Subscription<SimControl>,
+    results: Publisher<SimControlResult>,
+}
+
+impl Control {
+    /// Answers every waiting request; true when the state changed.
+    fn serve(&self, logic: &mut SimulatorNode, unreadable: &mut u64) -> bool {
+        let mut changed = false;
+        drain(
+            || self.requests.take(),
+            |(req, _)| {
+                let (result, c) = logic.on_control(&req);
+                changed |= c;
+                if let Err(e) = self.results.publish(result) {
+                    tracing::warn!(error = %e, "control result not published");
+                }
+            },
+            unreadable,
+        );
+        changed
+    }
+}
+
+/// What the node counted, for its summary.
+#[derive(Debug, Default)]
+struct Counts {
+    steps: u64,
+    progress_m: f64,
+    error_sum_m: f64,
+    resets: u64,
+    safe: u64,
+    rejected: u64,
+    /// From the first step to the last: the stepping rate, discovery left out.
+    first_step: Option<Instant>,
+    stepping: Duration,
+}
+
+/// The simulator's logic, without DDS: requests on `/sim/control` are
+/// answered by [`SimulatorNode::on_control`], a command steps it with
+/// [`SimulatorNode::step`], which returns the `/sim/step` to publish.
+pub struct SimulatorNode {
+    world: World,
+    cfg: SimConfig,
+    counts: Counts,
+}
+
+impl SimulatorNode {
+    /// Drives `track` (one of `tracks`, which a reset may name) with `cfg`;
+    /// the clock skips `episode_gap_s` after a restore or reset.
+    pub fn new(track: Track, mut tracks: Vec<Track>, cfg: SimConfig, episode_gap_s: f64) -> Result<SimulatorNode, NodeError> {
+        if episode_gap_s.is_nan() || episode_gap_s <= oil_ros::sync::SKIP_AHEAD_S {
+            return Err(NodeError::Config(format!(
+                "parameter episode_gap_s:=`{episode_gap_s}`: more than {} s, so that controllers see the new episode",
+                oil_ros::sync::SKIP_AHEAD_S
+            )));
+        }
+        if !tracks.iter().any(|t| t.name() == track.name()) {
+            tracks.push(track.clone());
+        }
+        let sim = Simulator::new(&track, cfg.clone());
+        let world = World {
+            sim,
+            track,
+            tracks,
+            snapshots: BTreeMap::new(),
+            clock_offset: 0.0,
+            episode_gap: episode_gap_s,
+            answered: VecDeque::new(),
+            requests: 0,
+        };
+        Ok(SimulatorNode { world, cfg, counts: Counts::default() })
+    }
+
+    /// The stamp of the current frame.
+    pub fn stamp(&self) -> Time {
+        self.world.stamp()
+    }
+
+    /// The simulation.
+    pub fn sim(&self) -> &Simulator {
+        &self.world.sim
+    }
+
+    /// The track driven now.
+    pub fn track(&self) -> &Track {
+        &self.world.track
+    }
+
+    /// Input: a `/sim/control` request. Output: its answer, and whether a new episode starts.
+    pub fn on_control(&mut self, req: &SimControl) -> (SimControlResult, bool) {
+        self.world.answer(req, &self.cfg)
+    }
+
+    /// Input: the command for the frame stamped `stamp`. Output: what the step did.
+    pub fn step(&mut self, cmd: Command, stamp: Time) -> SimStep {
+        let c = &mut self.counts;
+        let started = *c.first_step.get_or_insert_with(Instant::now);
+        c.stepping = started.elapsed();
+        let sim = &mut self.world.sim;
+        let info = sim.step(cmd);
+        c.steps += 1;
+        c.progress_m += info.progress_m as f64;
+        c.error_sum_m += info.error_m as f64;
+        if let Some(e) = &info.rejected {
+            c.rejected += 1;
+            tracing::warn!(error = %e, "command rejected; safe command applied");
+        }
+        let reason = info.reason.map(|r| format!("{r:?}")).unwrap_or_default();
+        if info.terminal {
+            c.resets += 1;
+            tracing::info!(reason = %reason, "vehicle reset onto the track");
+            sim.place_at(sim.track_position().progress);
+        }
+        SimStep {
+            header: Header::new(stamp, "map"),
+            progress_m: info.progress_m,
+            error_m: info.error_m,
+            forward_speed: info.forward_speed,
+            terminal: info.terminal,
+            reason,
+            rejected: info.rejected.is_some(),
+        }
+    }
+
+    /// The safe command, counted: realtime, when commands are older than the watchdog.
+    pub fn safe_command(&mut self) -> Command {
+        self.counts.safe += 1;
+        self.world.sim.safe_command()
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.counts.steps
+    }
+
+    /// What the node prints on exit.
+    pub fn summary(&self, name: &str, mode: SimMode) -> serde_json::Value {
+        let c = &self.counts;
+        serde_json::json!({
+            "node": name,
+            "track": self.world.track.name(),
+            "mode": mode.as_str(),
+            "steps": c.steps,
+            "sim_time_s": self.world.sim.time(),
+            "progress_m": c.progress_m,
+            "mean_error_m": c.error_sum_m / c.steps.max(1) as f64,
+            "resets": c.resets,
+            "safe_commands": c.safe,
+            "rejected_commands": c.rejected,
+            "control_requests": self.world.requests,
+            "steps_per_s": if c.steps > 1 { (c.steps - 1) as f64 / c.stepping.as_secs_f64().max(1e-9) } else { 0.0 },
+        })
+    }
+}
+
+/// The node's topics.
+struct Io {
+    out: Outputs,
+    commands: CommandSub,
+    control: Control,
+    steps: Publisher<SimStep>,
+    track: Publisher<TrackInfo>,
+    unreadable: u64,
+}
+
+/// What a frame's wait ended with.
+enum Frame {
+    /// Step with this command.
+    Step(Command),
+    /// A control request changed the state: publish the new frame.
+    NewEpisode,
+    /// Stop.
+    Stop,
+}
+
+impl Io {
+    fn connect(node: &mut RosNode, exec: &mut Executor, vehicle: VehicleKind, camera: Option<SceneRenderer>) -> Result<Io, NodeError> {
+        let camera = match camera {
+            Some(r) => Some((node.publish_on(&topics::CAMERA_IMAGE)?, node.publish_on(&topics::CAMERA_INFO)?, r)),
+            None => None,
+        };
+        let out = Outputs {
+            odom: node.publish_on(&topics::ODOM)?,
+            path: node.publish_on(&topics::WAYPOINTS)?,
+            clock: node.publish_on(&topics::CLOCK)?,
+            camera,
+        };
+        let mut commands = CommandSub::new(node, vehicle, topics::CMD.name)?;
+        commands.watch(exec)?;
+        let mut control =
+            Control { requests: node.subscribe_to(&topics::SIM_CONTROL)?, results: node.publish_on(&topics::SIM_CONTROL_RESULT)? };
+        exec.watch(&mut control.requests)?;
+        // Latched, so that a recorder started later still learns what the run was driven on.
+        let track = node.publish_on(&topics::TRACK)?;
+        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, unreadable: 0 })
+    }
+
+    fn publish_track(&self, logic: &SimulatorNode) {
+        if let Err(e) = self.track.publish(track_info(logic.track(), logic.stamp())) {
+            tracing::warn!(error = %e, "could not publish /track");
+        }
+    }
+
+    /// Lockstep: waits for the command answering the frame `stamp`, sending the frame again when it is slow.
+    fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time, watchdog: Duration) -> Result<Frame, NodeError> {
+        let mut sent = Instant::now();
+        loop {
+            if self.control.serve(logic, &mut self.unreadable) {
+                return Ok(Frame::NewEpisode);
+            }
+            if let Some((c, _)) = self.commands.drain(&mut self.unreadable).into_iter().rev().find(|(_, t)| *t == stamp) {
+                return Ok(Frame::Step(c));
+            }
+            match exec.wait(Some(sent + watchdog))? {
+                Wake::Stop | Wake::Idle => return Ok(Frame::Stop),
+                Wake::Ready => {}
+                Wake::Deadline => {
+                    tracing::debug!(?stamp, "no command for this frame yet; sending it again");
+                    self.out.publish(logic.sim(), stamp);
+                    sent = Instant::now();
+                }
+            }
+        }
+    }
+
+    /// Realtime: waits for the tick, then steps with the newest command (the safe one when it is too old).
+    fn realtime(
+        &mut self,
+        logic: &mut SimulatorNode,
+        exec: &mut Executor,
+        tick: Instant,
+        latest: &mut Option<(Command, Instant)>,
+        watchdog: Duration,
+    ) -> Result<Frame, NodeError> {
+        // Inputs wait in their readers until the tick.
+        while !matches!(exec.wait(Some(tick))?, Wake::Deadline | Wake::Stop | Wake::Idle) {}
+        if exec.stopping() {
+            return Ok(Frame::Stop);
+        }
+        if self.control.serve(logic, &mut self.unreadable) {
+            return Ok(Frame::NewEpisode);
+        }
+        for (c, _) in self.commands.drain(&mut self.unreadable) {
+            *latest = Some((c, Instant::now()));
+        }
+        Ok(Frame::Step(match latest {
+            Some((c, at)) if at.elapsed() <= watchdog => *c,
+            _ => logic.safe_command(),
+        }))
+    }
+}
+
+/// Runs the simulator over DDS until stopped or `max_steps`; returns its summary.
+pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+    let watchdog = Duration::from_secs_f64(params.watchdog_s.max(1e-3));
+    let mut exec = Executor::new(None)?;
+    let mut node = RosNode::new("simulator", ros)?;
+    let renderer = |logic: &SimulatorNode| SceneRenderer::for_simulator(logic.sim(), logic.cfg.camera.clone());
+    let mut io = Io::connect(&mut node, &mut exec, logic.sim().vehicle(), params.camera.then(|| renderer(&logic)))?;
+    io.publish_track(&logic);
+    tracing::info!(track = logic.track().name(), mode = params.mode.as_str(), "simulator running");
+    let dt = Duration::from_secs_f64(logic.sim().dt() as f64);
+    let (mut latest, mut next_tick, mut shown_track) = (None, Instant::now(), logic.track().name().to_string());
+    while !exec.stopping() && (params.max_steps == 0 || logic.steps() < params.max_steps) {
+        if logic.track().name() != shown_track {
+            shown_track = logic.track().name().to_string();
+            io.publish_track(&logic);
+            if let Some((_, _, r)) = &mut io.out.camera {
+                *r = renderer(&logic);
+            }
+        }
+        let stamp = logic.stamp();
+        io.out.publish(logic.sim(), stamp);
+        let frame = match params.mode {
+            SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, watchdog)?,
+            SimMode::Realtime => {
+                next_tick += dt;
+                io.realtime(&mut logic, &mut exec, next_tick, &mut latest, watchdog)?
+            }
+        };
+        match frame {
+            Frame::Step(cmd) => {
+                if let Err(e) = io.steps.publish(logic.step(cmd, stamp)) {
+                    tracing::warn!(error = %e, "could not publish /sim/step");
+                }
+            }
+            Frame::NewEpisode => {}
+            Frame::Stop => break,
+        }
+    }
+    tracing::info!(steps = logic.steps(), "simulator stopped");
+    let summary = logic.summary(node.name(), params.mode);
+    print_summary(&summary);
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_core::CarCommand;
+
+    fn world() -> (World, oil_sim::SimConfig) {
+        let track = oil_sim::track::generate::track_set(VehicleKind::Car, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0);
+        let cfg = oil_sim::SimConfig::for_vehicle(VehicleKind::Car);
+        let sim = Simulator::new(&track, cfg.clone());
+        let w = World {
+            sim,
+            track: track.clone(),
+            tracks: vec![track],
+            snapshots: BTreeMap::new(),
+            clock_offset: 0.0,
+            episode_gap: 1.0,
+            answered: VecDeque::new(),
+            requests: 0,
+        };
+        (w, cfg)
+    }
+
+    fn req(id: u32, op: &str) -> SimControl {
+        SimControl { request_id: id, op: op.into(), snapshot_id: 1, ..SimControl::default() }
+    }
+
+    fn drive(w: &mut World, steps: usize) {
+        for _ in 0..steps {
+            w.sim.step(Command::Car(CarCommand { throttle: 0.6, steering: 0.05 }));
+        }
+    }
+
+    #[test]
+    fn restore_brings_the_state_back_and_the_clock_skips_ahead() {
+        let (mut w, cfg) = world();
+        drive(&mut w, 40);
+        let (r, changed) = w.answer(&req(1, "snapshot"), &cfg);
+        assert!(r.ok && !changed, "{r:?}");
+        let kept = (w.sim.observe(), w.stamp());
+        drive(&mut w, 60);
+        let before = w.stamp();
+        let (r, changed) = w.answer(&req(2, "restore"), &cfg);
+        assert!(r.ok && changed, "{r:?}");
+        assert_eq!(w.sim.observe(), kept.0, "the kept state, exactly");
+        assert_eq!(r.header.stamp, w.stamp());
+        assert!((w.stamp().as_secs_f64() - before.as_secs_f64() - 1.0).abs() < 1e-6, "one episode gap after the abandoned frame");
+        assert!(w.stamp() > kept.1, "stamps never repeat");
+        // The same request again is answered again, not redone.
+        drive(&mut w, 10);
+        let again = w.answer(&req(2, "restore"), &cfg);
+        assert_eq!(again, (r, false));
+        assert_ne!(w.sim.observe(), kept.0);
+        assert_eq!(w.requests, 2);
+    }
+
+    #[test]
+    fn bad_requests_are_refused_with_the_reason_and_change_nothing() {
+        let (mut w, cfg) = world();
+        drive(&mut w, 20);
+        let state = w.sim.observe();
+        let (r, changed) = w.answer(&req(1, "restore"), &cfg);
+        assert!(!r.ok && !changed && r.message.contains("no snapshot 1"), "{r:?}");
+        let (r, _) = w.answer(&req(2, "teleport"), &cfg);
+        assert!(!r.ok && r.message.contains("unknown op `teleport`"), "{r:?}");
+        let (r, _) = w.answer(&SimControl { track: "nowhere".into(), ..req(3, "reset") }, &cfg);
+        assert!(!r.ok && r.message.contains("no car track `nowhere`") && r.message.contains(w.track.name()), "{r:?}");
+        let (r, _) = w.answer(&req(4, "forget"), &cfg);
+        assert!(!r.ok, "{r:?}");
+        assert_eq!(w.sim.observe(), state);
+        // A reset to the current track starts the lap over, at the given place.
+        let (r, changed) = w.answer(&SimControl { progress_m: 100.0, ..req(5, "reset") }, &cfg);
+        assert!(r.ok && changed && (r.progress_m - 100.0).abs() < 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn a_step_is_published_with_its_frames_stamp_and_a_crash_resets_the_vehicle() {
+        let track = oil_sim::track::generate::track_set(VehicleKind::Car, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0);
+        let cfg = SimConfig::for_vehicle(VehicleKind::Car);
+        assert!(SimulatorNode::new(track.clone(), Vec::new(), cfg.clone(), 0.1).is_err(), "a gap a controller would not see");
+        let mut node = SimulatorNode::new(track, Vec::new(), cfg, 1.0).unwrap();
+        let mut terminal = 0;
+        for _ in 0..600 {
+            let stamp = node.stamp();
+            let step = node.step(Command::Car(CarCommand { throttle: 1.0, steering: 1.0 }), stamp);
+            assert_eq!(step.header.stamp, stamp);
+            terminal += step.terminal as u64;
+        }
+        assert!(node.stamp().as_secs_f64() > 9.9, "600 steps at 60 Hz");
+        let s = node.summary("simulator", SimMode::Lockstep);
+        assert_eq!((s["steps"].as_u64(), s["resets"].as_u64()), (Some(600), Some(terminal)));
+        assert!(terminal > 0, "full lock at full throttle leaves the road");
+        assert_eq!(node.safe_command(), Command::safe(VehicleKind::Car));
+        assert_eq!(node.summary("simulator", SimMode::Realtime)["safe_commands"], 1);
+    }
+}
