@@ -7,20 +7,30 @@ use std::path::Path;
 /// One topic of a bag.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopicInfo {
+    /// Its name.
     pub topic: String,
+    /// Its ROS 2 type name.
     pub type_name: String,
+    /// Message encoding (`cdr`).
     pub encoding: String,
+    /// Messages on it.
     pub count: u64,
 }
 
 /// A bag's summary.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagInfo {
+    /// The MCAP profile (`ros2`).
     pub profile: String,
+    /// Messages in all.
     pub messages: u64,
+    /// First log time, ns.
     pub start_ns: u64,
+    /// Last log time, ns.
     pub end_ns: u64,
+    /// Chunks in the file.
     pub chunks: u32,
+    /// Every topic, by name.
     pub topics: Vec<TopicInfo>,
 }
 

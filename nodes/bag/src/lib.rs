@@ -25,6 +25,7 @@
 //! assert_eq!(read[0].decode::<Clock>().unwrap().clock.as_secs_f64(), 1.5);
 //! std::fs::remove_file(path).unwrap();
 //! ```
+#![warn(missing_docs)]
 
 pub mod info;
 pub mod metadata;
@@ -49,14 +50,31 @@ pub const ROS_DISTRO: &str = "jazzy";
 /// What can go wrong with a bag.
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
+    /// A file that cannot be opened, read or written, or is not a bag.
     #[error("{path}: {reason}")]
-    File { path: String, reason: String },
+    File {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The MCAP library refused (a damaged record, a full disk).
     #[error("MCAP: {0}")]
     Mcap(#[from] mcap::McapError),
+    /// A message that does not decode or encode.
     #[error("message: {0}")]
     Message(#[from] oil_msgs::MsgError),
+    /// A channel id this writer never added.
     #[error("unknown channel {0}")]
     UnknownChannel(u16),
+    /// A message decoded as a type its topic does not carry.
     #[error("{topic} carries {got}, not {expected}")]
-    WrongType { topic: String, expected: String, got: String },
+    WrongType {
+        /// The topic.
+        topic: String,
+        /// The type asked for.
+        expected: String,
+        /// The type it carries.
+        got: String,
+    },
 }

@@ -8,7 +8,9 @@ use crate::writer::{ChannelSpec, Compression};
 /// A topic and how many messages it got.
 #[derive(Debug, Clone)]
 pub struct TopicCount {
+    /// The topic's channel.
     pub spec: ChannelSpec,
+    /// Messages written to it.
     pub count: u64,
 }
 

@@ -8,8 +8,11 @@
 /// The parts of a QoS profile that differ between our topics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct QosDescription {
+    /// Reliable (else best effort).
     pub reliable: bool,
+    /// Transient local (latched; else volatile).
     pub transient_local: bool,
+    /// History depth (keep last).
     pub depth: u32,
 }
 

@@ -14,7 +14,9 @@ pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 /// One message of a bag.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagMessage {
+    /// The topic it was recorded on.
     pub topic: String,
+    /// Its ROS 2 type name.
     pub type_name: String,
     /// Receive time, ns.
     pub log_time: u64,

@@ -12,7 +12,9 @@ use std::path::Path;
 /// What a recovery kept.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecoverReport {
+    /// Messages rewritten into the new bag.
     pub messages: u64,
+    /// Topics they were on.
     pub topics: usize,
     /// Why reading stopped before the end of the file, if it did.
     pub stopped: Option<String>,

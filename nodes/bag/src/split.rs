@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 /// When to start a new file (none set: one file).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SplitPolicy {
+    /// Start a new file past this many bytes.
     pub max_bytes: Option<u64>,
+    /// Start a new file past this long, ns of log time.
     pub max_duration_ns: Option<u64>,
 }
 

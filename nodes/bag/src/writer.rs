@@ -17,8 +17,11 @@ use std::time::{Duration, Instant};
 /// Chunk compression.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Compression {
+    /// zstd (rosbag2's default).
     Zstd,
+    /// lz4: faster, larger.
     Lz4,
+    /// Uncompressed chunks.
     None,
 }
 
@@ -48,6 +51,7 @@ impl std::str::FromStr for Compression {
 /// How to write.
 #[derive(Debug, Clone)]
 pub struct BagOptions {
+    /// How chunks are compressed.
     pub compression: Compression,
     /// A chunk is closed when it reaches this size ...
     pub chunk_size: u64,
@@ -65,9 +69,13 @@ impl Default for BagOptions {
 /// `ros2msg` definition text and the QoS it was offered with (rosbag2 YAML).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ChannelSpec {
+    /// The topic's name.
     pub topic: String,
+    /// Its ROS 2 type name.
     pub type_name: String,
+    /// The message definition (ros2msg text, with its dependencies).
     pub definition: String,
+    /// rosbag2's `offered_qos_profiles` YAML.
     pub offered_qos: String,
 }
 

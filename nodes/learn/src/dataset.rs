@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 /// Feature rows and label rows, flat.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Dataset {
+    /// Feature-vector length of a sample.
     pub inputs: usize,
+    /// Label (command) length of a sample.
     pub outputs: usize,
     features: Vec<f32>,
     labels: Vec<f32>,

@@ -26,12 +26,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DdpgConfig {
+    /// Adam's step size for the actor.
     pub actor_learning_rate: f64,
+    /// Adam's step size for the critic.
     pub critic_learning_rate: f64,
     /// Discount gamma of the bootstrapped target.
     pub discount: f64,
     /// Polyak factor tau of the target networks.
     pub target_mix: f64,
+    /// Transitions per update.
     pub batch_size: usize,
     /// Transitions the replay buffer holds (oldest overwritten).
     pub replay_capacity: usize,
@@ -41,6 +44,7 @@ pub struct DdpgConfig {
     pub steps_per_update: usize,
     /// Ornstein-Uhlenbeck exploration noise: mean reversion and scale per step.
     pub noise_theta: f64,
+    /// Standard deviation of the exploration noise, in action units.
     pub noise_sigma: f64,
     /// Longest episode before the vehicle is put back at a random place.
     pub episode_steps: usize,
@@ -70,7 +74,9 @@ impl Default for DdpgConfig {
 /// The vehicle's command ranges and the commands held fixed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionSpace {
+    /// Lowest value of each action component.
     pub low: Vec<f32>,
+    /// Highest value of each action component.
     pub high: Vec<f32>,
     /// Some(value) for a command that is not learned.
     pub fixed: Vec<Option<f32>>,

@@ -26,6 +26,7 @@
 //! assert_eq!(f.len(), feature_len(VehicleKind::Uav));
 //! assert!(f.iter().all(|x| x.is_finite()));
 //! ```
+#![warn(missing_docs)]
 
 pub mod dataset;
 #[cfg(feature = "train")]
@@ -57,18 +58,26 @@ pub const HIDDEN: [usize; 3] = [64, 32, 16];
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
     #[error("ONNX model: {0}")]
+    /// An ONNX model that cannot be built, read or run.
     Onnx(String),
     #[error("weights: {0}")]
+    /// Weights of the wrong shape, or not finite.
     Weights(String),
     #[error("{what} {}: {source}", path.display())]
+    /// A file that could not be read or written.
     Io {
+        /// What was being done.
         what: String,
+        /// The file.
         path: std::path::PathBuf,
         #[source]
+        /// Why it failed.
         source: std::io::Error,
     },
     #[error("model directory: {0}")]
+    /// A model directory that is incomplete, or for another vehicle or feature version.
     ModelDir(String),
     #[error("dataset: {0}")]
+    /// A dataset whose samples do not fit the network.
     Dataset(String),
 }

@@ -8,15 +8,20 @@ use serde::{Deserialize, Serialize};
 /// One dense layer: `y = x W + b`, `W` stored row-major as [inputs][outputs].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Dense {
+    /// Input width.
     pub inputs: usize,
+    /// Output width.
     pub outputs: usize,
+    /// Weights, row-major [inputs, outputs].
     pub weight: Vec<f32>,
+    /// One bias per output.
     pub bias: Vec<f32>,
 }
 
 /// A stack of dense layers with ReLU after every layer but the last.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MlpWeights {
+    /// The layers, input first.
     pub layers: Vec<Dense>,
 }
 

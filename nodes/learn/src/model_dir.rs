@@ -12,16 +12,25 @@ use std::path::{Path, PathBuf};
 /// `model.json`: what a model directory holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ModelInfo {
+    /// The vehicle it drives.
     pub vehicle: VehicleKind,
+    /// How it was trained: oil, bc, dagger or ddpg.
     pub algorithm: String,
     /// Teacher numbers (1-based) it learned from.
     pub teachers: Vec<usize>,
+    /// The training seed.
     pub seed: u64,
+    /// Environment steps it was trained for.
     pub env_steps: u64,
+    /// Gradient updates made.
     pub updates: u64,
+    /// Samples in its final dataset.
     pub samples: usize,
+    /// Feature-vector length.
     pub inputs: usize,
+    /// Command length.
     pub outputs: usize,
+    /// The feature layout it was trained on ([`crate::FEATURE_VERSION`]).
     pub feature_version: u32,
 }
 

@@ -22,9 +22,13 @@ pub struct ReplayBuffer {
 /// A minibatch, row-major.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Batch {
+    /// States, row-major [n, state length].
     pub states: Vec<f32>,
+    /// Actions, row-major [n, action length].
     pub actions: Vec<f32>,
+    /// Rewards, one per transition.
     pub rewards: Vec<f32>,
+    /// Next states, row-major [n, state length].
     pub next_states: Vec<f32>,
     /// 1 where s' is terminal (no bootstrap), else 0.
     pub dones: Vec<f32>,

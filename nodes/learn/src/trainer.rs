@@ -19,9 +19,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
+    /// Adam's step size (paper: 1e-4).
     pub learning_rate: f64,
+    /// Samples per update.
     pub batch_size: usize,
+    /// Dropout on the second hidden layer (paper: 0.5).
     pub dropout: f64,
+    /// Seed of the initial weights, the batches and the dropout masks.
     pub seed: u64,
 }
 

@@ -26,7 +26,9 @@ pub const FC: [usize; 3] = [1800, 800, 100];
 /// An input image size, pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct InputSize {
+    /// Rows, pixels.
     pub height: usize,
+    /// Columns, pixels.
     pub width: usize,
 }
 

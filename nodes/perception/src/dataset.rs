@@ -39,7 +39,9 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DatasetConfig {
+    /// The network input size the images are rendered at.
     pub input: InputSize,
+    /// Poses drawn per track.
     pub samples_per_track: usize,
     /// Share of samples on the centre line, heading along the track.
     pub centre_share: f64,
@@ -67,6 +69,7 @@ pub struct DatasetConfig {
     pub gate_share: f64,
     /// UAV: how far before a gate its approach begins, metres along the racing line.
     pub gate_approach_m: f32,
+    /// Seed of the pose sampling.
     pub seed: u64,
 }
 
@@ -108,6 +111,7 @@ pub fn camera_for(cfg: &CameraConfig, input: InputSize) -> CameraConfig {
 pub struct Sample {
     /// rgb8, row-major, packed.
     pub rgb: Vec<u8>,
+    /// The ground-truth waypoints it shows, metres.
     pub waypoints: Waypoints,
 }
 
@@ -374,7 +378,9 @@ pub fn check_tracks(vehicle: VehicleKind, tracks: &[Track]) -> Result<(), Percep
 /// before minutes go into decoding them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DatasetHeader {
+    /// The vehicle its labels are for.
     pub vehicle: VehicleKind,
+    /// Its images' size.
     pub input: InputSize,
     /// The sample count the bag's writer recorded (`None` in a bag without one).
     pub samples: Option<u64>,
@@ -444,7 +450,9 @@ pub fn announced_samples(headers: &[DatasetHeader]) -> u64 {
 /// A dataset read back: images as rgb8 bytes (a quarter of the memory of
 /// floats), labels as the network's vectors.
 pub struct DatasetReader {
+    /// The vehicle its labels are for.
     pub vehicle: VehicleKind,
+    /// Its images' size.
     pub input: InputSize,
     rgb: Vec<u8>,
     labels: Vec<f32>,

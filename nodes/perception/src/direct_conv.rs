@@ -117,19 +117,34 @@ impl Isa {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Tile {
     /// `filters` filters by `vectors` vectors of one output row.
-    Rows { vectors: usize, filters: usize },
+    Rows {
+        /// SIMD vectors of one output row.
+        vectors: usize,
+        /// Filters.
+        filters: usize,
+    },
     /// `columns` outputs of one row by `vectors` vectors of filters.
-    Filters { columns: usize, vectors: usize },
+    Filters {
+        /// Outputs of one row.
+        columns: usize,
+        /// SIMD vectors of filters.
+        vectors: usize,
+    },
 }
 
 /// The shape of one convolution: `outputs` filters of `channels` x
 /// `kernel` over an image of `input` (height, width), moving by `stride`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ConvShape {
+    /// Filters.
     pub outputs: usize,
+    /// Input channels.
     pub channels: usize,
+    /// Kernel (height, width).
     pub kernel: (usize, usize),
+    /// Stride (rows, columns).
     pub stride: (usize, usize),
+    /// Input (height, width).
     pub input: (usize, usize),
 }
 

@@ -77,6 +77,7 @@ fn off_ahead(w: &oil_core::Waypoint) -> f32 {
 
 /// A flight: the protocol's result and the kept views.
 pub struct Flight {
+    /// The protocol's score of the flight.
     pub result: EpisodeResult,
     /// In the order flown; labels are ground truth whatever the driver saw.
     pub samples: Vec<Sample>,
@@ -102,8 +103,11 @@ pub struct TraceStep {
     pub position: [f32; 3],
     /// The state the driver observed.
     pub state: VehicleState,
+    /// The ground-truth waypoints.
     pub truth: Waypoints,
+    /// The waypoints the driver saw (the network's, when it drove from perception).
     pub seen: Waypoints,
+    /// What the driver commanded.
     pub command: Command,
 }
 

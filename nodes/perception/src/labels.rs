@@ -42,7 +42,9 @@ pub fn waypoints(vehicle: VehicleKind, out: &[f32]) -> Result<Waypoints, Percept
 /// values, the plain L2 loss in metres.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelScale {
+    /// Per output, the value subtracted.
     pub mean: Vec<f32>,
+    /// Per output, the divisor (positive).
     pub std: Vec<f32>,
 }
 

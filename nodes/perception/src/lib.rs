@@ -29,6 +29,7 @@
 //! assert_eq!(InputSize::parse("90x160").unwrap(), InputSize { height: 90, width: 160 });
 //! assert!(InputSize::parse("wide").is_err());
 //! ```
+#![warn(missing_docs)]
 
 pub mod approach;
 pub mod architecture;
@@ -61,13 +62,18 @@ pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
 #[derive(Debug, thiserror::Error)]
 pub enum PerceptionError {
     #[error("input size: {0}")]
+    /// An input size that is not `paper`, `small` or HxW.
     Input(String),
     #[error("image: {0}")]
+    /// An image of the wrong size or encoding.
     Image(String),
     #[error("ONNX model: {0}")]
+    /// An ONNX model that cannot be read, built or run.
     Onnx(String),
     #[error("dataset: {0}")]
+    /// A dataset bag that is not one, or does not fit the others.
     Dataset(String),
     #[error(transparent)]
+    /// The bag under a dataset.
     Bag(#[from] oil_bag::BagError),
 }

@@ -24,8 +24,11 @@ use serde::{Deserialize, Serialize};
 pub struct PerceptionTrainConfig {
     /// Adam's step size (the peak of a cosine schedule).
     pub learning_rate: f64,
+    /// Images per update.
     pub batch_size: usize,
+    /// Dropout on the fully connected layers (paper: 0.5).
     pub dropout: f64,
+    /// Seed of the initial weights, batches and dropout masks.
     pub seed: u64,
     /// 0: a constant learning rate. N > 0: a half cosine from
     /// `learning_rate` down to 1% of it over N updates (then 1%).

@@ -22,6 +22,7 @@ pub struct CameraConfig {
     pub fy: f32,
     /// Principal point, pixels.
     pub cx: f32,
+    /// Principal point row, pixels.
     pub cy: f32,
     /// Camera position in the vehicle frame (forward, left, up), metres.
     pub mount_position: [f32; 3],

@@ -15,9 +15,13 @@ use serde::{Deserialize, Serialize};
 pub struct SimConfig {
     /// Physics and control rate, Hz (paper setup: 60).
     pub rate_hz: f32,
+    /// The car's dynamics.
     pub car: CarParams,
+    /// The UAV's dynamics.
     pub uav: UavParams,
+    /// The rendered camera.
     pub camera: CameraConfig,
+    /// Where the waypoints lie.
     pub waypoints: WaypointConfig,
     /// UAV: leaving the racing line by more than this (horizontally) is terminal, metres.
     pub uav_max_deviation_m: f32,

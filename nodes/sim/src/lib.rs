@@ -18,6 +18,7 @@
 //! assert!(!step.terminal && step.progress_m > 0.0);
 //! assert_eq!(before.waypoints.0.len(), oil_core::NUM_WAYPOINTS);
 //! ```
+#![warn(missing_docs)]
 
 pub mod camera;
 pub mod car;

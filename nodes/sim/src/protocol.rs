@@ -52,8 +52,30 @@ impl Default for ProtocolConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum TrackScore {
-    Car { name: String, error_m: f64, time_s: f64, resets: u32 },
-    Uav { name: String, gates_passed: u32, gates_total: u32, time_s: f64, resets: u32 },
+    /// The car's: mean distance to the lane centre and lap time.
+    Car {
+        /// The track (or `mean` for an average).
+        name: String,
+        /// Mean distance to the lane centre, metres.
+        error_m: f64,
+        /// Time for the laps, seconds.
+        time_s: f64,
+        /// Times the car was put back on the road.
+        resets: u32,
+    },
+    /// The UAV's: gates flown through and time.
+    Uav {
+        /// The track (or `mean` for an average).
+        name: String,
+        /// Gates flown through.
+        gates_passed: u32,
+        /// Gates on the course (times the laps).
+        gates_total: u32,
+        /// Time for the laps, seconds.
+        time_s: f64,
+        /// Times the UAV was put back on the course.
+        resets: u32,
+    },
 }
 
 impl TrackScore {
@@ -82,8 +104,11 @@ impl TrackScore {
 /// One recorded point of a trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrajectorySample {
+    /// Simulated time, seconds.
     pub t: f64,
+    /// World position (x, y, z), metres.
     pub position: [f32; 3],
+    /// Forward speed, m/s.
     pub speed: f32,
     /// The vehicle was put back on the track just before this sample.
     pub reset: bool,
@@ -139,7 +164,9 @@ impl GateOutcome {
 /// A full protocol run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
+    /// The run's score in the paper's metrics.
     pub score: TrackScore,
+    /// Where the vehicle went, for plots.
     pub trajectory: Vec<TrajectorySample>,
     /// Control steps executed (frozen time excluded).
     pub steps: u64,

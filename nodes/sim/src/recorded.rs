@@ -20,7 +20,9 @@ use nalgebra::Vector3;
 pub struct RecordedSample {
     /// Seconds (the message stamps' time line).
     pub t: f64,
+    /// World position (x, y, z), metres.
     pub position: [f32; 3],
+    /// Forward speed, m/s.
     pub speed: f32,
 }
 
@@ -45,9 +47,14 @@ pub struct RecordedScore {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RecordedError {
     #[error("the recording has no samples")]
+    /// Nothing to score.
     Empty,
     #[error("sample {index} is not finite or goes back in time")]
-    BadSample { index: usize },
+    /// A sample that is not finite or goes back in time.
+    BadSample {
+        /// Its index.
+        index: usize,
+    },
 }
 
 /// Scores `samples` (in time order) on `track`; `radius_m` is the UAV's size for the gate rule.

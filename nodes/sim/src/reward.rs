@@ -29,6 +29,7 @@ pub struct RewardConfig {
     pub ddpg_v_norm: f64,
     /// DDPG: weight of forward speed for the car (paper: 0) and the UAV (paper: 1).
     pub ddpg_beta_car: f64,
+    /// DDPG: weight of forward speed for the UAV (paper: 1).
     pub ddpg_beta_uav: f64,
     /// DDPG: reward of a terminal transition.
     pub ddpg_penalty: f64,

@@ -126,22 +126,42 @@ pub struct UavState {
 /// A snapshot of either simulator.
 #[derive(Clone, Serialize, Deserialize)]
 pub enum SimState {
+    /// A car's state.
     Car(Box<CarState>),
+    /// A UAV's state.
     Uav(Box<UavState>),
 }
 
 /// A car or UAV simulation.
 #[derive(Clone)]
 pub enum Simulator {
-    Car { track: Arc<CarTrack>, cfg: Arc<SimConfig>, state: Box<CarState> },
-    Uav { track: Arc<UavTrack>, cfg: Arc<SimConfig>, state: Box<UavState> },
+    /// A car on a road course.
+    Car {
+        /// The course.
+        track: Arc<CarTrack>,
+        /// The configuration.
+        cfg: Arc<SimConfig>,
+        /// The state, which snapshots copy.
+        state: Box<CarState>,
+    },
+    /// A UAV on a gate course.
+    Uav {
+        /// The course.
+        track: Arc<UavTrack>,
+        /// The configuration.
+        cfg: Arc<SimConfig>,
+        /// The state, which snapshots copy.
+        state: Box<UavState>,
+    },
 }
 
 /// A snapshot that does not fit the simulator it is restored into.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("cannot restore a {found} snapshot into a {expected} simulator")]
 pub struct RestoreError {
+    /// The simulator's vehicle.
     pub expected: VehicleKind,
+    /// The snapshot's vehicle.
     pub found: VehicleKind,
 }
 

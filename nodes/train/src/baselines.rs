@@ -48,8 +48,11 @@ pub fn best_index(values: &[f64]) -> usize {
 
 /// What a baseline run produced.
 pub struct BaselineRun {
+    /// The trained network and its dataset.
     pub learner: Learner,
+    /// One row per round, for learning curves.
     pub metrics: Metrics,
+    /// Environment steps used.
     pub env_steps: u64,
 }
 

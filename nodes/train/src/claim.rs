@@ -13,6 +13,7 @@ use oil_sim::protocol::{beats, mean_score, EpisodeResult, TrackScore};
 pub struct Job {
     /// Its name in the tables (`oil_all`, `dagger_best`, `oil_N60`, ...).
     pub name: String,
+    /// How it learns.
     pub algo: Algorithm,
     /// `all`, `none` or teacher numbers (`3`, `1,3,4`).
     pub teachers: String,

@@ -12,9 +12,13 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Algorithm {
+    /// Observational imitation learning (the paper's).
     Oil,
+    /// Behaviour cloning.
     Bc,
+    /// DAgger.
     Dagger,
+    /// DDPG on the dense reward.
     Ddpg,
 }
 
@@ -92,8 +96,11 @@ impl OilConfig {
 pub struct RunConfig {
     /// Environment steps allowed (paper: at most 800k).
     pub max_env_steps: u64,
+    /// OIL's own parameters (N, J, I, eps, ...).
     pub oil: OilConfig,
+    /// The network's training (learning rate, batch, dropout, seed).
     pub train: TrainConfig,
+    /// The returns OIL compares and DDPG's reward.
     pub reward: RewardConfig,
     /// BC: demonstration laps per teacher and training track.
     pub bc_laps: usize,

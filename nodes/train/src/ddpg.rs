@@ -54,8 +54,11 @@ fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
 pub struct DdpgRun {
     /// The actor, ready to run as a policy (fixed commands baked in).
     pub actor: MlpWeights,
+    /// One row per episode, for learning curves.
     pub metrics: Metrics,
+    /// Environment steps used.
     pub env_steps: u64,
+    /// Actor-critic updates made.
     pub updates: u64,
     /// Transitions in the replay buffer at the end.
     pub samples: usize,

@@ -7,8 +7,11 @@ use oil_learn::{ControlTrainer, Dataset, MlpPolicy, TrainConfig};
 
 /// A network, its optimiser and its dataset.
 pub struct Learner {
+    /// The vehicle it drives.
     pub vehicle: VehicleKind,
+    /// The network and its optimiser.
     pub trainer: ControlTrainer,
+    /// The aggregated dataset D.
     pub data: Dataset,
     policy: MlpPolicy,
 }

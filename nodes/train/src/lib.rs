@@ -16,6 +16,7 @@
 //! assert_eq!((uav.oil.rollout_steps, uav.train.dropout, uav.max_env_steps), (225, 0.0, 800_000));
 //! assert_eq!(RunConfig::for_vehicle(VehicleKind::Car).oil.rollout_steps, 300);
 //! ```
+#![warn(missing_docs)]
 
 pub mod baselines;
 pub mod claim;

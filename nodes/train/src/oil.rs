@@ -95,8 +95,11 @@ pub fn shadow_labels(teacher: &mut dyn Policy, observations: &[Obs], dt: f32, le
 /// The phase an [`OilRun`] just finished, for a progress display or a status topic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
+    /// Teachers and learner rolled out from s1; t* chosen.
     Observe,
+    /// The learner trained on t*'s labels.
     Rehearse,
+    /// The learner drove the next stretch.
     Act,
 }
 
@@ -114,6 +117,7 @@ impl Phase {
 /// What a run reports after each phase.
 #[derive(Debug, Clone, Copy)]
 pub struct PhaseReport<'a> {
+    /// Which phase.
     pub phase: Phase,
     /// Environment steps used so far.
     pub env_steps: u64,
@@ -138,9 +142,13 @@ impl PhaseReport<'_> {
 
 /// A running OIL training, on any [`OilWorld`].
 pub struct OilRun {
+    /// The configuration it runs with.
     pub cfg: RunConfig,
+    /// The network being trained and its dataset.
     pub learner: Learner,
+    /// Environment steps used so far.
     pub env_steps: u64,
+    /// One row per phase, for learning curves.
     pub metrics: Metrics,
     /// Times each teacher was chosen as t*.
     pub chosen: Vec<u64>,

@@ -15,7 +15,9 @@ pub struct MetricsRow {
     pub loss: f32,
     /// OIL: value of the chosen teacher, of the learner, and the advantage; 0 for the baselines.
     pub teacher_value: f64,
+    /// The learner's value in the same rollout.
     pub learner_value: f64,
+    /// teacher_value - learner_value.
     pub advantage: f64,
     /// OIL: index (0-based) of the chosen teacher; -1 for the baselines.
     pub teacher: i32,
@@ -24,6 +26,7 @@ pub struct MetricsRow {
 /// The metrics of a run.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Metrics {
+    /// One row per round or phase, in order.
     pub rows: Vec<MetricsRow>,
 }
 

@@ -11,8 +11,11 @@ const GRAVITY: f32 = 9.81;
 /// Position and heading of the car on the ground plane.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct CarPose {
+    /// World x, metres.
     pub x: f32,
+    /// World y, metres.
     pub y: f32,
+    /// Heading, radians (counter-clockwise from +x).
     pub yaw: f32,
 }
 

@@ -38,6 +38,7 @@ pub struct CarParams {
     pub pacejka_shape: f32,
     /// Car body length and width, m (for rendering and plots).
     pub length_m: f32,
+    /// Car body width, m.
     pub width_m: f32,
 }
 

@@ -5,8 +5,11 @@ use serde::{Deserialize, Serialize};
 /// An RGB image with three bytes per pixel and no row padding.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RgbImage {
+    /// Columns, pixels.
     pub width: u32,
+    /// Rows, pixels.
     pub height: u32,
+    /// rgb8, row-major, packed.
     pub data: Vec<u8>,
 }
 

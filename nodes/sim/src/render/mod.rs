@@ -39,7 +39,9 @@ use crate::simulator::Simulator;
 /// The camera renderer of a simulator's track, either vehicle.
 #[derive(Clone)]
 pub enum SceneRenderer {
+    /// Road, lane marks and scenery.
     Car(CarScene),
+    /// Gates, cones and scenery.
     Uav(UavScene),
 }
 

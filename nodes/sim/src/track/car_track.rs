@@ -12,7 +12,9 @@ pub const CENTERLINE_SPACING_M: f32 = 0.5;
 /// through `control_points`, resampled every [`CENTERLINE_SPACING_M`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CarTrack {
+    /// Its name in tables and topics (`car_test_1`).
     pub name: String,
+    /// The generator seed it came from, as its file records it.
     pub seed: u64,
     /// Full road width, metres; the road ends `width_m / 2` from the lane centre.
     pub width_m: f32,

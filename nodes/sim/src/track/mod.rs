@@ -17,7 +17,9 @@ use oil_core::VehicleKind;
 /// A track of either vehicle.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Track {
+    /// A road course.
     Car(CarTrack),
+    /// A gate course.
     Uav(UavTrack),
 }
 

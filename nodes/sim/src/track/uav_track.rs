@@ -42,6 +42,7 @@ pub enum ConeColour {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Cone {
+    /// Ground position (x, y), metres.
     pub position: [f32; 2],
     /// Blue or yellow: a course edge; orange (the default): scenery.
     #[serde(default)]
@@ -62,9 +63,13 @@ impl ConeColour {
 /// A closed gate course.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UavTrack {
+    /// Its name in tables and topics (`uav_test_1`).
     pub name: String,
+    /// The generator seed it came from, as its file records it.
     pub seed: u64,
+    /// The gates, in the order they are flown.
     pub gates: Vec<Gate>,
+    /// Cones on the ground: course edges and scenery.
     pub cones: Vec<Cone>,
     #[serde(skip)]
     racing_line: ClosedPath,

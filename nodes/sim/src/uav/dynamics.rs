@@ -13,7 +13,9 @@ const GRAVITY: f32 = 9.81;
 /// Position and attitude of the UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct UavPose {
+    /// World position (x, y, z), metres.
     pub position: [f32; 3],
+    /// Roll, pitch, yaw.
     pub orientation: Orientation,
 }
 
