@@ -7,14 +7,18 @@ use serde::{Deserialize, Serialize};
 /// simulation started, under `use_sim_time`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
 pub struct Time {
+    /// Seconds since the epoch (or of the span).
     pub sec: i32,
+    /// Nanoseconds, 0 to 999,999,999.
     pub nanosec: u32,
 }
 
 /// A span of time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize)]
 pub struct Duration {
+    /// Whole seconds.
     pub sec: i32,
+    /// Nanoseconds, 0 to 999,999,999.
     pub nanosec: u32,
 }
 

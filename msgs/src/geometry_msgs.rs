@@ -8,25 +8,35 @@ use serde::{Deserialize, Serialize};
 /// A position, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Point {
+    /// x, metres.
     pub x: f64,
+    /// y, metres.
     pub y: f64,
+    /// z, metres.
     pub z: f64,
 }
 
 /// A free vector.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Vector3 {
+    /// x component.
     pub x: f64,
+    /// y component.
     pub y: f64,
+    /// z component.
     pub z: f64,
 }
 
 /// An orientation as a unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
+    /// x (vector part).
     pub x: f64,
+    /// y (vector part).
     pub y: f64,
+    /// z (vector part).
     pub z: f64,
+    /// w (scalar part).
     pub w: f64,
 }
 
@@ -63,35 +73,45 @@ impl Quaternion {
 /// Position and orientation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pose {
+    /// Where, metres.
     pub position: Point,
+    /// Which way, a unit quaternion.
     pub orientation: Quaternion,
 }
 
 /// A pose with a header.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct PoseStamped {
+    /// Stamp and frame.
     pub header: Header,
+    /// The pose.
     pub pose: Pose,
 }
 
 /// Linear and angular velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Twist {
+    /// Metres per second (x forward in `base_link`).
     pub linear: Vector3,
+    /// Radians per second.
     pub angular: Vector3,
 }
 
 /// A pose with its 6x6 covariance.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PoseWithCovariance {
+    /// The pose.
     pub pose: Pose,
+    /// Row-major 6x6 (x, y, z, roll, pitch, yaw).
     pub covariance: Covariance,
 }
 
 /// A twist with its 6x6 covariance.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct TwistWithCovariance {
+    /// The twist.
     pub twist: Twist,
+    /// Row-major 6x6 (vx, vy, vz, wx, wy, wz).
     pub covariance: Covariance,
 }
 

@@ -25,6 +25,7 @@
 //! assert_eq!(decode::<Image>(&cdr).unwrap(), image);
 //! assert_eq!(topics::CAMERA_IMAGE.name, "/camera/image_raw");
 //! ```
+#![warn(missing_docs)]
 
 pub mod builtin_interfaces;
 pub mod cdr;
@@ -45,11 +46,20 @@ pub use schema::{Message, Schema};
 #[derive(Debug, thiserror::Error)]
 pub enum MsgError {
     #[error("CDR data of {0} bytes is shorter than its 4-byte encapsulation header")]
+    /// Fewer bytes than the encapsulation header.
     TooShort(usize),
     #[error("unsupported CDR encapsulation {0:#04x} {1:#04x} (expected CDR_LE 00 01 or CDR_BE 00 00)")]
+    /// An encapsulation other than CDR (little or big endian).
     Encapsulation(u8, u8),
     #[error("{type_name}: {reason}")]
-    Cdr { type_name: &'static str, reason: String },
+    /// The CDR does not decode as the type.
+    Cdr {
+        /// The type it was decoded as.
+        type_name: &'static str,
+        /// What went wrong.
+        reason: String,
+    },
     #[error("image: {0}")]
+    /// An Image whose size, step or encoding do not agree.
     Image(String),
 }

@@ -10,16 +10,22 @@ use serde::{Deserialize, Serialize};
 /// Pose in `header.frame_id` and twist in `child_frame_id`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Odometry {
+    /// Stamp; frame of the pose (`odom`).
     pub header: Header,
+    /// Frame of the twist (`base_link`).
     pub child_frame_id: String,
+    /// Where the vehicle is.
     pub pose: PoseWithCovariance,
+    /// How it moves, in the child frame.
     pub twist: TwistWithCovariance,
 }
 
 /// A sequence of poses.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Path {
+    /// Stamp; frame of the poses.
     pub header: Header,
+    /// The poses, nearest first.
     pub poses: Vec<PoseStamped>,
 }
 

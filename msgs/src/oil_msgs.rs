@@ -9,55 +9,84 @@ use serde::{Deserialize, Serialize};
 /// The car's command (`oil_msgs/msg/CarControl`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CarControl {
+    /// Stamp: the frame it answers.
     pub header: Header,
+    /// In [-1, 1]: gas (positive) or brake (negative).
     pub throttle: f32,
+    /// In [-1, 1]: fraction of the maximum steering angle; positive steers left.
     pub steering: f32,
 }
 
 /// The UAV's command in angle mode (`oil_msgs/msg/UavControl`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct UavControl {
+    /// Stamp: the frame it answers.
     pub header: Header,
+    /// In [0, 1]: collective thrust as a fraction of the maximum.
     pub throttle: f32,
+    /// In [-1, 1]: roll set-point as a fraction of the maximum tilt; positive banks right.
     pub aileron: f32,
+    /// In [-1, 1]: pitch set-point as a fraction of the maximum tilt; positive flies forward.
     pub elevator: f32,
+    /// In [-1, 1]: yaw-rate set-point; positive yaws left.
     pub rudder: f32,
 }
 
 /// A trained control network (`oil_msgs/msg/ControlModel`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ControlModel {
+    /// Stamp: when it was published.
     pub header: Header,
+    /// `onnx`.
     pub format: String,
+    /// Increases with each model a supervisor publishes.
     pub version: u32,
+    /// `car` or `uav`.
     pub vehicle: String,
+    /// The feature layout it was trained on.
     pub feature_version: u32,
     #[serde(with = "serde_bytes")]
+    /// The model file's bytes.
     pub data: Vec<u8>,
 }
 
 /// OIL's progress (`oil_msgs/msg/OilStatus`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct OilStatus {
+    /// Stamp: when the phase ended.
     pub header: Header,
+    /// OIL round.
     pub round: u32,
+    /// `observe`, `rehearse` or `act`.
     pub phase: String,
+    /// The teachers, in order.
     pub teacher_names: Vec<String>,
+    /// Each teacher's return in the observe phase.
     pub teacher_values: Vec<f64>,
+    /// Index of t* (0-based); -1 when none.
     pub selected_teacher: i32,
+    /// The learner's return from the same state.
     pub learner_value: f64,
+    /// t*'s return minus the learner's.
     pub advantage: f64,
+    /// Environment steps used so far.
     pub env_steps: u64,
 }
 
 /// The track a simulator runs (`oil_msgs/msg/TrackInfo`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct TrackInfo {
+    /// Stamp; frame `map`.
     pub header: Header,
+    /// The track's name.
     pub name: String,
+    /// `car` or `uav`.
     pub vehicle: String,
+    /// Lap length along the lane centre or racing line, metres.
     pub lap_length_m: f64,
+    /// Road width, metres (0 for the UAV).
     pub width_m: f64,
+    /// Gates on the course (0 for the car).
     pub gates: u32,
 }
 
@@ -70,46 +99,72 @@ message!(TrackInfo, TRACK_INFO, "oil_msgs/msg/TrackInfo", include_str!("../msg/T
 /// A request to the simulator (`oil_msgs/msg/SimControl`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SimControl {
+    /// Stamp: when it was sent.
     pub header: Header,
+    /// Chosen by the sender; a repeat is answered, not redone.
     pub request_id: u32,
+    /// `snapshot`, `restore`, `reset` or `forget`.
     pub op: String,
+    /// The snapshot slot (`snapshot`, `restore`, `forget`).
     pub snapshot_id: u32,
+    /// `reset`: the track (empty: the current one).
     pub track: String,
+    /// `reset`: where along the lap to start, metres (0: the start).
     pub progress_m: f64,
 }
 
 /// The simulator's answer to a [`SimControl`] (`oil_msgs/msg/SimControlResult`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SimControlResult {
+    /// Stamp: the new current frame's.
     pub header: Header,
+    /// The request's id.
     pub request_id: u32,
+    /// The request's op.
     pub op: String,
+    /// The request's snapshot slot.
     pub snapshot_id: u32,
+    /// Carried out.
     pub ok: bool,
+    /// Why not, when not.
     pub message: String,
+    /// The track driven now.
     pub track: String,
+    /// Where the vehicle is along the lap, metres.
     pub progress_m: f64,
+    /// The lap's length, metres.
     pub lap_length_m: f64,
 }
 
 /// What one simulator step did (`oil_msgs/msg/SimStep`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SimStep {
+    /// Stamp: the frame the step started from.
     pub header: Header,
+    /// Distance gained along the lane centre or racing line, metres.
     pub progress_m: f32,
+    /// Distance to the lane centre or racing line after the step, metres.
     pub error_m: f32,
+    /// Speed along the track's direction, m/s.
     pub forward_speed: f32,
+    /// The step ended in a terminal state (the vehicle was put back).
     pub terminal: bool,
+    /// Which terminal state (`Collision`, `OffRoad`, `MissedGate`, ...), empty when none.
     pub reason: String,
+    /// The command was not usable; the safe command was applied.
     pub rejected: bool,
 }
 
 /// Which network the control node drives with (`oil_msgs/msg/ModelStatus`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ModelStatus {
+    /// Stamp: when it answered.
     pub header: Header,
+    /// The ControlModel version it answers.
     pub version: u32,
+    /// Swapped in and driving.
     pub active: bool,
+    /// Why it was refused, when it was.
     pub message: String,
 }
 

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 /// The current simulated time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Clock {
+    /// The simulated time now.
     pub clock: Time,
 }
 

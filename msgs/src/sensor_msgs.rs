@@ -10,15 +10,20 @@ use serde::{Deserialize, Serialize};
 /// An uncompressed image; `data` holds `height` rows of `step` bytes.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Image {
+    /// Stamp: when the image was taken; frame of the camera.
     pub header: Header,
+    /// Rows, pixels.
     pub height: u32,
+    /// Columns, pixels.
     pub width: u32,
     /// Pixel encoding: `rgb8`, `bgr8`, `rgba8`, `bgra8`, `mono8`, ...
     pub encoding: String,
+    /// 1 when multi-byte pixels are big-endian.
     pub is_bigendian: u8,
     /// Row length in bytes.
     pub step: u32,
     #[serde(with = "serde_bytes")]
+    /// The pixels, row by row.
     pub data: Vec<u8>,
 }
 
@@ -73,27 +78,42 @@ impl Image {
 /// A sub-window of the full image.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct RegionOfInterest {
+    /// Leftmost column of the region.
     pub x_offset: u32,
+    /// Top row of the region.
     pub y_offset: u32,
+    /// Rows in the region (0: the whole image).
     pub height: u32,
+    /// Columns in the region (0: the whole image).
     pub width: u32,
+    /// Rectify the region.
     pub do_rectify: bool,
 }
 
 /// Calibration of a pinhole camera.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CameraInfo {
+    /// Stamp and camera frame, as the images'.
     pub header: Header,
+    /// Rows, pixels.
     pub height: u32,
+    /// Columns, pixels.
     pub width: u32,
+    /// `plumb_bob` and the like.
     pub distortion_model: String,
+    /// Distortion coefficients.
     pub d: Vec<f64>,
     /// Intrinsics [fx 0 cx; 0 fy cy; 0 0 1], row-major.
     pub k: [f64; 9],
+    /// Rectification rotation, row-major.
     pub r: [f64; 9],
+    /// Projection [fx' 0 cx' Tx; 0 fy' cy' Ty; 0 0 1 0], row-major.
     pub p: [f64; 12],
+    /// Horizontal binning.
     pub binning_x: u32,
+    /// Vertical binning.
     pub binning_y: u32,
+    /// The region of interest.
     pub roi: RegionOfInterest,
 }
 

@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 /// Time stamp and coordinate frame of a message's data.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Header {
+    /// When.
     pub stamp: Time,
+    /// In which coordinate frame.
     pub frame_id: String,
 }
 
