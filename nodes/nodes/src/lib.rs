@@ -7,7 +7,7 @@
 //! the one executor of `oil-ros`, which sleeps until an input arrives.
 //!
 //! Nodes here: [`simulator`], [`teacher`] (`teacher_pid`), [`control`],
-//! [`perception`], [`publish_model`] and the bag [`recorder`]. The OIL
+//! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`]. The OIL
 //! supervisor runs in the `oil` binary (it trains) on the same executor.
 //!
 //! # Example
@@ -31,6 +31,7 @@ pub mod observation_inputs;
 pub mod out_path;
 pub mod params;
 pub mod perception;
+pub mod player;
 pub mod publish_model;
 pub mod recorder;
 pub mod simulator;

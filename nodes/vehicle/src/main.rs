@@ -1,11 +1,12 @@
 //! `oil-vehicle NODE --ros-args ...`: the nodes a vehicle runs, the same
 //! types and parameters as `oil node NODE` (crate `oil-nodes`), and
-//! `oil-vehicle record ...`, the recorder of `oil bag record`, in a binary
+//! `oil-vehicle record|play ...`, the recorder and player of `oil bag`, in a binary
 //! without the training stack (no burn, no plotters; `cargo tree -p
 //! oil-vehicle` shows it, a test holds it so).
 
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
+use oil_nodes::player::PlayArgs;
 use oil_nodes::recorder::RecordArgs;
 
 /// `--ros-args ...` of a node.
@@ -31,6 +32,8 @@ enum Node {
     PublishModel(NodeArgs),
     /// Records the graph's topics into a ROS 2 MCAP bag (`oil bag record`).
     Record(RecordArgs),
+    /// Plays a bag onto the graph with its timing (`oil bag play`).
+    Play(PlayArgs),
 }
 
 #[derive(Parser)]
@@ -52,6 +55,7 @@ fn main() -> Result<()> {
         Node::Perception(a) => oil_nodes::perception::main(&a.args)?,
         Node::PublishModel(a) => oil_nodes::publish_model::main(&a.args)?,
         Node::Record(a) => oil_nodes::recorder::run(a)?,
+        Node::Play(a) => oil_nodes::player::run(a)?,
     }
     Ok(())
 }
@@ -66,6 +70,7 @@ mod tests {
         assert!(matches!(cli.node, Node::TeacherPid(a) if a.args.len() == 3));
         let cli = Cli::try_parse_from(["oil-vehicle", "record", "-o", "drive.mcap", "--duration", "5"]).unwrap();
         assert!(matches!(cli.node, Node::Record(_)));
+        assert!(matches!(Cli::try_parse_from(["oil-vehicle", "play", "drive.mcap", "--rate", "2"]).unwrap().node, Node::Play(_)));
         for name in ["control", "perception", "publish_model"] {
             assert!(Cli::try_parse_from(["oil-vehicle", name]).is_ok(), "{name}");
         }

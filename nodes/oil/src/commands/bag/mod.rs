@@ -4,7 +4,6 @@
 
 pub mod eval;
 pub mod eval_perception;
-pub mod play;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
@@ -18,7 +17,7 @@ pub enum BagCommand {
     /// Topics, types, message counts and duration of a bag, like `ros2 bag info`.
     Info(InfoArgs),
     /// Publish a bag's messages over DDS with their recorded timing.
-    Play(play::PlayArgs),
+    Play(oil_nodes::player::PlayArgs),
     /// Rewrite a bag whose recorder was killed into a complete one (every finished chunk).
     Recover(RecoverArgs),
     /// The paper's metrics and the trajectory plot for the drive in a bag.
@@ -75,7 +74,7 @@ pub fn run(c: BagCommand) -> Result<()> {
     match c {
         BagCommand::Record(a) => Ok(oil_nodes::recorder::run(a)?),
         BagCommand::Info(a) => info(a),
-        BagCommand::Play(a) => play::run(a),
+        BagCommand::Play(a) => Ok(oil_nodes::player::run(a)?),
         BagCommand::Recover(a) => recover(a),
         BagCommand::Eval(a) => eval::run(a),
     }

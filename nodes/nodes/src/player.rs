@@ -1,25 +1,27 @@
-//! `oil bag play`: publishes a bag's messages over DDS with their recorded
+//! The player (`oil bag play`, `oil-vehicle play`): publishes a bag's messages over DDS with their recorded
 //! timing (scaled by `--rate`), each topic with the QoS it was recorded
 //! with; `--loop` starts again at the end, `--clock` publishes the bag's
 //! time on /clock for `use_sim_time` nodes, `-t` picks topics, and
 //! `--ros-args -r FROM:=TO` remaps them (e.g. a recorded camera onto a live
 //! perception node's input).
 
-use crate::nodes::{shutdown_flag, stopping};
-use anyhow::{bail, Result};
+use crate::bag_types::{advertise, offered_qos, profile, RawPublisher};
+use crate::NodeError;
 use clap::Args;
-use oil_bag::{BagMessage, BagReader, Playback, QosDescription};
+use oil_bag::{BagMessage, BagReader, ChannelSpec, Playback, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::topics;
-use oil_nodes::bag_types::{advertise, offered_qos, profile, RawPublisher};
-use oil_ros::{RosArgs, RosNode};
+use oil_ros::executor::print_summary;
+use oil_ros::{Executor, RosArgs, RosNode, Wake};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// The player's command line, the same in both binaries.
 #[derive(Args)]
 pub struct PlayArgs {
+    /// The bag.
     file: PathBuf,
     /// Speed factor (2 = twice as fast as recorded).
     #[arg(long, default_value_t = 1.0)]
@@ -44,15 +46,11 @@ pub struct PlayArgs {
     ros: Vec<String>,
 }
 
-pub fn run(a: PlayArgs) -> Result<()> {
-    let (ros, rest) = RosArgs::parse(&a.ros)?;
-    if !rest.is_empty() {
-        bail!("unexpected arguments {rest:?}");
-    }
-    let mut playback = Playback::new(a.rate).map_err(anyhow::Error::msg)?;
-    if !(a.clock_hz.is_finite() && a.clock_hz > 0.0) {
-        bail!("--clock-hz must be a positive number");
-    }
+/// The messages to play, in log-time order, and the channel of each (topic, type).
+type Loaded = (Vec<BagMessage>, HashMap<(String, String), ChannelSpec>);
+
+/// Reads what `a` asks to play; a damaged bag plays up to the damage.
+fn load(a: &PlayArgs) -> Result<Loaded, NodeError> {
     let reader = BagReader::open(&a.file)?;
     let mut messages: Vec<BagMessage> = Vec::new();
     let mut specs = HashMap::new();
@@ -74,14 +72,18 @@ pub fn run(a: PlayArgs) -> Result<()> {
     // Chunks may overlap in time in bags of other writers: play in log-time order.
     messages.sort_by_key(|m| m.log_time);
     if messages.is_empty() {
-        bail!("{}: no messages to play{}", a.file.display(), if a.topics.is_empty() { "" } else { " on the chosen topics" });
+        let which = if a.topics.is_empty() { "" } else { " on the chosen topics" };
+        return Err(NodeError::Config(format!("{}: no messages to play{which}", a.file.display())));
     }
-    let stop = shutdown_flag()?;
-    let mut node = RosNode::new("player", ros)?;
-    let mut pubs: HashMap<(String, String), Box<dyn RawPublisher>> = HashMap::new();
-    for ((topic, ty), spec) in &specs {
+    Ok((messages, specs))
+}
+
+/// A publisher per (topic, type), with the QoS the bag recorded.
+fn advertise_all(node: &mut RosNode, a: &PlayArgs, specs: &HashMap<(String, String), ChannelSpec>) -> Result<Publishers, NodeError> {
+    let mut pubs: Publishers = HashMap::new();
+    for ((topic, ty), spec) in specs {
         let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(ty));
-        match advertise(&mut node, ty, topic, profile(&q, play_depth(&q))) {
+        match advertise(node, ty, topic, profile(&q, play_depth(&q))) {
             Ok(p) => {
                 pubs.insert((topic.clone(), ty.clone()), p);
             }
@@ -89,8 +91,28 @@ pub fn run(a: PlayArgs) -> Result<()> {
         }
     }
     if pubs.is_empty() {
-        bail!("{}: none of its topics has a type oil can publish", a.file.display());
+        return Err(NodeError::Config(format!("{}: none of its topics has a type oil can publish", a.file.display())));
     }
+    Ok(pubs)
+}
+
+/// The player's publishers by (topic, type).
+type Publishers = HashMap<(String, String), Box<dyn RawPublisher>>;
+
+/// Plays until the end (or, with `--loop`, until stopped); prints the summary.
+pub fn run(a: PlayArgs) -> Result<(), NodeError> {
+    let (ros, rest) = RosArgs::parse(&a.ros)?;
+    if !rest.is_empty() {
+        return Err(NodeError::Config(format!("unexpected arguments {rest:?}")));
+    }
+    let mut playback = Playback::new(a.rate).map_err(NodeError::Config)?;
+    if !(a.clock_hz.is_finite() && a.clock_hz > 0.0) {
+        return Err(NodeError::Config("--clock-hz must be a positive number".into()));
+    }
+    let (messages, specs) = load(&a)?;
+    let mut exec = Executor::new(None)?;
+    let mut node = RosNode::new("player", ros)?;
+    let pubs = advertise_all(&mut node, &a, &specs)?;
     let clock = if a.clock { Some(node.publish_on::<Clock>(&topics::CLOCK)?) } else { None };
     std::thread::sleep(Duration::from_secs_f64(a.delay.max(0.0)));
     let start = Instant::now();
@@ -99,17 +121,12 @@ pub fn run(a: PlayArgs) -> Result<()> {
     let (mut published, mut failed) = (0u64, 0u64);
     'passes: loop {
         for m in &messages {
+            // The executor sleeps until the message is due, or SIGINT stops a long gap at once.
             let due = start + playback.due(m.log_time);
-            // Sleep in short steps so that SIGINT stops a long gap at once.
-            loop {
-                if stopping(&stop) {
+            while Instant::now() < due {
+                if matches!(exec.wait(Some(due))?, Wake::Stop) {
                     break 'passes;
                 }
-                let now = Instant::now();
-                if now >= due {
-                    break;
-                }
-                std::thread::sleep((due - now).min(Duration::from_millis(20)));
             }
             if let Some(c) = &clock {
                 if last_clock.is_none_or(|t| t.elapsed() >= clock_period) {
@@ -137,9 +154,8 @@ pub fn run(a: PlayArgs) -> Result<()> {
     }
     // Reliable samples still in flight go out while the node lives.
     std::thread::sleep(Duration::from_millis(300));
-    println!(
-        "{}",
-        serde_json::json!({ "node": node.name(), "file": a.file.display().to_string(), "published": published, "failed": failed })
+    print_summary(
+        &serde_json::json!({ "node": node.name(), "file": a.file.display().to_string(), "published": published, "failed": failed }),
     );
     Ok(())
 }
