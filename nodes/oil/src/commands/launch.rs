@@ -20,6 +20,7 @@ use oil_msgs::topics;
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 #[derive(Args)]
@@ -178,41 +179,57 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         // Set before any node thread starts; every node reads the domain when it joins.
         std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
         std::env::set_var("ROS_LOCALHOST_ONLY", &localhost);
-        let mut handles = Vec::new();
-        for s in specs {
-            let mut it = s.args.into_iter();
-            let name = it.next().unwrap_or_default();
-            let args = NodeArgs { name, args: it.collect() };
-            let label = s.name.clone();
-            handles.push((label, std::thread::spawn(move || nodes::run(args))));
-        }
-        // An OIL run ends with its supervisor: then every other node gets the
-        // same SIGINT a Ctrl-C would send (each node's handler sets its flag).
-        if let Some((_, lead)) = handles.iter().find(|(l, _)| l == "supervisor") {
-            while !lead.is_finished() && !nodes::stopping(&stop) {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            // SAFETY: raise(3) delivers SIGINT to this process, whose handlers only set flags.
-            unsafe {
-                libc::raise(libc::SIGINT);
-            }
-        }
-        let mut failed = Vec::new();
-        for (label, h) in handles {
-            match h.join() {
-                Ok(Ok(())) => {}
-                Ok(Err(e)) => failed.push(format!("{label}: {e:#}")),
-                Err(_) => failed.push(format!("{label}: panicked")),
-            }
-        }
-        if !failed.is_empty() {
-            bail!("nodes failed: {}", failed.join("; "));
-        }
-        return Ok(());
+        return run_in_process(specs, &stop);
     }
+    let children = start_processes(&a, specs, domain, &localhost)?;
+    wait_and_stop(children, &stop)
+}
+
+/// The nodes as threads of this process, until the supervisor (if any) ends.
+fn run_in_process(specs: Vec<Spec>, stop: &AtomicBool) -> Result<()> {
+    let mut handles = Vec::new();
+    for s in specs {
+        let mut it = s.args.into_iter();
+        let name = it.next().unwrap_or_default();
+        let args = NodeArgs { name, args: it.collect() };
+        let label = s.name.clone();
+        handles.push((label, std::thread::spawn(move || nodes::run(args))));
+    }
+    // An OIL run ends with its supervisor: then every other node gets the
+    // same SIGINT a Ctrl-C would send (each node's handler sets its flag).
+    if let Some((_, lead)) = handles.iter().find(|(l, _)| l == "supervisor") {
+        while !lead.is_finished() && !nodes::stopping(stop) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // SAFETY: raise(3) delivers SIGINT to this process, whose handlers only set flags.
+        unsafe {
+            libc::raise(libc::SIGINT);
+        }
+    }
+    let mut failed = Vec::new();
+    for (label, h) in handles {
+        match h.join() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => failed.push(format!("{label}: {e:#}")),
+            Err(_) => failed.push(format!("{label}: panicked")),
+        }
+    }
+    if !failed.is_empty() {
+        bail!("nodes failed: {}", failed.join("; "));
+    }
+    Ok(())
+}
+
+/// The graph's processes, with their output forwarded.
+struct Children {
+    children: Vec<(String, Child)>,
+    pumps: Vec<std::thread::JoinHandle<()>>,
+}
+
+/// Starts every node (and with `--record` the recorder first, waiting until it listens) as a process.
+fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &str) -> Result<Children> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
-    let mut children = Vec::new();
-    let mut pumps = Vec::new();
+    let (mut children, mut pumps) = (Vec::new(), Vec::new());
     let mut specs: Vec<(Spec, &str)> = specs.into_iter().map(|s| (s, "node")).collect();
     // The recorder creates this file once it listens on every topic.
     let ready_file = std::env::temp_dir().join(format!("oil-launch-{}-recorder-ready", std::process::id()));
@@ -227,7 +244,7 @@ pub fn run(a: LaunchArgs) -> Result<()> {
             .arg(command)
             .args(&s.args)
             .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_LOCALHOST_ONLY", &localhost)
+            .env("ROS_LOCALHOST_ONLY", localhost)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
@@ -251,15 +268,18 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         }
         children.push((s.name, child));
     }
-    // Until the simulator (or the supervisor, which ends an OIL run) ends or
-    // we are told to stop. A reaped child's pid is never signalled again (it
-    // could belong to another process by then).
+    Ok(Children { children, pumps })
+}
+
+/// Until the simulator (or the supervisor, which ends an OIL run) ends or
+/// we are told to stop; then everyone else stops cleanly, or is killed
+/// after a grace period. A reaped child's pid is never signalled again (it
+/// could belong to another process by then).
+fn wait_and_stop(c: Children, stop: &AtomicBool) -> Result<()> {
+    let Children { mut children, pumps } = c;
     let lead = if children.iter().any(|(n, _)| n == "supervisor") { "supervisor" } else { "simulator" };
     let mut statuses: Vec<Option<std::process::ExitStatus>> = vec![None; children.len()];
-    loop {
-        if nodes::stopping(&stop) {
-            break;
-        }
+    while !nodes::stopping(stop) {
         if let Some(i) = children.iter().position(|(n, _)| n == lead) {
             if let Some(st) = children[i].1.try_wait()? {
                 statuses[i] = Some(st);
@@ -268,7 +288,6 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    // Everyone else stops cleanly, or is killed after a grace period.
     for ((_, c), st) in children.iter().zip(&statuses) {
         if st.is_none() {
             interrupt(c);

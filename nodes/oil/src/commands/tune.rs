@@ -15,7 +15,7 @@ use super::eval::mean_over;
 use super::train::{run_config, train};
 use crate::defaults::Split;
 use crate::report::{beats, mean_sd, quality, time_of};
-use crate::setup::{load_tracks, VehicleArgs, NUM_TEACHERS};
+use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -23,7 +23,7 @@ use oil_core::Policy;
 use oil_sim::protocol::TrackScore;
 use oil_sim::track::generate;
 use oil_sim::Track;
-use oil_train::Algorithm;
+use oil_train::{Algorithm, RunConfig};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -143,6 +143,119 @@ fn preferred(rows: &[Row]) -> Option<usize> {
     })
 }
 
+/// Trains OIL (all teachers) for every combination and seed, in parallel, and scores each on `validation`.
+fn train_all(
+    a: &TuneArgs,
+    combos: &[Vec<String>],
+    setups: &[(Setup, RunConfig)],
+    train_tracks: &[Track],
+    validation: &[Track],
+    teacher_scores: &[(String, TrackScore)],
+) -> Result<Vec<Row>> {
+    let jobs: Vec<(usize, u64)> = (0..combos.len()).flat_map(|c| (0..a.seeds).map(move |s| (c, s))).collect();
+    let multi = MultiProgress::new();
+    let style = ProgressStyle::with_template("{spinner} {msg:<40} {pos:>8}/{len} env steps [{elapsed_precise}] {wide_bar}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let numbers: Vec<usize> = (1..=NUM_TEACHERS).collect();
+    let results: Vec<Result<(TrackScore, Vec<u64>)>> = jobs
+        .par_iter()
+        .map(|&(c, seed)| {
+            let (setup, cfg) = &setups[c];
+            let mut cfg = cfg.clone();
+            cfg.train.seed = seed;
+            let bar = multi.add(ProgressBar::new(cfg.max_env_steps).with_style(style.clone()));
+            bar.set_message(format!("#{} seed {seed}", c + 1));
+            let t = train(setup, &cfg, Algorithm::Oil, &numbers, train_tracks, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
+            bar.finish_and_clear();
+            let policy = oil_learn::MlpPolicy::new("oil_all", setup.vehicle, t.weights);
+            Ok((score_on(&policy, validation, setup)?, t.chosen))
+        })
+        .collect();
+    let mut rows: Vec<Row> =
+        combos.iter().map(|c| Row { overrides: c.clone(), seeds: Vec::new(), chosen: vec![0; NUM_TEACHERS] }).collect();
+    for (&(c, _), r) in jobs.iter().zip(results) {
+        let (s, chosen) = r?;
+        let beaten = teacher_scores.iter().map(|(_, t)| beats(&s, t)).collect();
+        rows[c].seeds.push((s, beaten));
+        for (total, n) in rows[c].chosen.iter_mut().zip(chosen) {
+            *total += n;
+        }
+    }
+    Ok(rows)
+}
+
+/// The comparison table: the teachers, then each combination over its seeds.
+fn table(vehicle: oil_core::VehicleKind, seeds: u64, teacher_scores: &[(String, TrackScore)], rows: &[Row]) -> String {
+    let metric = match vehicle {
+        oil_core::VehicleKind::Car => "error (m)",
+        oil_core::VehicleKind::Uav => "gates (%)",
+    };
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| policy | {metric} | time (s) | beats (of {} seeds) | beats every teacher | rounds per seed | t* (share of rounds) |",
+        seeds
+    );
+    let _ = writeln!(md, "|---|---:|---:|---|---:|---:|---|");
+    for (name, s) in teacher_scores {
+        let _ = writeln!(md, "| {name} | {:.3} | {:.2} | | | | |", quality(s), time_of(s));
+    }
+    for (i, r) in rows.iter().enumerate() {
+        let q: Vec<f64> = r.seeds.iter().map(|(s, _)| quality(s)).collect();
+        let t: Vec<f64> = r.seeds.iter().map(|(s, _)| time_of(s)).collect();
+        let per_teacher: Vec<String> = teacher_scores
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| format!("{name} {}", r.seeds.iter().filter(|(_, b)| b[k]).count()))
+            .collect();
+        let label = if r.overrides.is_empty() { "defaults".to_string() } else { r.overrides.join(" ") };
+        let rounds: u64 = r.chosen.iter().sum();
+        let shares: Vec<String> =
+            r.chosen.iter().enumerate().map(|(k, n)| format!("t{} {:.0}%", k + 1, 100.0 * *n as f64 / rounds.max(1) as f64)).collect();
+        let _ = writeln!(
+            md,
+            "| #{} {label} | {} | {} | {} | {} of {} | {} | {} |",
+            i + 1,
+            mean_sd(&q, 3),
+            mean_sd(&t, 2),
+            per_teacher.join(", "),
+            r.seeds_beating_all(),
+            seeds,
+            rounds / seeds,
+            shares.join(" ")
+        );
+    }
+    md
+}
+
+/// tune.md and tune.json in `out`.
+fn write_out(
+    out: &std::path::Path,
+    vehicle: oil_core::VehicleKind,
+    names: &[&str],
+    teacher_scores: &[(String, TrackScore)],
+    rows: &[Row],
+    md: &str,
+) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::write(out.join("tune.md"), md)?;
+    let json = serde_json::json!({
+        "vehicle": vehicle.as_str(),
+        "validation_tracks": names,
+        "teachers": teacher_scores.iter().map(|(n, s)| serde_json::json!({"policy": n, "mean": s})).collect::<Vec<_>>(),
+        "combinations": rows.iter().map(|r| serde_json::json!({
+            "overrides": r.overrides,
+            "seeds": r.seeds.iter().map(|(s, b)| serde_json::json!({"mean": s, "beats": b})).collect::<Vec<_>>(),
+            "seeds_beating_every_teacher": r.seeds_beating_all(),
+            "observe_phases_won": r.chosen,
+        })).collect::<Vec<_>>(),
+        "preferred": preferred(rows).map(|i| &rows[i].overrides),
+    });
+    std::fs::write(out.join("tune.json"), serde_json::to_string_pretty(&json)?)?;
+    println!("written: {}/tune.md, tune.json", out.display());
+    Ok(())
+}
+
 pub fn run(a: TuneArgs) -> Result<()> {
     let base_setup = a.vehicle.setup()?;
     let vehicle = base_setup.vehicle;
@@ -182,75 +295,9 @@ pub fn run(a: TuneArgs) -> Result<()> {
             Ok((setup, cfg))
         })
         .collect::<Result<_>>()?;
-    let jobs: Vec<(usize, u64)> = (0..combos.len()).flat_map(|c| (0..a.seeds).map(move |s| (c, s))).collect();
-    let multi = MultiProgress::new();
-    let style = ProgressStyle::with_template("{spinner} {msg:<40} {pos:>8}/{len} env steps [{elapsed_precise}] {wide_bar}")
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-    let numbers: Vec<usize> = (1..=NUM_TEACHERS).collect();
-    let results: Vec<Result<(TrackScore, Vec<u64>)>> = jobs
-        .par_iter()
-        .map(|&(c, seed)| {
-            let (setup, cfg) = &setups[c];
-            let mut cfg = cfg.clone();
-            cfg.train.seed = seed;
-            let bar = multi.add(ProgressBar::new(cfg.max_env_steps).with_style(style.clone()));
-            bar.set_message(format!("#{} seed {seed}", c + 1));
-            let t = train(setup, &cfg, Algorithm::Oil, &numbers, &train_tracks, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
-            bar.finish_and_clear();
-            let policy = oil_learn::MlpPolicy::new("oil_all", vehicle, t.weights);
-            Ok((score_on(&policy, &validation, setup)?, t.chosen))
-        })
-        .collect();
-    let mut rows: Vec<Row> =
-        combos.iter().map(|c| Row { overrides: c.clone(), seeds: Vec::new(), chosen: vec![0; NUM_TEACHERS] }).collect();
-    for (&(c, _), r) in jobs.iter().zip(results) {
-        let (s, chosen) = r?;
-        let beaten = teacher_scores.iter().map(|(_, t)| beats(&s, t)).collect();
-        rows[c].seeds.push((s, beaten));
-        for (total, n) in rows[c].chosen.iter_mut().zip(chosen) {
-            *total += n;
-        }
-    }
+    let rows = train_all(&a, &combos, &setups, &train_tracks, &validation, &teacher_scores)?;
 
-    let metric = match vehicle {
-        oil_core::VehicleKind::Car => "error (m)",
-        oil_core::VehicleKind::Uav => "gates (%)",
-    };
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "| policy | {metric} | time (s) | beats (of {} seeds) | beats every teacher | rounds per seed | t* (share of rounds) |",
-        a.seeds
-    );
-    let _ = writeln!(md, "|---|---:|---:|---|---:|---:|---|");
-    for (name, s) in &teacher_scores {
-        let _ = writeln!(md, "| {name} | {:.3} | {:.2} | | | | |", quality(s), time_of(s));
-    }
-    for (i, r) in rows.iter().enumerate() {
-        let q: Vec<f64> = r.seeds.iter().map(|(s, _)| quality(s)).collect();
-        let t: Vec<f64> = r.seeds.iter().map(|(s, _)| time_of(s)).collect();
-        let per_teacher: Vec<String> = teacher_scores
-            .iter()
-            .enumerate()
-            .map(|(k, (name, _))| format!("{name} {}", r.seeds.iter().filter(|(_, b)| b[k]).count()))
-            .collect();
-        let label = if r.overrides.is_empty() { "defaults".to_string() } else { r.overrides.join(" ") };
-        let rounds: u64 = r.chosen.iter().sum();
-        let shares: Vec<String> =
-            r.chosen.iter().enumerate().map(|(k, n)| format!("t{} {:.0}%", k + 1, 100.0 * *n as f64 / rounds.max(1) as f64)).collect();
-        let _ = writeln!(
-            md,
-            "| #{} {label} | {} | {} | {} | {} of {} | {} | {} |",
-            i + 1,
-            mean_sd(&q, 3),
-            mean_sd(&t, 2),
-            per_teacher.join(", "),
-            r.seeds_beating_all(),
-            a.seeds,
-            rounds / a.seeds,
-            shares.join(" ")
-        );
-    }
+    let md = table(vehicle, a.seeds, &teacher_scores, &rows);
     println!("\n{md}");
     if let Some(best) = preferred(&rows) {
         let r = &rows[best];
@@ -264,22 +311,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
         );
     }
     if let Some(out) = &a.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(out.join("tune.md"), &md)?;
-        let json = serde_json::json!({
-            "vehicle": vehicle.as_str(),
-            "validation_tracks": names,
-            "teachers": teacher_scores.iter().map(|(n, s)| serde_json::json!({"policy": n, "mean": s})).collect::<Vec<_>>(),
-            "combinations": rows.iter().map(|r| serde_json::json!({
-                "overrides": r.overrides,
-                "seeds": r.seeds.iter().map(|(s, b)| serde_json::json!({"mean": s, "beats": b})).collect::<Vec<_>>(),
-                "seeds_beating_every_teacher": r.seeds_beating_all(),
-                "observe_phases_won": r.chosen,
-            })).collect::<Vec<_>>(),
-            "preferred": preferred(&rows).map(|i| &rows[i].overrides),
-        });
-        std::fs::write(out.join("tune.json"), serde_json::to_string_pretty(&json)?)?;
-        println!("written: {}/tune.md, tune.json", out.display());
+        write_out(out, vehicle, &names, &teacher_scores, &rows, &md)?;
     }
     Ok(())
 }
