@@ -79,8 +79,12 @@ pub enum NodeError {
     Perception(#[from] oil_perception::PerceptionError),
 }
 
+/// Wall-clock time in nanoseconds since the Unix epoch: a bag's log time.
+pub fn wall_clock_ns() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
 /// The system clock as a message stamp (a ModelStatus's time).
 pub fn wall_clock() -> Time {
-    let ns = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
-    Time::from_nanos(ns)
+    Time::from_nanos(wall_clock_ns().min(i64::MAX as u64) as i64)
 }

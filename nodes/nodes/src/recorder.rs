@@ -155,7 +155,7 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
                     Some(c) => c,
                     None => *channel.insert(bag.add_channel(spec.clone())?),
                 };
-                let log = crate::wall_clock().as_nanos().max(0) as u64;
+                let log = crate::wall_clock_ns();
                 bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
             }
         }

@@ -49,6 +49,11 @@ impl Setup {
     /// The configuration `file` and `overrides` give `vehicle`.
     pub fn from_file(vehicle: VehicleKind, file: ParamFile, overrides: Vec<String>) -> Result<Setup> {
         let sim = oil_nodes::config::sim_config(&file, &overrides, vehicle)?;
+        Setup::assemble(vehicle, file, overrides, sim)
+    }
+
+    /// The same with the simulator configuration already read from them.
+    pub fn assemble(vehicle: VehicleKind, file: ParamFile, overrides: Vec<String>, sim: oil_sim::SimConfig) -> Result<Setup> {
         let mut setup = Setup { vehicle, file, overrides, sim, protocol: ProtocolConfig::default() };
         setup.protocol = setup.node_params("evaluator")?.overlay_on(&ProtocolConfig::default())?;
         Ok(setup)

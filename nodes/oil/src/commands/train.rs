@@ -37,7 +37,11 @@ pub struct TrainArgs {
 
 /// The run configuration from the `supervisor` section over the defaults.
 pub fn run_config(setup: &Setup) -> Result<RunConfig> {
-    Ok(setup.node_params("supervisor")?.overlay_on(&RunConfig::for_vehicle(setup.vehicle))?)
+    // The section also holds, as ROS 2 reads it, the supervisor node's own
+    // parameters; `max_env_steps` is both (the node's overrides the budget).
+    let node_own = <crate::nodes::supervisor::SupervisorParams as oil_nodes::params::NodeParams>::names();
+    let params = setup.node_params("supervisor")?.retain(|n| n == "max_env_steps" || !node_own.iter().any(|o| o == n));
+    Ok(params.overlay_on(&RunConfig::for_vehicle(setup.vehicle))?)
 }
 
 /// Resolves `--teachers` to 1-based teacher numbers.
@@ -154,4 +158,25 @@ pub fn train(
         feature_version: oil_learn::FEATURE_VERSION,
     };
     Ok(Trained { weights, info, metrics, chosen })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oil_core::VehicleKind;
+    use oil_params::ParamFile;
+
+    #[test]
+    fn the_supervisor_nodes_own_parameters_in_its_section_are_not_taken_for_oils_configuration() {
+        // As ROS 2 reads a parameter file, the supervisor section holds the node's
+        // parameters (rollouts, bag, ...) beside OIL's; every command reads OIL's from it.
+        let text = "supervisor:\n  ros__parameters:\n    rollouts: graph\n    bag: run.mcap\n    max_env_steps: 1234\n    oil:\n      rollout_steps: 77\n";
+        let file = ParamFile::parse(text, "mine.yaml").unwrap();
+        let setup = Setup::from_file(VehicleKind::Car, file, Vec::new()).unwrap();
+        let cfg = run_config(&setup).unwrap();
+        assert_eq!((cfg.max_env_steps, cfg.oil.rollout_steps), (1234, 77));
+        let bad = ParamFile::parse("supervisor:\n  ros__parameters:\n    rollout_stepz: 3\n", "mine.yaml").unwrap();
+        let err = run_config(&Setup::from_file(VehicleKind::Car, bad, Vec::new()).unwrap()).unwrap_err().to_string();
+        assert!(err.contains("rollout_stepz"), "an unknown name is still refused: {err}");
+    }
 }

@@ -15,7 +15,7 @@ pub mod simulator;
 pub mod supervisor;
 
 use crate::setup::Setup;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use oil_nodes::config::NodeConfig;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,18 +37,16 @@ pub struct NodeSetup {
 }
 
 impl NodeSetup {
-    /// Splits `-p` into the node's `own` keys and simulator parameters, and
-    /// reads the parameter file for the vehicle given by `-p vehicle:=`.
-    pub fn new(args: &[String], own_keys: &[&str]) -> Result<NodeSetup> {
-        let config = NodeConfig::from_args(args, own_keys)?;
-        let setup = Setup::from_file(config.vehicle, config.file.clone(), config.overrides.clone())?;
-        Ok(NodeSetup { config, setup })
+    /// The node whose own parameters are `P`'s fields: its command line and
+    /// the parameter file for the vehicle given by `-p vehicle:=`.
+    pub fn for_node<P: oil_nodes::params::NodeParams>(args: &[String]) -> Result<NodeSetup> {
+        NodeSetup::from_config(NodeConfig::for_node::<P>(args)?)
     }
 
-    /// The same for a node whose own parameters are `P`'s fields.
-    pub fn for_node<P: oil_nodes::params::NodeParams>(args: &[String]) -> Result<NodeSetup> {
-        let names = P::names();
-        NodeSetup::new(args, &names.iter().map(String::as_str).collect::<Vec<_>>())
+    /// The library configuration `config` selects (its simulator configuration as it read it).
+    fn from_config(config: NodeConfig) -> Result<NodeSetup> {
+        let setup = Setup::assemble(config.vehicle, config.file.clone(), config.overrides.clone(), config.sim.clone())?;
+        Ok(NodeSetup { config, setup })
     }
 
     /// Own parameter `key` parsed, or `default`.
@@ -60,17 +58,10 @@ impl NodeSetup {
     }
 }
 
-/// Wall-clock time in nanoseconds since the Unix epoch: a bag's log time.
-pub fn wall_clock_ns() -> u64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
-}
-
-/// Set when SIGINT or SIGTERM arrives; nodes finish their loop and exit cleanly.
+/// Set when SIGINT or SIGTERM arrives (the executor's handler); whoever holds it finishes and exits cleanly.
 pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&flag)).context("installing the signal handler")?;
-    }
+    oil_ros::executor::set_on_signals(&flag)?;
     Ok(flag)
 }
 

@@ -26,7 +26,7 @@
 
 use super::graph_world::{GraphCounts, GraphPlan, GraphWorld};
 use super::{stopping, NodeSetup};
-use crate::commands::train::resolve_teachers;
+use crate::commands::train::{resolve_teachers, run_config};
 use crate::defaults::Split;
 use crate::setup::load_tracks;
 use anyhow::{bail, Context, Result};
@@ -147,7 +147,7 @@ impl Shell {
     /// Publishes `msg` on `/oil/status` and records it.
     fn publish_status(&self, msg: OilStatus) {
         if let Err(e) = record(&self.history, &mut |h| {
-            let t = super::wall_clock_ns();
+            let t = oil_nodes::wall_clock_ns();
             h.writer.write(h.status, &msg, t, t)?;
             Ok(h.writer.flush()?)
         }) {
@@ -163,13 +163,7 @@ pub fn run(args: &[String]) -> Result<()> {
     let ns = NodeSetup::for_node::<SupervisorParams>(args)?;
     let params: SupervisorParams = ns.config.params("supervisor")?;
     let vehicle = ns.setup.vehicle;
-    // The section holds OIL's configuration and, as ROS 2 reads it, the node's own parameters.
-    let own = SupervisorParams::names();
-    let mut cfg = ns
-        .setup
-        .node_params("supervisor")?
-        .retain(|n| n == "max_env_steps" || !own.iter().any(|o| o == n))
-        .overlay_on(&RunConfig::for_vehicle(vehicle))?;
+    let mut cfg = run_config(&ns.setup)?;
     cfg.train.seed = params.seed;
     cfg.max_env_steps = params.max_env_steps.unwrap_or(cfg.max_env_steps);
     let tracks = load_tracks(vehicle, &[], Split::Train)?;
@@ -219,7 +213,7 @@ fn over_graph(shell: &mut Shell, exec: Executor, vehicle: VehicleKind, cfg: RunC
     let counts = Rc::new(RefCell::new(GraphCounts::default()));
     let h = Rc::clone(&shell.history);
     let on_model = Box::new(move |m: &ControlModel| {
-        let t = super::wall_clock_ns();
+        let t = oil_nodes::wall_clock_ns();
         if let Err(e) = record(&h, &mut |h| Ok(h.writer.write(h.models, m, t, t)?)) {
             tracing::warn!(error = %e, "model not recorded");
         }
@@ -283,7 +277,7 @@ fn in_process(
             data,
         };
         record(&shell.history, &mut |h| {
-            let t = super::wall_clock_ns();
+            let t = oil_nodes::wall_clock_ns();
             Ok(h.writer.write(h.models, &model, t, t)?)
         })?;
         if let Err(e) = models.publish(model) {
