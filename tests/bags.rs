@@ -18,7 +18,7 @@ use oil_msgs::oil_msgs::{CarControl, ControlModel, OilStatus, TrackInfo, UavCont
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
-use oil_msgs::Message;
+use oil_msgs::{topics, Message};
 use serde_json::Value;
 use std::path::{Path as FsPath, PathBuf};
 use std::time::Duration;
@@ -69,16 +69,16 @@ fn python_readers_decode_every_message_of_our_bags_with_the_values_we_wrote() {
         let mut w = BagWriter::create(&bag, &BagOptions { compression, ..BagOptions::default() }).unwrap();
         let mut e = Expected(Vec::new());
         let h = |i: u64, frame: &str| Header { stamp: Time::from_nanos(i as i64 * 50_000_000 + 7), frame_id: frame.into() };
-        let ch_track = w.add_topic::<TrackInfo>("/track", &latched).unwrap();
-        let ch_odom = w.add_topic::<Odometry>("/odom", &reliable).unwrap();
-        let ch_path = w.add_topic::<Path>("/waypoints", &reliable).unwrap();
-        let ch_clock = w.add_topic::<Clock>("/clock", &QosDescription { depth: 1, ..sensor }).unwrap();
-        let ch_image = w.add_topic::<Image>("/camera/image_raw", &sensor).unwrap();
-        let ch_info = w.add_topic::<CameraInfo>("/camera/camera_info", &sensor).unwrap();
-        let ch_car = w.add_topic::<CarControl>("/cmd", &reliable).unwrap();
+        let ch_track = w.add_topic::<TrackInfo>(topics::TRACK.name, &latched).unwrap();
+        let ch_odom = w.add_topic::<Odometry>(topics::ODOM.name, &reliable).unwrap();
+        let ch_path = w.add_topic::<Path>(topics::WAYPOINTS.name, &reliable).unwrap();
+        let ch_clock = w.add_topic::<Clock>(topics::CLOCK.name, &QosDescription { depth: 1, ..sensor }).unwrap();
+        let ch_image = w.add_topic::<Image>(topics::CAMERA_IMAGE.name, &sensor).unwrap();
+        let ch_info = w.add_topic::<CameraInfo>(topics::CAMERA_INFO.name, &sensor).unwrap();
+        let ch_car = w.add_topic::<CarControl>(topics::CMD.name, &reliable).unwrap();
         let ch_uav = w.add_topic::<UavControl>("/uav/cmd", &reliable).unwrap();
-        let ch_model = w.add_topic::<ControlModel>("/control_model", &latched).unwrap();
-        let ch_status = w.add_topic::<OilStatus>("/oil/status", &reliable).unwrap();
+        let ch_model = w.add_topic::<ControlModel>(topics::CONTROL_MODEL.name, &latched).unwrap();
+        let ch_status = w.add_topic::<OilStatus>(topics::OIL_STATUS.name, &reliable).unwrap();
         let mut log = 1_700_000_000_000_000_000u64;
         let mut next = || {
             log += 1_000_003;
@@ -92,25 +92,31 @@ fn python_readers_decode_every_message_of_our_bags_with_the_values_we_wrote() {
             width_m: 9.0,
             gates: 0,
         };
-        e.write(&mut w, ch_track, "/track", &track, next());
+        e.write(&mut w, ch_track, topics::TRACK.name, &track, next());
         for i in 0..6u64 {
             let mut odom = Odometry { header: h(i, "odom"), child_frame_id: "base_link".into(), ..Odometry::default() };
             odom.pose.pose.position = Point { x: i as f64 * 0.5, y: -1.25, z: 0.0 };
             odom.pose.pose.orientation = Quaternion { x: 0.0, y: 0.0, z: 0.38268343236, w: 0.92387953251 };
             odom.twist.twist.linear.x = 10.0 + i as f64;
-            e.write(&mut w, ch_odom, "/odom", &odom, next());
+            e.write(&mut w, ch_odom, topics::ODOM.name, &odom, next());
             let poses = (0..5)
                 .map(|k| PoseStamped {
                     header: h(i, "base_link"),
                     pose: Pose { position: Point { x: 5.0 * k as f64, y: 0.1 * k as f64, z: 0.0 }, ..Pose::default() },
                 })
                 .collect();
-            e.write(&mut w, ch_path, "/waypoints", &Path { header: h(i, "base_link"), poses }, next());
-            e.write(&mut w, ch_clock, "/clock", &Clock { clock: h(i, "").stamp }, next());
+            e.write(&mut w, ch_path, topics::WAYPOINTS.name, &Path { header: h(i, "base_link"), poses }, next());
+            e.write(&mut w, ch_clock, topics::CLOCK.name, &Clock { clock: h(i, "").stamp }, next());
             let pixels = (0..8 * 4 * 3).map(|k| (k as u64 * 7 + i) as u8).collect();
-            e.write(&mut w, ch_image, "/camera/image_raw", &Image::rgb8(h(i, "camera"), 8, 4, pixels), next());
-            e.write(&mut w, ch_info, "/camera/camera_info", &CameraInfo::pinhole(h(i, "camera"), 8, 4, 1.5), next());
-            e.write(&mut w, ch_car, "/cmd", &CarControl { header: h(i, "base_link"), throttle: 0.5, steering: -0.25 * i as f32 }, next());
+            e.write(&mut w, ch_image, topics::CAMERA_IMAGE.name, &Image::rgb8(h(i, "camera"), 8, 4, pixels), next());
+            e.write(&mut w, ch_info, topics::CAMERA_INFO.name, &CameraInfo::pinhole(h(i, "camera"), 8, 4, 1.5), next());
+            e.write(
+                &mut w,
+                ch_car,
+                topics::CMD.name,
+                &CarControl { header: h(i, "base_link"), throttle: 0.5, steering: -0.25 * i as f32 },
+                next(),
+            );
             let uav = UavControl { header: h(i, "base_link"), throttle: 0.5, aileron: 0.125, elevator: -0.5, rudder: i as f32 * 0.1 };
             e.write(&mut w, ch_uav, "/uav/cmd", &uav, next());
         }
@@ -122,7 +128,7 @@ fn python_readers_decode_every_message_of_our_bags_with_the_values_we_wrote() {
             feature_version: 1,
             data: vec![8, 7, 18, 3, 0, 255],
         };
-        e.write(&mut w, ch_model, "/control_model", &model, next());
+        e.write(&mut w, ch_model, topics::CONTROL_MODEL.name, &model, next());
         let status = OilStatus {
             header: h(6, ""),
             round: 3,
@@ -134,7 +140,7 @@ fn python_readers_decode_every_message_of_our_bags_with_the_values_we_wrote() {
             advantage: -1.5,
             env_steps: 123_456,
         };
-        e.write(&mut w, ch_status, "/oil/status", &status, next());
+        e.write(&mut w, ch_status, topics::OIL_STATUS.name, &status, next());
         let n = w.finish().unwrap();
         let expected = d.path().join(format!("expected_{}.json", compression.mcap_name()));
         std::fs::write(&expected, serde_json::to_string(&e.0).unwrap()).unwrap();
@@ -178,14 +184,18 @@ fn a_recorded_drive_is_a_complete_bag_that_python_reads_and_eval_scores() {
     let info = BagInfo::read(&bag).expect("SIGINT must leave a finished, indexed bag");
     assert_eq!(info.messages, rec["messages"].as_u64().unwrap());
     let count = |t: &str| info.topics.iter().find(|x| x.topic == t).map(|x| x.count).unwrap_or(0);
-    assert_eq!(count("/track"), 1);
+    assert_eq!(count(topics::TRACK.name), 1);
     // The first frame may go out before discovery completes and is then sent again.
-    assert!(count("/odom") >= steps - 1 && count("/odom") <= steps + 5, "{} odometry messages", count("/odom"));
-    assert!(count("/cmd") >= steps - 1, "{} commands", count("/cmd"));
+    assert!(
+        count(topics::ODOM.name) >= steps - 1 && count(topics::ODOM.name) <= steps + 5,
+        "{} odometry messages",
+        count(topics::ODOM.name)
+    );
+    assert!(count(topics::CMD.name) >= steps - 1, "{} commands", count(topics::CMD.name));
     // In order: odometry stamps never go back.
     let msgs = BagReader::open(&bag).unwrap().read_all().unwrap();
     let stamps: Vec<f64> =
-        msgs.iter().filter(|m| m.topic == "/odom").map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64()).collect();
+        msgs.iter().filter(|m| m.topic == topics::ODOM.name).map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64()).collect();
     assert!(stamps.windows(2).all(|w| w[1] >= w[0]));
     assert!(msgs.windows(2).all(|w| w[1].log_time >= w[0].log_time), "log times never go back");
     assert_eq!(python_reads(&bag, None), info.messages as usize);
@@ -239,7 +249,7 @@ fn a_recorder_killed_mid_run_leaves_a_bag_that_recover_rescues() {
         .read_all()
         .unwrap()
         .iter()
-        .filter(|m| m.topic == "/odom")
+        .filter(|m| m.topic == topics::ODOM.name)
         .map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64())
         .collect();
     assert!(stamps.len() > 20 && stamps.windows(2).all(|w| w[1] > w[0]), "{stamps:?}");
@@ -249,7 +259,7 @@ fn a_recorder_killed_mid_run_leaves_a_bag_that_recover_rescues() {
 fn play_then_record_keeps_every_message_in_order_with_its_timing() {
     let d = temp("play");
     let source = common::root().join("bags/car_teacher1.mcap");
-    let topics = ["/track", "/odom", "/waypoints", "/cmd"];
+    let topics = [topics::TRACK.name, topics::ODOM.name, topics::WAYPOINTS.name, topics::CMD.name];
     let copy = d.path().join("copy.mcap");
     let mut rec_args = vec!["bag".to_string(), "record".into(), "-o".into(), copy.display().to_string()];
     for t in topics {
@@ -289,22 +299,28 @@ fn play_loops_and_publishes_the_bags_time_on_clock() {
     let source = common::root().join("bags/car_camera.mcap");
     let info = BagInfo::read(&source).unwrap();
     let copy = d.path().join("loop.mcap");
-    let recorder = oil_on(75).args(["bag", "record", "-o", copy.to_str().unwrap(), "-t", "/odom", "-t", "/clock"]).spawn().unwrap();
+    let recorder = oil_on(75)
+        .args(["bag", "record", "-o", copy.to_str().unwrap(), "-t", topics::ODOM.name, "-t", topics::CLOCK.name])
+        .spawn()
+        .unwrap();
     let src = source.to_str().unwrap();
-    let player =
-        oil_on(75).args(["bag", "play", src, "--loop", "--clock", "--rate", "4", "-t", "/odom", "--delay", "1.5"]).spawn().unwrap();
+    let player = oil_on(75)
+        .args(["bag", "play", src, "--loop", "--clock", "--rate", "4", "-t", topics::ODOM.name, "--delay", "1.5"])
+        .spawn()
+        .unwrap();
     std::thread::sleep(Duration::from_secs(5));
     interrupt(&player);
     let played = finish(player, Duration::from_secs(20), "player");
     std::thread::sleep(Duration::from_millis(300));
     interrupt(&recorder);
     finish(recorder, Duration::from_secs(20), "recorder");
-    let odom_in_bag = info.topics.iter().find(|t| t.topic == "/odom").unwrap().count;
+    let odom_in_bag = info.topics.iter().find(|t| t.topic == topics::ODOM.name).unwrap().count;
     let msgs = BagReader::open(&copy).unwrap().read_all().unwrap();
-    let odom = msgs.iter().filter(|m| m.topic == "/odom").count() as u64;
+    let odom = msgs.iter().filter(|m| m.topic == topics::ODOM.name).count() as u64;
     assert!(played["published"].as_u64().unwrap() > 2 * odom_in_bag, "--loop plays the bag again: {played}");
     assert!(odom > 2 * odom_in_bag, "{odom} odometry messages recorded from a bag of {odom_in_bag}");
-    let clocks: Vec<i64> = msgs.iter().filter(|m| m.topic == "/clock").map(|m| m.decode::<Clock>().unwrap().clock.as_nanos()).collect();
+    let clocks: Vec<i64> =
+        msgs.iter().filter(|m| m.topic == topics::CLOCK.name).map(|m| m.decode::<Clock>().unwrap().clock.as_nanos()).collect();
     assert!(clocks.len() > 10, "{} /clock messages", clocks.len());
     assert!(
         clocks.iter().all(|c| *c as u64 >= info.start_ns && *c as u64 <= info.end_ns),
@@ -336,8 +352,8 @@ fn launch_records_the_whole_graph_from_its_first_frame() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let info = BagInfo::read(&bag).unwrap();
     let count = |t: &str| info.topics.iter().find(|x| x.topic == t).map(|x| x.count).unwrap_or(0);
-    assert_eq!(count("/track"), 1);
-    assert!(count("/odom") >= 299 && count("/cmd") >= 299, "{:?}", info.topics);
+    assert_eq!(count(topics::TRACK.name), 1);
+    assert!(count(topics::ODOM.name) >= 299 && count(topics::CMD.name) >= 299, "{:?}", info.topics);
     // The teachers that do not drive answer the newest frame they see, so in
     // lockstep a busy machine makes them skip some; each is recorded all the same.
     assert!((2..=5).all(|k| count(&format!("/teacher_{k}/cmd")) > 100), "every teacher is recorded: {:?}", info.topics);
@@ -385,7 +401,7 @@ fn the_reference_bags_are_small_complete_and_readable() {
             let size = std::fs::metadata(&p).unwrap().len();
             assert!(size < 5 << 20, "{} is {size} bytes", p.display());
             let info = BagInfo::read(&p).unwrap();
-            assert!(info.topics.iter().any(|t| t.topic == "/track" && t.count == 1), "{}: no /track", p.display());
+            assert!(info.topics.iter().any(|t| t.topic == topics::TRACK.name && t.count == 1), "{}: no /track", p.display());
             assert_eq!(python_reads(&p, None), info.messages as usize);
             let out = common::oil_ok(&["bag", "eval", p.to_str().unwrap()]);
             assert!(out.contains("track "), "{out}");

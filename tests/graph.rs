@@ -14,6 +14,7 @@ mod common;
 use common::{finish, oil_node};
 
 use oil_core::VehicleKind;
+use oil_msgs::topics;
 use oil_sim::Simulator;
 use serde_json::Value;
 use std::path::PathBuf;
@@ -321,11 +322,11 @@ fn the_supervisor_retrains_online_and_the_control_node_drives_each_new_model() {
     let msgs = oil_bag::BagReader::open(&history).unwrap().read_all().unwrap();
     let versions: Vec<u32> = msgs
         .iter()
-        .filter(|m| m.topic == "/control_model")
+        .filter(|m| m.topic == topics::CONTROL_MODEL.name)
         .map(|m| m.decode::<oil_msgs::oil_msgs::ControlModel>().unwrap().version)
         .collect();
     assert_eq!(versions, (1..=published as u32).collect::<Vec<_>>());
-    assert_eq!(msgs.iter().filter(|m| m.topic == "/oil/status").count() as u64, published);
+    assert_eq!(msgs.iter().filter(|m| m.topic == topics::OIL_STATUS.name).count() as u64, published);
     std::fs::remove_file(&history).ok();
 }
 
@@ -454,8 +455,8 @@ fn cyclone_camera_drives_perception(domain: u16, (width, height, encoding): (u32
 /// Every OilStatus and ControlModel in a supervisor's bag, in order.
 fn supervisor_history(bag: &std::path::Path) -> (Vec<oil_msgs::oil_msgs::OilStatus>, Vec<oil_msgs::oil_msgs::ControlModel>) {
     let msgs = oil_bag::BagReader::open(bag).unwrap().read_all().unwrap();
-    let status = msgs.iter().filter(|m| m.topic == "/oil/status").map(|m| m.decode().unwrap()).collect();
-    let models = msgs.iter().filter(|m| m.topic == "/control_model").map(|m| m.decode().unwrap()).collect();
+    let status = msgs.iter().filter(|m| m.topic == topics::OIL_STATUS.name).map(|m| m.decode().unwrap()).collect();
+    let models = msgs.iter().filter(|m| m.topic == topics::CONTROL_MODEL.name).map(|m| m.decode().unwrap()).collect();
     (status, models)
 }
 
@@ -701,7 +702,7 @@ fn the_graph_supervisor_names_the_node_that_does_not_answer() {
     assert!(err.contains("nothing from teacher_2 (/teacher_2/cmd) within 4.0 s"), "{err}");
     // Its bag is finished all the same, with the first model in it.
     let info = common::oil_ok(&["bag", "info", history.to_str().unwrap()]);
-    assert!(info.contains("/control_model") && !info.contains("recover"), "{info}");
+    assert!(info.contains(topics::CONTROL_MODEL.name) && !info.contains("recover"), "{info}");
     let (_, models) = supervisor_history(&history);
     assert_eq!(models.iter().map(|m| m.version).collect::<Vec<_>>(), vec![1]);
     std::fs::remove_file(&history).ok();

@@ -7,8 +7,10 @@
 //! the one executor of `oil-ros`, which sleeps until an input arrives.
 //!
 //! Nodes here: [`simulator`], [`teacher`] (`teacher_pid`), [`control`],
-//! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`]. The OIL
-//! supervisor runs in the `oil` binary (it trains) on the same executor.
+//! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`];
+//! with the `supervisor` feature (it trains: burn and oil-train come with
+//! it) the OIL `supervisor` and the `graph_world` it rolls out in over the
+//! graph. The committed [`tracks`] are compiled in.
 //!
 //! # Example
 //!
@@ -27,6 +29,8 @@ pub mod bag_types;
 pub mod command_topics;
 pub mod config;
 pub mod control;
+#[cfg(feature = "supervisor")]
+pub mod graph_world;
 pub mod observation_inputs;
 pub mod out_path;
 pub mod params;
@@ -36,9 +40,12 @@ pub mod publish_model;
 pub mod recorder;
 pub mod simulator;
 pub mod simulator_params;
+#[cfg(feature = "supervisor")]
+pub mod supervisor;
 pub mod teacher;
 #[cfg(test)]
 mod testing;
+pub mod tracks;
 
 use oil_msgs::builtin_interfaces::Time;
 
@@ -77,6 +84,12 @@ pub enum NodeError {
     /// A perception model that does not load.
     #[error(transparent)]
     Perception(#[from] oil_perception::PerceptionError),
+    /// OIL's training could not go on (a world that failed, a node that did not answer).
+    #[error("{0}")]
+    Training(String),
+    /// A track file that does not load.
+    #[error(transparent)]
+    Track(#[from] oil_sim::track::TrackError),
 }
 
 /// Wall-clock time in nanoseconds since the Unix epoch: a bag's log time.

@@ -1,5 +1,5 @@
-//! `simulator`: the vehicle simulator as a ROS 2 node (run by `oil node
-//! simulator`, which gives it the committed tracks). Publishes
+//! `simulator`: the vehicle simulator as a ROS 2 node on the committed
+//! tracks (`oil node simulator`). Publishes
 //! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry),
 //! `/waypoints` (nav_msgs/Path, ground truth in the heading frame), `/clock`
 //! (rosgraph_msgs/Clock), `/sim/step` (oil_msgs/SimStep: what each step did,
@@ -503,6 +503,20 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
     let summary = logic.summary(node.name(), params.mode);
     print_summary(&summary);
     Ok(summary)
+}
+
+/// `simulator` from its command line: `vehicle` and [`SimulatorParams`] —
+/// `mode` (lockstep, realtime), `track` (a committed track's name, default
+/// the first test track) or `track_file`, `max_steps` (0 = until
+/// SIGINT/SIGTERM), `camera`, `watchdog_s`, `episode_gap_s` — on the
+/// committed tracks ([`crate::tracks`]); a reset may name any of them.
+pub fn main(args: &[String]) -> Result<(), NodeError> {
+    let config = crate::config::NodeConfig::for_node::<SimulatorParams>(args)?;
+    let params: SimulatorParams = config.params("simulator")?;
+    let track = crate::tracks::find_track(config.vehicle, params.track.as_deref(), params.track_file.as_deref().map(std::path::Path::new))?;
+    let logic = SimulatorNode::new(track, crate::tracks::committed_tracks(config.vehicle)?, config.sim.clone(), params.episode_gap_s)?;
+    spin(logic, &params, config.ros)?;
+    Ok(())
 }
 
 #[cfg(test)]

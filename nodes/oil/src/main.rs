@@ -2,7 +2,6 @@
 //! Thin: it reads files and flags, calls the libraries under nodes/ and prints.
 
 mod commands;
-mod defaults;
 mod image_io;
 mod memory;
 mod nodes;

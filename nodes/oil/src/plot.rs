@@ -41,20 +41,8 @@ pub fn speed_colour(t: f64) -> RGBColor {
 pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path: &Path) -> Result<()> {
     register_font();
     let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
-    let (path_pts, half_width): (Vec<(f64, f64)>, f64) = match track {
-        Track::Car(c) => (c.centerline().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), c.width_m as f64 * 0.5),
-        Track::Uav(u) => (u.racing_line().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), 0.0),
-    };
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for (x, y) in &path_pts {
-        x0 = x0.min(*x);
-        x1 = x1.max(*x);
-        y0 = y0.min(*y);
-        y1 = y1.max(*y);
-    }
-    let pad = 15.0;
-    let span = (x1 - x0).max(y1 - y0) + 2.0 * pad;
-    let (cx, cy) = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
+    let (line, half_width) = outline(track);
+    let (xs, ys) = square_around(&line, 15.0);
     let root = BitMapBackend::new(path, (900, 960)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (top, bottom) = root.split_vertically(900);
@@ -63,65 +51,17 @@ pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path:
         .margin(12)
         .x_label_area_size(30)
         .y_label_area_size(40)
-        .build_cartesian_2d((cx - span / 2.0)..(cx + span / 2.0), (cy - span / 2.0)..(cy + span / 2.0))
+        .build_cartesian_2d(xs, ys)
         .map_err(|e| err(&e))?;
     chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| err(&e))?;
-    let closed = |pts: &[(f64, f64)]| -> Vec<(f64, f64)> {
-        let mut v = pts.to_vec();
-        if let Some(f) = pts.first() {
-            v.push(*f);
-        }
-        v
-    };
-    if half_width > 0.0 {
-        let n = path_pts.len();
-        for side in [-1.0, 1.0] {
-            let edge: Vec<(f64, f64)> = (0..n)
-                .map(|i| {
-                    let (a, b) = (path_pts[i], path_pts[(i + 1) % n]);
-                    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                    let l = (dx * dx + dy * dy).sqrt().max(1e-9);
-                    (a.0 - dy / l * half_width * side, a.1 + dx / l * half_width * side)
-                })
-                .collect();
-            chart.draw_series(LineSeries::new(closed(&edge), BLACK.mix(0.5).stroke_width(1))).map_err(|e| err(&e))?;
-        }
-    }
-    chart.draw_series(LineSeries::new(closed(&path_pts), RGBColor(160, 160, 160).stroke_width(1))).map_err(|e| err(&e))?;
-    if let Track::Uav(u) = track {
-        for g in &u.gates {
-            let (c, l) = (g.center(), g.lateral_axis() * (g.width_m * 0.5 + 0.15));
-            let seg = vec![((c.x - l.x) as f64, (c.y - l.y) as f64), ((c.x + l.x) as f64, (c.y + l.y) as f64)];
-            chart.draw_series(LineSeries::new(seg, RGBColor(255, 110, 20).stroke_width(4))).map_err(|e| err(&e))?;
-        }
-        for cone in &u.cones {
-            let colour = match cone.colour {
-                ConeColour::Blue => RGBColor(30, 80, 220),
-                ConeColour::Yellow => RGBColor(225, 190, 0),
-                ConeColour::Orange => RGBColor(250, 100, 20),
-            };
-            chart
-                .draw_series(std::iter::once(Circle::new((cone.position[0] as f64, cone.position[1] as f64), 2, colour.filled())))
-                .map_err(|e| err(&e))?;
-        }
-    }
+    draw_track(&mut chart, track, &line, half_width).map_err(|e| err(&e))?;
     let vmax = result.trajectory.iter().map(|s| s.speed).fold(1.0f32, f32::max) as f64;
+    let at = |s: &oil_sim::protocol::TrajectorySample| (s.position[0] as f64, s.position[1] as f64);
     chart
-        .draw_series(
-            result
-                .trajectory
-                .iter()
-                .map(|s| Circle::new((s.position[0] as f64, s.position[1] as f64), 2, speed_colour(s.speed as f64 / vmax).filled())),
-        )
+        .draw_series(result.trajectory.iter().map(|s| Circle::new(at(s), 2, speed_colour(s.speed as f64 / vmax).filled())))
         .map_err(|e| err(&e))?;
     chart
-        .draw_series(
-            result
-                .trajectory
-                .iter()
-                .filter(|s| s.reset)
-                .map(|s| Cross::new((s.position[0] as f64, s.position[1] as f64), 6, BLACK.stroke_width(2))),
-        )
+        .draw_series(result.trajectory.iter().filter(|s| s.reset).map(|s| Cross::new(at(s), 6, BLACK.stroke_width(2))))
         .map_err(|e| err(&e))?;
     // Colour bar.
     let bar_w = 600;
@@ -133,6 +73,74 @@ pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path:
     bottom.draw(&Text::new("0 m/s", (95, 14), style.clone())).map_err(|e| err(&e))?;
     bottom.draw(&Text::new(format!("{vmax:.1} m/s (x = reset)"), (760, 14), style)).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// The track's line from above (the car's centre line, the UAV's racing
+/// line) and the car's half road width (0 for the UAV).
+fn outline(track: &Track) -> (Vec<(f64, f64)>, f64) {
+    match track {
+        Track::Car(c) => (c.centerline().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), c.width_m as f64 * 0.5),
+        Track::Uav(u) => (u.racing_line().points().iter().map(|p| (p.x as f64, p.y as f64)).collect(), 0.0),
+    }
+}
+
+/// The square that holds `points` with `pad` metres around them: (x range, y range).
+fn square_around(points: &[(f64, f64)], pad: f64) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in points {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
+    }
+    let span = (x1 - x0).max(y1 - y0) + 2.0 * pad;
+    let (cx, cy) = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
+    ((cx - span / 2.0)..(cx + span / 2.0), (cy - span / 2.0)..(cy + span / 2.0))
+}
+
+type TopView<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type DrawResult = std::result::Result<(), DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>>;
+
+/// The road's edges (car), the line, the gates and the cones (UAV).
+fn draw_track(chart: &mut TopView<'_, '_>, track: &Track, line: &[(f64, f64)], half_width: f64) -> DrawResult {
+    let closed = |pts: &[(f64, f64)]| -> Vec<(f64, f64)> {
+        let mut v = pts.to_vec();
+        if let Some(f) = pts.first() {
+            v.push(*f);
+        }
+        v
+    };
+    if half_width > 0.0 {
+        let n = line.len();
+        for side in [-1.0, 1.0] {
+            let edge: Vec<(f64, f64)> = (0..n)
+                .map(|i| {
+                    let (a, b) = (line[i], line[(i + 1) % n]);
+                    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                    let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+                    (a.0 - dy / l * half_width * side, a.1 + dx / l * half_width * side)
+                })
+                .collect();
+            chart.draw_series(LineSeries::new(closed(&edge), BLACK.mix(0.5).stroke_width(1)))?;
+        }
+    }
+    chart.draw_series(LineSeries::new(closed(line), RGBColor(160, 160, 160).stroke_width(1)))?;
+    let Track::Uav(u) = track else { return Ok(()) };
+    for g in &u.gates {
+        let (c, l) = (g.center(), g.lateral_axis() * (g.width_m * 0.5 + 0.15));
+        let seg = vec![((c.x - l.x) as f64, (c.y - l.y) as f64), ((c.x + l.x) as f64, (c.y + l.y) as f64)];
+        chart.draw_series(LineSeries::new(seg, RGBColor(255, 110, 20).stroke_width(4)))?;
+    }
+    for cone in &u.cones {
+        let colour = match cone.colour {
+            ConeColour::Blue => RGBColor(30, 80, 220),
+            ConeColour::Yellow => RGBColor(225, 190, 0),
+            ConeColour::Orange => RGBColor(250, 100, 20),
+        };
+        chart.draw_series(std::iter::once(Circle::new((cone.position[0] as f64, cone.position[1] as f64), 2, colour.filled())))?;
+    }
     Ok(())
 }
 

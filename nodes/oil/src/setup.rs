@@ -1,14 +1,13 @@
 //! Turns files and flags into the libraries' configuration: parameter files
-//! (embedded default or `--params`), tracks (embedded default set or
-//! `--track`), teachers and policies named on the command line.
+//! (embedded default or `--params`), tracks (`oil_nodes::tracks`: the
+//! embedded sets or `--track`), teachers and policies named on the command line.
 
-use crate::defaults::{self, Split};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_params::{ParamFile, Params};
 use oil_sim::protocol::ProtocolConfig;
-use oil_sim::{SimConfig, Track};
+use oil_sim::SimConfig;
 use std::path::PathBuf;
 
 /// Number of PID teachers per vehicle.
@@ -107,41 +106,5 @@ impl Setup {
     }
 }
 
-/// Loads the tracks given with `--track`, or the committed set `split` of `vehicle`.
-pub fn load_tracks(vehicle: VehicleKind, files: &[PathBuf], split: Split) -> Result<Vec<Track>> {
-    if files.is_empty() {
-        return defaults::TRACKS
-            .iter()
-            .filter(|t| t.vehicle == vehicle && t.split == split)
-            .map(|t| Ok(Track::from_yaml_for(t.text, t.path, vehicle)?))
-            .collect();
-    }
-    files.iter().map(|f| load_track_file(f, Some(vehicle))).collect()
-}
-
-/// The track in `file`: checked to be for `vehicle`, or (`None`) for
-/// whichever vehicle the file names.
-pub fn load_track_file(file: &std::path::Path, vehicle: Option<VehicleKind>) -> Result<Track> {
-    let text = std::fs::read_to_string(file).with_context(|| format!("reading track file {}", file.display()))?;
-    let origin = file.display().to_string();
-    Ok(match vehicle {
-        Some(vehicle) => Track::from_yaml_for(&text, &origin, vehicle)?,
-        None => Track::from_yaml(&text, &origin)?,
-    })
-}
-
-/// The track in `file`, or the committed track called `name` (test tracks,
-/// then training tracks; no name: the first test track).
-pub fn find_track(vehicle: VehicleKind, name: Option<&str>, file: Option<&std::path::Path>) -> Result<Track> {
-    if let Some(f) = file {
-        return Ok(load_tracks(vehicle, &[f.to_path_buf()], Split::Test)?.remove(0));
-    }
-    let all: Vec<Track> = load_tracks(vehicle, &[], Split::Test)?.into_iter().chain(load_tracks(vehicle, &[], Split::Train)?).collect();
-    match name {
-        None => all.into_iter().next().context("no committed track"),
-        Some(name) => {
-            let names: Vec<String> = all.iter().map(|t| t.name().to_string()).collect();
-            all.into_iter().find(|t| t.name() == name).with_context(|| format!("no {vehicle} track `{name}`: one of {}", names.join(", ")))
-        }
-    }
-}
+/// Tracks: the committed sets (compiled in), `--track` files, a track by name.
+pub use oil_nodes::tracks::{find_track, load_track_file, load_tracks};

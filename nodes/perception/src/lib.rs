@@ -10,7 +10,7 @@
 //! The network is the paper's: five convolutions with {20, 24, 28, 30, 32}
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
 //! L2 loss ([`architecture`], `net`), trained with burn on the CPU
-//! (`trainer`), exported to ONNX (`onnx`) and run with tract-onnx
+//! (`trainer`, its epoch loop `epochs`), exported to ONNX (`onnx`) and run with tract-onnx
 //! ([`runtime`]; on CPUs with AVX-512 or AVX2 its convolutions and fully
 //! connected layers by kernels of ours inside tract's plan, [`direct_conv`],
 //! [`direct_dense`], [`direct_ops`]; elsewhere, on wide images, its first
@@ -38,6 +38,8 @@ pub mod dataset;
 pub mod direct_conv;
 pub mod direct_dense;
 pub mod direct_ops;
+#[cfg(feature = "train")]
+pub mod epochs;
 pub mod first_conv;
 pub mod flights;
 pub mod labels;

@@ -204,6 +204,11 @@ impl PerceptionTrainer {
         self.outputs
     }
 
+    /// Samples per update.
+    pub fn batch_size(&self) -> usize {
+        self.cfg.batch_size.max(1)
+    }
+
     /// The generator for minibatch order (shared with dropout, so one seed fixes the run).
     pub fn rng(&mut self) -> &mut ChaCha8Rng {
         &mut self.rng

@@ -6,7 +6,7 @@
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use oil_core::{Command, VehicleKind};
+use oil_core::{BoxedPolicy, Command, VehicleKind};
 use oil_sim::render::{RgbImage, SceneRenderer};
 use oil_sim::rollout::{parallel_rollouts, sequential_rollouts};
 use oil_sim::Simulator;
@@ -68,90 +68,35 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Perception(p) => return super::bench_perception::run(p),
         BenchCommand::Lockstep(l) => return super::bench_lockstep::run(l),
     };
+    sim_bench(a)
+}
+
+/// `oil bench sim`: per vehicle, physics alone, the closed loop, the camera and rollouts from one snapshot.
+fn sim_bench(a: SimBenchArgs) -> Result<()> {
     println!("oil bench sim — {} rayon threads, one core per single-threaded figure", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {
         let setup = VehicleArgs { vehicle, params: None, overrides: Vec::new() }.setup()?;
-        let track = load_tracks(vehicle, &[], crate::defaults::Split::Test)?.remove(0);
+        let track = load_tracks(vehicle, &[], oil_nodes::tracks::Split::Test)?.remove(0);
         let mut teacher = setup.teacher(3)?;
         let start = Simulator::new(&track, setup.sim.clone());
-
-        // Physics alone, under the teacher's commands recorded once.
-        let mut sim = start.clone();
-        let mut cmds: Vec<Command> = Vec::with_capacity(4096);
-        for _ in 0..4096 {
-            let c = teacher.act(&sim.observe(), sim.dt());
-            cmds.push(c);
-            sim.step(c);
-            if sim.is_terminal() {
-                sim = start.clone();
-            }
-        }
-        let mut sim = start.clone();
-        let t = Instant::now();
-        for i in 0..a.steps {
-            black_box(sim.step(cmds[i % cmds.len()]));
-            if sim.is_terminal() {
-                sim.place_at(sim.track_position().progress);
-            }
-        }
-        let physics = rate(a.steps, t.elapsed().as_secs_f64());
-
-        // Closed loop: observe + teacher + step.
-        let mut sim = start.clone();
+        let physics = physics_rate(&start, &mut teacher, a.steps);
         teacher.reset();
-        let t = Instant::now();
-        for _ in 0..a.steps {
-            let obs = sim.observe();
-            let c = teacher.act(&obs, sim.dt());
-            black_box(sim.step(c));
-            if sim.is_terminal() {
-                sim.place_at(sim.track_position().progress);
-            }
-        }
-        let closed = rate(a.steps, t.elapsed().as_secs_f64());
-
-        // With the camera: one frame per step.
+        let closed = rate(a.steps, drive(&mut start.clone(), &mut teacher, a.steps, None));
+        // With the camera: one frame per step, then frames alone.
         let renderer = SceneRenderer::for_simulator(&start, setup.sim.camera.clone());
         let mut img = RgbImage::new(setup.sim.camera.width, setup.sim.camera.height);
         let mut sim = start.clone();
         teacher.reset();
-        let t = Instant::now();
-        for _ in 0..a.frames {
-            renderer.render_into(&sim, &mut img);
-            black_box(&img);
-            let c = teacher.act(&sim.observe(), sim.dt());
-            sim.step(c);
-            if sim.is_terminal() {
-                sim.place_at(sim.track_position().progress);
-            }
-        }
-        let with_camera = rate(a.frames, t.elapsed().as_secs_f64());
+        let with_camera = rate(a.frames, drive(&mut sim, &mut teacher, a.frames, Some((&renderer, &mut img))));
         let t = Instant::now();
         for _ in 0..a.frames {
             renderer.render_into(&sim, &mut img);
             black_box(&img);
         }
         let frames = rate(a.frames, t.elapsed().as_secs_f64());
-
-        // 6 policies x 300 steps from one snapshot.
         let mut policies = setup.teachers()?;
         policies.push(setup.teacher(1)?);
-        let steps = 300;
-        let mut snap = start.clone();
-        for _ in 0..120 {
-            let c = teacher.act(&snap.observe(), snap.dt());
-            snap.step(c);
-        }
-        let t = Instant::now();
-        for _ in 0..a.rollout_reps {
-            black_box(sequential_rollouts(&snap, &mut policies, steps, false));
-        }
-        let seq = t.elapsed().as_secs_f64() / a.rollout_reps as f64;
-        let t = Instant::now();
-        for _ in 0..a.rollout_reps {
-            black_box(parallel_rollouts(&snap, &mut policies, steps, false));
-        }
-        let par = t.elapsed().as_secs_f64() / a.rollout_reps as f64;
+        let (steps, seq, par) = rollout_times(&start, &mut teacher, &mut policies, a.rollout_reps);
         let cam = &setup.sim.camera;
         println!("\n{vehicle}:");
         println!("  physics step only          {physics:>12.0} steps/s");
@@ -169,13 +114,74 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
     Ok(())
 }
 
+/// Physics alone: steps/s under the teacher's commands, recorded once beforehand.
+fn physics_rate(start: &Simulator, teacher: &mut BoxedPolicy, steps: usize) -> f64 {
+    let mut sim = start.clone();
+    let mut cmds: Vec<Command> = Vec::with_capacity(4096);
+    for _ in 0..4096 {
+        let c = teacher.act(&sim.observe(), sim.dt());
+        cmds.push(c);
+        sim.step(c);
+        if sim.is_terminal() {
+            sim = start.clone();
+        }
+    }
+    let mut sim = start.clone();
+    let t = Instant::now();
+    for i in 0..steps {
+        black_box(sim.step(cmds[i % cmds.len()]));
+        if sim.is_terminal() {
+            sim.place_at(sim.track_position().progress);
+        }
+    }
+    rate(steps, t.elapsed().as_secs_f64())
+}
+
+/// Seconds for `steps` of observe + teacher + step (a camera frame first, when given).
+fn drive(sim: &mut Simulator, teacher: &mut BoxedPolicy, steps: usize, mut camera: Option<(&SceneRenderer, &mut RgbImage)>) -> f64 {
+    let t = Instant::now();
+    for _ in 0..steps {
+        if let Some((renderer, img)) = camera.as_mut() {
+            renderer.render_into(sim, img);
+            black_box(&*img);
+        }
+        let c = teacher.act(&sim.observe(), sim.dt());
+        black_box(sim.step(c));
+        if sim.is_terminal() {
+            sim.place_at(sim.track_position().progress);
+        }
+    }
+    t.elapsed().as_secs_f64()
+}
+
+/// 6 policies x 300 steps from one snapshot (120 steps of `teacher` in):
+/// (steps, seconds sequential, seconds parallel), each the mean of `reps`.
+fn rollout_times(start: &Simulator, teacher: &mut BoxedPolicy, policies: &mut [BoxedPolicy], reps: usize) -> (usize, f64, f64) {
+    let steps = 300;
+    let mut snap = start.clone();
+    for _ in 0..120 {
+        let c = teacher.act(&snap.observe(), snap.dt());
+        snap.step(c);
+    }
+    let t = Instant::now();
+    for _ in 0..reps {
+        black_box(sequential_rollouts(&snap, policies, steps, false));
+    }
+    let seq = t.elapsed().as_secs_f64() / reps as f64;
+    let t = Instant::now();
+    for _ in 0..reps {
+        black_box(parallel_rollouts(&snap, policies, steps, false));
+    }
+    (steps, seq, t.elapsed().as_secs_f64() / reps as f64)
+}
+
 fn run_train(a: TrainBenchArgs) -> Result<()> {
     use oil_train::{observe, shadow_labels, Learner};
     println!("oil bench train — {} rayon threads", rayon::current_num_threads());
     for vehicle in VehicleKind::ALL {
         let setup = VehicleArgs { vehicle, params: None, overrides: Vec::new() }.setup()?;
         let cfg = super::train::run_config(&setup)?;
-        let track = load_tracks(vehicle, &[], crate::defaults::Split::Train)?.remove(0);
+        let track = load_tracks(vehicle, &[], oil_nodes::tracks::Split::Train)?.remove(0);
         let mut teachers = setup.teachers()?;
         let mut learner = Learner::new(vehicle, cfg.train.clone());
         let start = Simulator::new(&track, setup.sim.clone());
@@ -215,22 +221,27 @@ fn run_train(a: TrainBenchArgs) -> Result<()> {
             "  Adam updates                   {update_rate:>10.0} updates/s   ({:.0} env steps of observe per update)",
             observe_rate / update_rate
         );
-        // DDPG: one critic and one actor step per update, targets outside the graph.
-        let space = oil_learn::ActionSpace::for_vehicle(vehicle, &cfg.ddpg);
-        let inputs = oil_learn::feature_len(vehicle);
-        let mut ddpg = oil_learn::DdpgTrainer::new(inputs, space.clone(), cfg.ddpg.clone(), 0);
-        let mut buffer = oil_learn::ReplayBuffer::new(inputs, space.len(), 10_000);
-        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-        for r in &r_last.observations {
-            let f = oil_learn::features(vehicle, r);
-            buffer.push(&f, &ddpg.act(&f), 0.5, &f, false);
-        }
-        let t = Instant::now();
-        for _ in 0..a.updates {
-            ddpg.update(&buffer.sample(cfg.ddpg.batch_size, &mut rng));
-        }
-        let ddpg_rate = rate(a.updates, t.elapsed().as_secs_f64());
+        let ddpg_rate = ddpg_update_rate(vehicle, &cfg, &r_last.observations, a.updates);
         println!("  DDPG updates (actor + critic)  {ddpg_rate:>10.0} updates/s   ({:.2}x Adam updates)", ddpg_rate / update_rate);
     }
     Ok(())
+}
+
+/// DDPG updates/s: one critic and one actor step per update, targets outside
+/// the graph, on a replay buffer of `observations`.
+fn ddpg_update_rate(vehicle: VehicleKind, cfg: &oil_train::RunConfig, observations: &[oil_core::Observation], updates: usize) -> f64 {
+    let space = oil_learn::ActionSpace::for_vehicle(vehicle, &cfg.ddpg);
+    let inputs = oil_learn::feature_len(vehicle);
+    let mut ddpg = oil_learn::DdpgTrainer::new(inputs, space.clone(), cfg.ddpg.clone(), 0);
+    let mut buffer = oil_learn::ReplayBuffer::new(inputs, space.len(), 10_000);
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+    for r in observations {
+        let f = oil_learn::features(vehicle, r);
+        buffer.push(&f, &ddpg.act(&f), 0.5, &f, false);
+    }
+    let t = Instant::now();
+    for _ in 0..updates {
+        ddpg.update(&buffer.sample(cfg.ddpg.batch_size, &mut rng));
+    }
+    rate(updates, t.elapsed().as_secs_f64())
 }

@@ -35,7 +35,7 @@ pub struct BagBenchArgs {
 /// Frames of a teacher's drive, as the simulator node renders them.
 fn frames(n: usize) -> Result<Vec<Image>> {
     let setup = VehicleArgs { vehicle: VehicleKind::Car, params: None, overrides: Vec::new() }.setup()?;
-    let track = load_tracks(VehicleKind::Car, &[], crate::defaults::Split::Test)?.remove(0);
+    let track = load_tracks(VehicleKind::Car, &[], oil_nodes::tracks::Split::Test)?.remove(0);
     let mut sim = Simulator::new(&track, setup.sim.clone());
     let renderer = SceneRenderer::for_simulator(&sim, setup.sim.camera.clone());
     let mut teacher = setup.teacher(1)?;

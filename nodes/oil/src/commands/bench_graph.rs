@@ -96,58 +96,16 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
     let commands = camera.subscription::<CarControl>("/bench/cmd", qos::commands())?;
     let stop = Arc::new(AtomicBool::new(false));
     let first_hop = Arc::new(Mutex::new(Vec::<f64>::new()));
-    let controller = {
-        let (stop, first_hop) = (stop.clone(), first_hop.clone());
-        let mut node = RosNode::new("bench_controller", RosArgs::default())?;
-        let mut sub = node.subscription::<Image>("/bench/image_raw", qos::sensor_data())?;
-        let publisher = node.publisher::<CarControl>("/bench/cmd", qos::commands())?;
-        // Waits as every node does: in the executor, woken by the sample.
-        let mut exec = Executor::without_signals(None)?;
-        exec.watch(&mut sub)?;
-        std::thread::spawn(move || {
-            let mut unreadable = 0;
-            while !stop.load(Ordering::Relaxed) {
-                if exec.wait(Some(Instant::now() + Duration::from_millis(50))).is_err() {
-                    break;
-                }
-                drain(
-                    || sub.take(),
-                    |(img, _)| {
-                        let stamp = img.header.stamp;
-                        if let Ok(mut v) = first_hop.lock() {
-                            v.push((now_ns() - stamp.as_nanos()) as f64 * 1e-6);
-                        }
-                        let _ = publisher.publish(CarControl { header: Header::new(stamp, "base_link"), throttle: 0.5, steering: 0.0 });
-                    },
-                    &mut unreadable,
-                );
-            }
-            node
-        })
-    };
+    let controller = spawn_controller(Arc::clone(&stop), Arc::clone(&first_hop), now_ns)?;
     // Discovery, then a warm-up second that is not counted.
-    let pixels = vec![128u8; 320 * 180 * 3];
     std::thread::sleep(Duration::from_millis(1500));
     for (k, rate) in std::iter::once(30.0).chain(a.rates.iter().copied()).enumerate() {
         let warmup = k == 0;
-        let period = Duration::from_secs_f64(1.0 / rate.max(1.0));
         let frames = if warmup { rate as usize } else { (a.seconds * rate) as usize };
         if let Ok(mut v) = first_hop.lock() {
             v.clear();
         }
-        let mut total = Vec::with_capacity(frames);
-        let mut next = Instant::now();
-        for _ in 0..frames {
-            let stamp = Time::from_nanos(now_ns());
-            let _ = images.publish(Image::rgb8(Header::new(stamp, "camera"), 320, 180, pixels.clone()));
-            next += period;
-            while Instant::now() < next {
-                while let Ok(Some((c, _))) = commands.take() {
-                    total.push((now_ns() - c.header.stamp.as_nanos()) as f64 * 1e-6);
-                }
-                std::thread::sleep(Duration::from_micros(50));
-            }
-        }
+        let mut total = send_frames(&images, &commands, rate, frames, now_ns);
         if warmup {
             continue;
         }
@@ -171,4 +129,66 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
     stop.store(true, Ordering::Relaxed);
     let _ = controller.join();
     Ok(())
+}
+
+/// The controller node on its own thread: waits in the executor as every
+/// node does, woken by the image, records the first hop and answers with a
+/// command carrying the image's stamp; returns its node when `stop` is set.
+fn spawn_controller(
+    stop: Arc<AtomicBool>,
+    first_hop: Arc<Mutex<Vec<f64>>>,
+    now_ns: impl Fn() -> i64 + Send + 'static,
+) -> Result<std::thread::JoinHandle<RosNode>> {
+    let mut node = RosNode::new("bench_controller", RosArgs::default())?;
+    let mut sub = node.subscription::<Image>("/bench/image_raw", qos::sensor_data())?;
+    let publisher = node.publisher::<CarControl>("/bench/cmd", qos::commands())?;
+    let mut exec = Executor::without_signals(None)?;
+    exec.watch(&mut sub)?;
+    Ok(std::thread::spawn(move || {
+        let mut unreadable = 0;
+        while !stop.load(Ordering::Relaxed) {
+            if exec.wait(Some(Instant::now() + Duration::from_millis(50))).is_err() {
+                break;
+            }
+            drain(
+                || sub.take(),
+                |(img, _)| {
+                    let stamp = img.header.stamp;
+                    if let Ok(mut v) = first_hop.lock() {
+                        v.push((now_ns() - stamp.as_nanos()) as f64 * 1e-6);
+                    }
+                    let _ = publisher.publish(CarControl { header: Header::new(stamp, "base_link"), throttle: 0.5, steering: 0.0 });
+                },
+                &mut unreadable,
+            );
+        }
+        node
+    }))
+}
+
+/// Publishes `frames` 320x180 images at `rate`; returns each answered
+/// command's image -> command time, ms.
+fn send_frames(
+    images: &ros2_client::Publisher<Image>,
+    commands: &ros2_client::Subscription<CarControl>,
+    rate: f64,
+    frames: usize,
+    now_ns: impl Fn() -> i64,
+) -> Vec<f64> {
+    let pixels = vec![128u8; 320 * 180 * 3];
+    let period = Duration::from_secs_f64(1.0 / rate.max(1.0));
+    let mut total = Vec::with_capacity(frames);
+    let mut next = Instant::now();
+    for _ in 0..frames {
+        let stamp = Time::from_nanos(now_ns());
+        let _ = images.publish(Image::rgb8(Header::new(stamp, "camera"), 320, 180, pixels.clone()));
+        next += period;
+        while Instant::now() < next {
+            while let Ok(Some((c, _))) = commands.take() {
+                total.push((now_ns() - c.header.stamp.as_nanos()) as f64 * 1e-6);
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+    total
 }

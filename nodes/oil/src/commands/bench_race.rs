@@ -6,13 +6,13 @@
 
 use super::eval::mean_over;
 use super::train::run_config;
-use crate::defaults::Split;
 use crate::report::beats;
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
+use oil_nodes::tracks::Split;
 use oil_sim::protocol::TrackScore;
 use oil_train::OilRun;
 use std::time::Instant;

@@ -3,13 +3,13 @@
 //! plots; `--perception MODEL` drives from predicted waypoints; `--trace DIR`
 //! records every run frame by frame.
 
-use crate::defaults::Split;
 use crate::plot::plot_trajectory;
 use crate::report::{markdown_table, PolicyScores};
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use oil_nodes::tracks::Split;
 use oil_perception::{approach_errors, approach_summary, fly, fly_traced, ApproachError, Flight, PerceptionModel, APPROACH_WINDOW_S};
 use oil_sim::protocol::EpisodeResult;
 use rayon::prelude::*;
@@ -102,47 +102,11 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let policies = setup.policies(&a.policy)?;
     let perception = setup.perception_model(a.perception.as_deref())?;
     let jobs: Vec<(usize, usize)> = (0..policies.len()).flat_map(|p| (0..tracks.len()).map(move |t| (p, t))).collect();
-    let bar = ProgressBar::new(jobs.len() as u64).with_style(
-        ProgressStyle::with_template("{spinner} eval {pos}/{len} runs [{elapsed_precise}] {wide_bar}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    if a.json {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
     if let Some(dir) = &a.trace {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
-    // Each run's approach errors, with whether the gate was passed.
-    type Approaches = Vec<(bool, ApproachError)>;
-    let (results, approaches): (Vec<EpisodeResult>, Vec<Approaches>) = runs
-        .into_par_iter()
-        .map(|(t, mut policy)| -> Result<(EpisodeResult, Approaches)> {
-            let flight = evaluate_flight(&tracks[t], &setup, policy.as_mut(), perception.as_ref(), a.trace.is_some());
-            let approaches = approach_errors(&flight.trace, &flight.result.gates);
-            if let Some(dir) = &a.trace {
-                let stem = format!("{}_{}", policy.name(), tracks[t].name());
-                crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates, &approaches)?;
-            }
-            bar.inc(1);
-            let passed = flight.result.gates.iter().map(|g| g.passed);
-            let approaches = passed.zip(approaches).filter_map(|(passed, e)| e.map(|e| (passed, e))).collect();
-            Ok((flight.result, approaches))
-        })
-        .collect::<Result<Vec<_>>>()?
-        .into_iter()
-        .unzip();
-    bar.finish_and_clear();
-    let mut approach_rows = String::new();
-    for (p, policy) in policies.iter().enumerate() {
-        let of_policy = || jobs.iter().zip(&approaches).filter(move |((q, _), _)| *q == p).flat_map(|(_, e)| e);
-        let passed = approach_summary(of_policy().filter(|(passed, _)| *passed).map(|(_, e)| e));
-        let missed = approach_summary(of_policy().filter(|(passed, _)| !*passed).map(|(_, e)| e));
-        if let Some((gates, bias, jitter)) = passed {
-            let (n, missed_bias) = missed.map_or((0, String::new()), |(n, bias, _)| (n, format!("{bias:.3}")));
-            approach_rows.push_str(&format!("| {} | {gates} | {bias:.3} | {jitter:.3} | {n} | {missed_bias} |\n", policy.name()));
-        }
-    }
+    let (results, approaches) = fly_all(&a, &setup, &tracks, &policies, perception.as_ref(), &jobs)?;
+    let approach_rows = approach_table_rows(&policies, &jobs, &approaches);
     let mut all: Vec<PolicyScores> = policies.iter().map(|p| PolicyScores { policy: p.name().to_string(), tracks: Vec::new() }).collect();
     for (&(p, _), r) in jobs.iter().zip(&results) {
         all[p].tracks.push(r.score.clone());
@@ -172,17 +136,72 @@ pub fn run(a: EvalArgs) -> Result<()> {
             })
         };
         println!("{}", serde_json::to_string_pretty(&value)?);
-    } else {
-        let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
-        let title = format!("{} — {} on {} tracks{seeing}", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
-        println!("{}", markdown_table(setup.vehicle, &title, &all));
-        if !approach_rows.is_empty() {
-            println!(
-                "### Approaches to the gates: the first waypoint's sideways error (seen − truth) over the last {APPROACH_WINDOW_S} s before each\n\n\
-                 (gates flown through; a gate missed: the last {APPROACH_WINDOW_S} s traced before it, the approach that ended in the crash)\n\n\
-                 | policy | gates | mean abs. bias (m) | jitter (m) | missed gates | their mean abs. bias (m) |\n|---|---:|---:|---:|---:|---:|\n{approach_rows}"
-            );
-        }
+        return Ok(());
+    }
+    let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
+    let title = format!("{} — {} on {} tracks{seeing}", setup.vehicle.as_str().to_uppercase(), a.policy, tracks.len());
+    println!("{}", markdown_table(setup.vehicle, &title, &all));
+    if !approach_rows.is_empty() {
+        println!(
+            "### Approaches to the gates: the first waypoint's sideways error (seen − truth) over the last {APPROACH_WINDOW_S} s before each\n\n\
+             (gates flown through; a gate missed: the last {APPROACH_WINDOW_S} s traced before it, the approach that ended in the crash)\n\n\
+             | policy | gates | mean abs. bias (m) | jitter (m) | missed gates | their mean abs. bias (m) |\n|---|---:|---:|---:|---:|---:|\n{approach_rows}"
+        );
     }
     Ok(())
+}
+
+/// Each run's approach errors, with whether the gate was passed.
+type Approaches = Vec<(bool, ApproachError)>;
+
+/// Every (policy, track) of `jobs` run by the protocol in parallel, with a
+/// progress bar (hidden with `--json`); traces written with `--trace`.
+fn fly_all(
+    a: &EvalArgs,
+    setup: &crate::setup::Setup,
+    tracks: &[oil_sim::Track],
+    policies: &[oil_core::BoxedPolicy],
+    perception: Option<&oil_perception::PerceptionModel>,
+    jobs: &[(usize, usize)],
+) -> Result<(Vec<EpisodeResult>, Vec<Approaches>)> {
+    let bar = ProgressBar::new(jobs.len() as u64).with_style(
+        ProgressStyle::with_template("{spinner} eval {pos}/{len} runs [{elapsed_precise}] {wide_bar}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    if a.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let runs: Vec<(usize, oil_core::BoxedPolicy)> = jobs.iter().map(|&(p, t)| (t, policies[p].boxed_clone())).collect();
+    let flown = runs
+        .into_par_iter()
+        .map(|(t, mut policy)| -> Result<(EpisodeResult, Approaches)> {
+            let flight = evaluate_flight(&tracks[t], setup, policy.as_mut(), perception, a.trace.is_some());
+            let approaches = approach_errors(&flight.trace, &flight.result.gates);
+            if let Some(dir) = &a.trace {
+                let stem = format!("{}_{}", policy.name(), tracks[t].name());
+                crate::trace::write(dir, &stem, &flight.trace, &flight.result.gates, &approaches)?;
+            }
+            bar.inc(1);
+            let passed = flight.result.gates.iter().map(|g| g.passed);
+            let approaches = passed.zip(approaches).filter_map(|(passed, e)| e.map(|e| (passed, e))).collect();
+            Ok((flight.result, approaches))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    Ok(flown.into_iter().unzip())
+}
+
+/// The rows of the approach table, one per policy that passed a gate.
+fn approach_table_rows(policies: &[oil_core::BoxedPolicy], jobs: &[(usize, usize)], approaches: &[Approaches]) -> String {
+    let mut rows = String::new();
+    for (p, policy) in policies.iter().enumerate() {
+        let of_policy = || jobs.iter().zip(approaches).filter(move |((q, _), _)| *q == p).flat_map(|(_, e)| e);
+        let passed = approach_summary(of_policy().filter(|(passed, _)| *passed).map(|(_, e)| e));
+        let missed = approach_summary(of_policy().filter(|(passed, _)| !*passed).map(|(_, e)| e));
+        if let Some((gates, bias, jitter)) = passed {
+            let (n, missed_bias) = missed.map_or((0, String::new()), |(n, bias, _)| (n, format!("{bias:.3}")));
+            rows.push_str(&format!("| {} | {gates} | {bias:.3} | {jitter:.3} | {n} | {missed_bias} |\n", policy.name()));
+        }
+    }
+    rows
 }

@@ -12,11 +12,11 @@
 //! bag recorder; `--history FILE` (with `--driver oil`) the supervisor's bag
 //! of models and status.
 
-use crate::nodes::simulator::SimMode;
 use crate::nodes::{self, NodeArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_msgs::topics;
+use oil_nodes::simulator_params::SimMode;
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};

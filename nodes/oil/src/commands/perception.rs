@@ -2,20 +2,20 @@
 //! perception network's data, training and waypoint error (library:
 //! `oil-perception`).
 
-use crate::defaults::Split;
 use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::{VehicleKind, NUM_WAYPOINTS};
+use oil_nodes::tracks::Split;
 use oil_perception::architecture::outputs;
 use oil_perception::dataset::{check_tracks, generate, track_samples};
+use oil_perception::epochs::EpochLoop;
 use oil_perception::labels::waypoint_errors;
 use oil_perception::{
     announced_samples, dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
     PerceptionTrainConfig, PerceptionTrainer,
 };
-use rand::seq::SliceRandom;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
@@ -334,17 +334,6 @@ pub struct TrainPerceptionArgs {
 }
 
 /// Mean squared error of `trainer` over all of `data`, in batches.
-fn test_loss(trainer: &PerceptionTrainer, data: &DatasetReader) -> Result<f64> {
-    let (mut sum, mut n) = (0.0f64, 0usize);
-    for chunk in (0..data.len()).collect::<Vec<_>>().chunks(32) {
-        let (x, y) = data.batch(chunk)?;
-        let p = trainer.predict(x, chunk.len());
-        sum += p.iter().zip(&y).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>();
-        n += y.len();
-    }
-    Ok(sum / n.max(1) as f64)
-}
-
 /// Reads the training datasets into memory with a progress bar, after
 /// checking from their metadata that they (and the test set, read after
 /// them) fit in the memory this machine has left.
@@ -379,83 +368,31 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         }
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let batch_size = a.batch_size.max(1);
-    let cosine_updates = match a.lr_schedule {
-        LrSchedule::Constant => 0,
-        LrSchedule::Cosine => (a.epochs * data.len().div_ceil(batch_size)) as u64,
-    };
-    if !(a.shape_weight.is_finite() && a.shape_weight >= 0.0) {
-        bail!("--shape-weight {}: a weight of zero or more", a.shape_weight);
-    }
-    if !(a.hard_share > 0.0 && a.hard_share <= 1.0) {
-        bail!("--hard-share {}: a share above 0 and at most 1", a.hard_share);
-    }
-    let cfg = PerceptionTrainConfig {
-        learning_rate: a.learning_rate,
-        batch_size,
-        dropout: a.dropout,
-        seed: a.seed,
-        cosine_updates,
-        shape_weight: a.shape_weight,
-        hard_share: a.hard_share,
-    };
-    let mut trainer = match &a.init {
-        None => {
-            let fresh = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
-            match a.label_scale {
-                LabelScaleArg::Standardise => fresh.with_label_scale(LabelScale::fit(data.labels(), outputs(data.vehicle))?)?,
-                LabelScaleArg::Uniform => fresh,
-            }
-        }
-        Some(p) => {
-            let bytes = std::fs::read(p).with_context(|| format!("reading --init {}", p.display()))?;
-            let t = PerceptionTrainer::from_onnx(&bytes, cfg.clone()).with_context(|| format!("--init {}", p.display()))?;
-            if (t.input(), t.outputs()) != (data.input, outputs(data.vehicle)) {
-                bail!(
-                    "--init {} takes {} images with {} outputs, the data is {} {}",
-                    p.display(),
-                    t.input(),
-                    t.outputs(),
-                    data.vehicle,
-                    data.input
-                );
-            }
-            t
-        }
-    };
+    let cfg = train_config(&a, data.len())?;
+    let mut trainer = new_trainer(&a, &data, &cfg)?;
     let mut csv = std::fs::File::create(a.out.join("metrics.csv"))?;
     writeln!(csv, "epoch,updates,images,seconds,train_loss,test_loss")?;
-    let batches = data.len().div_ceil(cfg.batch_size);
-    let pb = bar((a.epochs * batches) as u64, "training");
-    let start = Instant::now();
+    let mut epochs = EpochLoop::new(&data, test.as_ref());
+    let pb = bar((a.epochs * epochs.batches(cfg.batch_size)) as u64, "training");
     let mut curve = Vec::new();
-    let mut order: Vec<usize> = (0..data.len()).collect();
-    for epoch in 1..=a.epochs {
-        order.shuffle(trainer.rng());
-        let mut sum = 0.0f64;
-        for chunk in order.chunks(cfg.batch_size) {
-            let (x, y) = data.batch(chunk)?;
-            sum += trainer.step(x, y, chunk.len())? as f64;
-            pb.inc(1);
-        }
-        let train_loss = sum / batches as f64;
-        let test = test.as_ref().map(|t| test_loss(&trainer, t)).transpose()?;
-        pb.set_message(format!("epoch {epoch}: loss {train_loss:.4}{}", test.map(|t| format!(", test {t:.4}")).unwrap_or_default()));
-        let secs = start.elapsed().as_secs_f64();
-        writeln!(
-            csv,
-            "{epoch},{},{},{secs:.1},{train_loss},{}",
-            trainer.updates(),
-            epoch * data.len(),
-            test.map(|t| t.to_string()).unwrap_or_default()
-        )?;
-        curve.push((secs, train_loss, test));
-        let onnx = trainer.to_onnx(data.vehicle, &format!("OIL perception, {} {}, epoch {epoch}", data.vehicle, data.input))?;
+    for _ in 1..=a.epochs {
+        let r = epochs.run_epoch(&mut trainer, &mut || pb.inc(1))?;
+        let test = r.test_loss;
+        pb.set_message(format!(
+            "epoch {}: loss {:.4}{}",
+            r.epoch,
+            r.train_loss,
+            test.map(|t| format!(", test {t:.4}")).unwrap_or_default()
+        ));
+        let test_text = test.map(|t| t.to_string()).unwrap_or_default();
+        writeln!(csv, "{},{},{},{:.1},{},{test_text}", r.epoch, r.updates, r.images, r.seconds, r.train_loss)?;
+        curve.push((r.seconds, r.train_loss, test));
+        let onnx = trainer.to_onnx(data.vehicle, &format!("OIL perception, {} {}, epoch {}", data.vehicle, data.input, r.epoch))?;
         std::fs::write(a.out.join("perception.onnx"), onnx)?;
     }
     pb.finish_and_clear();
     crate::plot::plot_loss_curve(&curve, &format!("perception {} {}", data.vehicle, data.input), &a.out.join("loss_curve.png"))?;
-    let secs = start.elapsed().as_secs_f64();
+    let secs = curve.last().map(|c| c.0).unwrap_or(0.0);
     let summary = serde_json::json!({
         "vehicle": data.vehicle.as_str(),
         "input": data.input.to_string(),
@@ -473,6 +410,54 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     std::fs::write(a.out.join("perception.json"), serde_json::to_string_pretty(&summary)?)?;
     println!("{summary}");
     Ok(())
+}
+
+/// The trainer's configuration from the flags, checked; `samples` sizes the cosine schedule.
+fn train_config(a: &TrainPerceptionArgs, samples: usize) -> Result<PerceptionTrainConfig> {
+    let batch_size = a.batch_size.max(1);
+    let cosine_updates = match a.lr_schedule {
+        LrSchedule::Constant => 0,
+        LrSchedule::Cosine => (a.epochs * samples.div_ceil(batch_size)) as u64,
+    };
+    if !(a.shape_weight.is_finite() && a.shape_weight >= 0.0) {
+        bail!("--shape-weight {}: a weight of zero or more", a.shape_weight);
+    }
+    if !(a.hard_share > 0.0 && a.hard_share <= 1.0) {
+        bail!("--hard-share {}: a share above 0 and at most 1", a.hard_share);
+    }
+    Ok(PerceptionTrainConfig {
+        learning_rate: a.learning_rate,
+        batch_size,
+        dropout: a.dropout,
+        seed: a.seed,
+        cosine_updates,
+        shape_weight: a.shape_weight,
+        hard_share: a.hard_share,
+    })
+}
+
+/// A fresh network (its label scale fitted to `data` or uniform), or `--init`'s, checked to fit `data`.
+fn new_trainer(a: &TrainPerceptionArgs, data: &DatasetReader, cfg: &PerceptionTrainConfig) -> Result<PerceptionTrainer> {
+    let Some(p) = &a.init else {
+        let fresh = PerceptionTrainer::new(data.input, outputs(data.vehicle), cfg.clone())?;
+        return Ok(match a.label_scale {
+            LabelScaleArg::Standardise => fresh.with_label_scale(LabelScale::fit(data.labels(), outputs(data.vehicle))?)?,
+            LabelScaleArg::Uniform => fresh,
+        });
+    };
+    let bytes = std::fs::read(p).with_context(|| format!("reading --init {}", p.display()))?;
+    let t = PerceptionTrainer::from_onnx(&bytes, cfg.clone()).with_context(|| format!("--init {}", p.display()))?;
+    if (t.input(), t.outputs()) != (data.input, outputs(data.vehicle)) {
+        bail!(
+            "--init {} takes {} images with {} outputs, the data is {} {}",
+            p.display(),
+            t.input(),
+            t.outputs(),
+            data.vehicle,
+            data.input
+        );
+    }
+    Ok(t)
 }
 
 #[derive(Subcommand)]
@@ -542,63 +527,24 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
         seed: a.seed,
         ..DatasetConfig::default()
     })?;
-    let mut per_index = [0.0f64; NUM_WAYPOINTS];
-    // Mean absolute error along x (ahead), y (left) and z (up) per waypoint:
-    // which direction the network gets wrong.
-    let mut per_axis = [[0.0f64; NUM_WAYPOINTS]; 3];
-    let mut per_track = Vec::new();
-    let mut n = 0usize;
-    let mut latency = Vec::new();
-    // One group of views (a track's sampled poses, or one flight) at a time.
-    let mut score = |name: String, samples: &[oil_perception::Sample]| -> Result<()> {
-        let mut sum = 0.0f64;
-        for s in samples {
-            let t = Instant::now();
-            let w = model.predict_rgb(&s.rgb, cfg.input.width as u32, cfg.input.height as u32)?;
-            latency.push(t.elapsed().as_secs_f64() * 1e3);
-            for (acc, e) in per_index.iter_mut().zip(waypoint_errors(vehicle, &w, &s.waypoints)) {
-                *acc += e;
-                sum += e;
-            }
-            for (k, (p, g)) in w.0.iter().zip(&s.waypoints.0).enumerate() {
-                per_axis[0][k] += (p.x - g.x).abs() as f64;
-                per_axis[1][k] += (p.y - g.y).abs() as f64;
-                per_axis[2][k] += (p.z - g.z).abs() as f64;
-            }
-            n += 1;
-        }
-        per_track.push(serde_json::json!({ "track": name, "views": samples.len(), "mean_error_m": sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64 }));
-        Ok(())
-    };
+    let mut tally = ErrorTally::default();
     match &a.flights.flights {
         None => {
             for (i, t) in tracks.iter().enumerate() {
-                score(t.name().to_string(), &track_samples(t, &setup.sim, &cfg, i))?;
+                tally.score(&model, t.name().to_string(), &track_samples(t, &setup.sim, &cfg, i))?;
             }
         }
         Some(spec) => for_each_flight(&setup, &tracks, &a.flights, spec, model.input(), &mut |policy, track, flight| {
-            score(format!("{policy}@{track}"), &flight.samples)
+            tally.score(&model, format!("{policy}@{track}"), &flight.samples)
         })?,
     }
-    let per_index: Vec<f64> = per_index.iter().map(|e| e / n.max(1) as f64).collect();
-    let per_axis = per_axis.map(|a| a.map(|e| e / n.max(1) as f64));
-    latency.sort_by(|a, b| a.total_cmp(b));
-    let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
     let source = match &a.flights.flights {
         None => sampled_source(vehicle, &cfg),
-        Some(spec) => format!(
-            "{spec}'s flights (every {} steps a view{}, {})",
-            a.flights.flight_every,
-            match a.flights.turn_every() {
-                k if k != a.flights.flight_every => format!(", every {k} in corners"),
-                _ => String::new(),
-            },
-            a.flights.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into())
-        ),
+        Some(spec) => flights_source(spec, &a.flights),
     };
-    println!("{} model {}, {} views on {} test tracks from {source}", vehicle, model.input(), n, tracks.len());
+    println!("{} model {}, {} views on {} test tracks from {source}", vehicle, model.input(), tally.n, tracks.len());
     if a.flights.flights.is_some() {
-        for t in &per_track {
+        for t in &tally.per_track {
             println!(
                 "  {}: {} views, {:.3} m",
                 t["track"].as_str().unwrap_or("?"),
@@ -607,16 +553,72 @@ pub fn eval(a: PerceptionEvalArgs) -> Result<()> {
             );
         }
     }
-    for (k, e) in per_index.iter().enumerate() {
-        println!("  waypoint {}: {e:.3} m (|x| {:.3}, |y| {:.3}, |z| {:.3})", k + 1, per_axis[0][k], per_axis[1][k], per_axis[2][k]);
-    }
-    let mean = per_index.iter().sum::<f64>() / NUM_WAYPOINTS as f64;
-    println!("  mean: {mean:.3} m; tract inference p50 {:.2} ms, p99 {:.2} ms", pct(0.5), pct(0.99));
-    println!(
-        "{}",
-        serde_json::json!({ "vehicle": vehicle.as_str(), "input": model.input().to_string(), "source": source, "views": n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
-    );
+    println!("{}", tally.report(vehicle, model.input(), &source));
     Ok(())
+}
+
+/// Where the views of `--flights SPEC` come from, in words.
+fn flights_source(spec: &str, f: &FlightArgs) -> String {
+    let corners = match f.turn_every() {
+        k if k != f.flight_every => format!(", every {k} in corners"),
+        _ => String::new(),
+    };
+    let seeing = f.flight_perception.as_ref().map(|p| format!("seeing through {}", p.display())).unwrap_or("ground truth".into());
+    format!("{spec}'s flights (every {} steps a view{corners}, {seeing})", f.flight_every)
+}
+
+/// A perception model's waypoint errors and latency over groups of views.
+#[derive(Default)]
+struct ErrorTally {
+    per_index: [f64; NUM_WAYPOINTS],
+    /// Mean absolute error along x (ahead), y (left) and z (up) per
+    /// waypoint: which direction the network gets wrong.
+    per_axis: [[f64; NUM_WAYPOINTS]; 3],
+    per_track: Vec<serde_json::Value>,
+    n: usize,
+    latency: Vec<f64>,
+}
+
+impl ErrorTally {
+    /// One group of views (a track's sampled poses, or one flight), called `name`.
+    fn score(&mut self, model: &PerceptionModel, name: String, samples: &[oil_perception::Sample]) -> Result<()> {
+        let (vehicle, input) = (model.vehicle(), model.input());
+        let mut sum = 0.0f64;
+        for s in samples {
+            let t = Instant::now();
+            let w = model.predict_rgb(&s.rgb, input.width as u32, input.height as u32)?;
+            self.latency.push(t.elapsed().as_secs_f64() * 1e3);
+            for (acc, e) in self.per_index.iter_mut().zip(waypoint_errors(vehicle, &w, &s.waypoints)) {
+                *acc += e;
+                sum += e;
+            }
+            for (k, (p, g)) in w.0.iter().zip(&s.waypoints.0).enumerate() {
+                self.per_axis[0][k] += (p.x - g.x).abs() as f64;
+                self.per_axis[1][k] += (p.y - g.y).abs() as f64;
+                self.per_axis[2][k] += (p.z - g.z).abs() as f64;
+            }
+            self.n += 1;
+        }
+        let mean = sum / (samples.len().max(1) * NUM_WAYPOINTS) as f64;
+        self.per_track.push(serde_json::json!({ "track": name, "views": samples.len(), "mean_error_m": mean }));
+        Ok(())
+    }
+
+    /// Prints the per-waypoint lines; returns the summary JSON.
+    fn report(&mut self, vehicle: VehicleKind, input: InputSize, source: &str) -> serde_json::Value {
+        let n = self.n.max(1) as f64;
+        let per_index: Vec<f64> = self.per_index.iter().map(|e| e / n).collect();
+        let per_axis = self.per_axis.map(|a| a.map(|e| e / n));
+        self.latency.sort_by(|a, b| a.total_cmp(b));
+        let latency = &self.latency;
+        let pct = |p: f64| latency.get(((latency.len().max(1) - 1) as f64 * p) as usize).copied().unwrap_or(f64::NAN);
+        for (k, e) in per_index.iter().enumerate() {
+            println!("  waypoint {}: {e:.3} m (|x| {:.3}, |y| {:.3}, |z| {:.3})", k + 1, per_axis[0][k], per_axis[1][k], per_axis[2][k]);
+        }
+        let mean = per_index.iter().sum::<f64>() / NUM_WAYPOINTS as f64;
+        println!("  mean: {mean:.3} m; tract inference p50 {:.2} ms, p99 {:.2} ms", pct(0.5), pct(0.99));
+        serde_json::json!({ "vehicle": vehicle.as_str(), "input": input.to_string(), "source": source, "views": self.n, "mean_error_m": mean, "per_waypoint_m": per_index, "per_axis_m": { "x": per_axis[0], "y": per_axis[1], "z": per_axis[2] }, "tracks": self.per_track, "latency_ms_p50": pct(0.5), "latency_ms_p99": pct(0.99) })
+    }
 }
 
 #[cfg(test)]

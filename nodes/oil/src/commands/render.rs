@@ -29,7 +29,7 @@ pub struct RenderArgs {
 pub fn run(a: RenderArgs) -> Result<()> {
     let setup = a.vehicle.setup()?;
     let files: Vec<PathBuf> = a.track.into_iter().collect();
-    let tracks = load_tracks(setup.vehicle, &files, crate::defaults::Split::Test)?;
+    let tracks = load_tracks(setup.vehicle, &files, oil_nodes::tracks::Split::Test)?;
     let Some(track) = tracks.first() else { bail!("no track") };
     let mut sim = Simulator::new(track, setup.sim.clone());
     sim.place(a.at, a.offset, 0.0);

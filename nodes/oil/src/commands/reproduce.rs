@@ -7,7 +7,6 @@
 //! speed-coloured trajectory of every policy on every test track.
 
 use super::train::{resolve_teachers, run_config, train};
-use crate::defaults::Split;
 use crate::plot::{plot_learning_curve, plot_trajectory};
 use crate::report::{markdown_table, seeds_table, PolicyScores};
 use crate::setup::{load_tracks, Setup, VehicleArgs};
@@ -16,6 +15,7 @@ use clap::Args;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_learn::model_dir;
+use oil_nodes::tracks::Split;
 use oil_sim::protocol::{mean_score, EpisodeResult, TrackScore};
 use oil_sim::Track;
 use oil_train::{claim, plan, Algorithm, Claim, Job, RunConfig};
@@ -184,7 +184,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let perception = setup.perception_model(a.perception.as_deref())?;
     let seeing = if perception.is_some() { ", waypoints from the perception network" } else { "" };
     let train_tracks = load_tracks(vehicle, &[], Split::Train)?;
-    let test_tracks = load_tracks(vehicle, &[], Split::Test)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let plots = a.out.join("trajectories");
     std::fs::create_dir_all(&plots)?;
@@ -192,31 +191,10 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let best = resolve_teachers(&setup, "best", &base, &train_tracks)?[0];
     println!("best teacher on the training tracks: teacher{best}");
     let jobs = plan(best, !a.no_ddpg, !a.no_ablations);
-
     // Teachers: deterministic, evaluated once.
     let teachers = setup.teachers()?;
-    let unseen_tracks = oil_sim::track::generate::track_set(vehicle, oil_sim::track::generate::UNSEEN_SET, a.unseen)?;
-    let evaluate_on = |tracks: &[oil_sim::Track], policies: &[(String, BoxedPolicy)]| -> Vec<(String, Vec<EpisodeResult>)> {
-        let copies: Vec<(String, BoxedPolicy)> = policies.iter().map(|(n, p)| (n.clone(), p.boxed_clone())).collect();
-        copies
-            .into_par_iter()
-            .map(|(name, p)| {
-                let runs = tracks
-                    .iter()
-                    .map(|t| {
-                        let mut p = p.boxed_clone();
-                        super::eval::evaluate_policy(t, &setup, p.as_mut(), perception.as_ref())
-                    })
-                    .collect();
-                (name, runs)
-            })
-            .collect()
-    };
-    let teacher_policies: Vec<(String, BoxedPolicy)> = teachers.iter().map(|t| (t.name().to_string(), t.boxed_clone())).collect();
-    let teacher_results = evaluate_on(&test_tracks, &teacher_policies);
-    let teacher_unseen = evaluate_on(&unseen_tracks, &teacher_policies);
     let teacher_names: Vec<&str> = teachers.iter().map(|t| t.name()).collect();
-
+    let scoring = Scoring::new(&setup, perception.as_ref(), &teachers, a.unseen)?;
     let study = Study {
         setup: &setup,
         base: &base,
@@ -226,44 +204,102 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         style: ProgressStyle::with_template("{spinner} {msg:<28} {pos:>8}/{len} env steps [{elapsed_precise}] {wide_bar}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     };
-    let mut per_seed: Vec<Vec<(String, Vec<EpisodeResult>)>> = Vec::new();
+    let mut outcome = Outcome { per_seed: Vec::new(), held: Vec::new(), held_unseen: Vec::new() };
     let mut results_json = Vec::new();
-    // Per seed, on the test and the unseen tracks: (the claim holds, OIL (all) beats every teacher).
-    let mut held: Vec<(bool, bool)> = Vec::new();
-    let mut held_unseen: Vec<(bool, bool)> = Vec::new();
     for seed in 0..a.seeds {
         let trained: Vec<Result<(String, BoxedPolicy)>> = jobs.par_iter().map(|jb| study.train_job(jb, seed)).collect();
         let policies: Vec<(String, BoxedPolicy)> = trained.into_iter().collect::<Result<_>>()?;
-        let mut learned = evaluate_on(&test_tracks, &policies);
-        let mut all = teacher_results.clone();
-        all.append(&mut learned);
-        let c = claim(&all, &jobs, &teacher_names);
-        held.push((c.holds(), c.beats_every_teacher()));
-        println!("{}", c.line(seed, ""));
-        let unseen = if unseen_tracks.is_empty() {
-            None
-        } else {
-            let mut u = teacher_unseen.clone();
-            u.append(&mut evaluate_on(&unseen_tracks, &policies));
-            let cu = claim(&u, &jobs, &teacher_names);
-            held_unseen.push((cu.holds(), cu.beats_every_teacher()));
-            println!("{}", cu.line(seed, &format!(", {} unseen tracks", unseen_tracks.len())));
-            Some((u, cu))
-        };
+        let (all, json) = scoring.score_seed(seed, &policies, &jobs, &teacher_names, &mut outcome);
         if seed == 0 {
             for (name, runs) in &all {
-                for (t, r) in test_tracks.iter().zip(runs) {
+                for (t, r) in scoring.test_tracks.iter().zip(runs) {
                     plot_trajectory(t, r, &format!("{name} on {}", t.name()), &plots.join(format!("{name}_{}.png", t.name())))?;
                 }
             }
         }
-        results_json.push(seed_json(seed, &c, &all, unseen.as_ref().map(|(u, cu)| (u.as_slice(), cu)), &unseen_tracks));
-        per_seed.push(all);
+        results_json.push(json);
+        outcome.per_seed.push(all);
     }
-    let md = tables(&a, vehicle, seeing, &teacher_names, &unseen_tracks, &Outcome { per_seed, held, held_unseen });
+    let md = tables(&a, vehicle, seeing, &teacher_names, &scoring.unseen_tracks, &outcome);
     std::fs::write(a.out.join("tables.md"), &md)?;
     std::fs::write(a.out.join("results.json"), serde_json::to_string_pretty(&results_json)?)?;
     println!("{md}");
     println!("written: {}/tables.md, results.json, trajectories/, seed_*/<policy>/", a.out.display());
     Ok(())
+}
+
+/// The protocol on the test tracks and the unseen tracks, with the teachers' runs scored once.
+struct Scoring<'a> {
+    setup: &'a Setup,
+    perception: Option<&'a oil_perception::PerceptionModel>,
+    test_tracks: Vec<Track>,
+    unseen_tracks: Vec<Track>,
+    teacher_results: Vec<(String, Vec<EpisodeResult>)>,
+    teacher_unseen: Vec<(String, Vec<EpisodeResult>)>,
+}
+
+impl<'a> Scoring<'a> {
+    /// Scores `teachers` on the test tracks and on `unseen` generated tracks.
+    fn new(
+        setup: &'a Setup,
+        perception: Option<&'a oil_perception::PerceptionModel>,
+        teachers: &[BoxedPolicy],
+        unseen: usize,
+    ) -> Result<Scoring<'a>> {
+        let test_tracks = load_tracks(setup.vehicle, &[], Split::Test)?;
+        let unseen_tracks = oil_sim::track::generate::track_set(setup.vehicle, oil_sim::track::generate::UNSEEN_SET, unseen)?;
+        let mut s = Scoring { setup, perception, test_tracks, unseen_tracks, teacher_results: Vec::new(), teacher_unseen: Vec::new() };
+        let named: Vec<(String, BoxedPolicy)> = teachers.iter().map(|t| (t.name().to_string(), t.boxed_clone())).collect();
+        s.teacher_results = s.evaluate_on(&s.test_tracks, &named);
+        s.teacher_unseen = s.evaluate_on(&s.unseen_tracks, &named);
+        Ok(s)
+    }
+
+    /// Every policy's runs on `tracks`, the policies in parallel.
+    fn evaluate_on(&self, tracks: &[Track], policies: &[(String, BoxedPolicy)]) -> Vec<(String, Vec<EpisodeResult>)> {
+        let copies: Vec<(String, BoxedPolicy)> = policies.iter().map(|(n, p)| (n.clone(), p.boxed_clone())).collect();
+        copies
+            .into_par_iter()
+            .map(|(name, p)| {
+                let runs = tracks
+                    .iter()
+                    .map(|t| {
+                        let mut p = p.boxed_clone();
+                        super::eval::evaluate_policy(t, self.setup, p.as_mut(), self.perception)
+                    })
+                    .collect();
+                (name, runs)
+            })
+            .collect()
+    }
+
+    /// One seed's trained `policies` beside the teachers: the claim on the
+    /// test and the unseen tracks (printed, and added to `outcome`), every
+    /// run on the test tracks, and the seed's entry of results.json.
+    fn score_seed(
+        &self,
+        seed: u64,
+        policies: &[(String, BoxedPolicy)],
+        jobs: &[Job],
+        teacher_names: &[&str],
+        outcome: &mut Outcome,
+    ) -> (Vec<(String, Vec<EpisodeResult>)>, serde_json::Value) {
+        let mut all = self.teacher_results.clone();
+        all.append(&mut self.evaluate_on(&self.test_tracks, policies));
+        let c = claim(&all, jobs, teacher_names);
+        outcome.held.push((c.holds(), c.beats_every_teacher()));
+        println!("{}", c.line(seed, ""));
+        let unseen = if self.unseen_tracks.is_empty() {
+            None
+        } else {
+            let mut u = self.teacher_unseen.clone();
+            u.append(&mut self.evaluate_on(&self.unseen_tracks, policies));
+            let cu = claim(&u, jobs, teacher_names);
+            outcome.held_unseen.push((cu.holds(), cu.beats_every_teacher()));
+            println!("{}", cu.line(seed, &format!(", {} unseen tracks", self.unseen_tracks.len())));
+            Some((u, cu))
+        };
+        let json = seed_json(seed, &c, &all, unseen.as_ref().map(|(u, cu)| (u.as_slice(), cu)), &self.unseen_tracks);
+        (all, json)
+    }
 }

@@ -54,9 +54,9 @@ pub fn run(cmd: TrackCommand) -> Result<()> {
         }
         TrackCommand::Info { vehicle, tracks } => {
             let loaded = match vehicle {
-                Some(vehicle) => load_tracks(vehicle, &tracks, crate::defaults::Split::Test)?,
-                None if tracks.is_empty() => load_tracks(VehicleKind::Car, &[], crate::defaults::Split::Test)?,
-                None => tracks.iter().map(|f| load_track_file(f, None)).collect::<Result<_>>()?,
+                Some(vehicle) => load_tracks(vehicle, &tracks, oil_nodes::tracks::Split::Test)?,
+                None if tracks.is_empty() => load_tracks(VehicleKind::Car, &[], oil_nodes::tracks::Split::Test)?,
+                None => tracks.iter().map(|f| Ok(load_track_file(f, None)?)).collect::<Result<_>>()?,
             };
             for t in loaded {
                 match &t {

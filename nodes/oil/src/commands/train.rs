@@ -1,15 +1,15 @@
 //! `oil train`: OIL, behaviour cloning, DAgger or DDPG on the training tracks,
 //! writing a model directory (ONNX + safetensors, config, metrics, curve).
 
-use crate::defaults::Split;
 use crate::plot::plot_learning_curve;
 use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
 use oil_learn::model_dir::{self, ModelInfo};
-use oil_train::{behaviour_cloning, best_index, dagger, ddpg, rank_teachers, Algorithm, Metrics, OilRun, RunConfig};
+use oil_nodes::tracks::Split;
+use oil_train::{behaviour_cloning, dagger, ddpg, Algorithm, Metrics, OilRun, RunConfig};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -37,34 +37,13 @@ pub struct TrainArgs {
 
 /// The run configuration from the `supervisor` section over the defaults.
 pub fn run_config(setup: &Setup) -> Result<RunConfig> {
-    // The section also holds, as ROS 2 reads it, the supervisor node's own
-    // parameters; `max_env_steps` is both (the node's overrides the budget).
-    let node_own = <crate::nodes::supervisor::SupervisorParams as oil_nodes::params::NodeParams>::names();
-    let params = setup.node_params("supervisor")?.retain(|n| n == "max_env_steps" || !node_own.iter().any(|o| o == n));
-    Ok(params.overlay_on(&RunConfig::for_vehicle(setup.vehicle))?)
+    Ok(oil_nodes::supervisor::run_config(&setup.file, &setup.overrides, setup.vehicle)?)
 }
 
 /// Resolves `--teachers` to 1-based teacher numbers.
 pub fn resolve_teachers(setup: &Setup, spec: &str, cfg: &RunConfig, tracks: &[oil_sim::Track]) -> Result<Vec<usize>> {
-    match spec.trim() {
-        "all" => Ok((1..=NUM_TEACHERS).collect()),
-        "best" => {
-            let all = setup.teachers()?;
-            let scores = rank_teachers(tracks, &setup.sim, &all, cfg);
-            tracing::info!(?scores, "teacher ranking on the training tracks");
-            Ok(vec![best_index(&scores) + 1])
-        }
-        list => list
-            .split(',')
-            .map(|k| {
-                let k: usize = k.trim().parse().with_context(|| format!("`{k}` in --teachers is not a teacher number"))?;
-                if !(1..=NUM_TEACHERS).contains(&k) {
-                    bail!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}");
-                }
-                Ok(k)
-            })
-            .collect(),
-    }
+    let all = || (1..=NUM_TEACHERS).map(|k| oil_nodes::config::teacher(&setup.file, &setup.overrides, setup.vehicle, k)).collect();
+    Ok(oil_nodes::supervisor::resolve_teachers(spec, &all, &setup.sim, cfg, tracks)?)
 }
 
 pub fn run(a: TrainArgs) -> Result<()> {

@@ -13,13 +13,13 @@
 
 use super::eval::mean_over;
 use super::train::{run_config, train};
-use crate::defaults::Split;
 use crate::report::{beats, mean_sd, quality, time_of};
 use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use oil_core::Policy;
+use oil_nodes::tracks::Split;
 use oil_sim::protocol::TrackScore;
 use oil_sim::track::generate;
 use oil_sim::Track;
@@ -98,7 +98,7 @@ pub fn combinations(sweeps: &[Sweep]) -> Vec<Vec<String>> {
 /// The validation tracks.
 pub fn validation_tracks(vehicle: oil_core::VehicleKind, on: ValidateOn, n: usize) -> Result<Vec<Track>> {
     match on {
-        ValidateOn::Train => load_tracks(vehicle, &[], Split::Train),
+        ValidateOn::Train => Ok(load_tracks(vehicle, &[], Split::Train)?),
         ValidateOn::Generated => Ok(generate::track_set(vehicle, VALIDATION_SET, n)?),
     }
 }

@@ -54,33 +54,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     if let Some(model) = &a.perception {
         return super::eval_perception::run(&a.file, model, &a.image_topic, &a.waypoints_topic);
     }
-    let reader = BagReader::open(&a.file)?;
-    let (mut info, mut samples, mut skipped) = (None::<TrackInfo>, Vec::new(), 0u64);
-    for item in reader.messages() {
-        let (m, _) = item?;
-        if m.topic == topics::TRACK.name && info.is_none() {
-            info = Some(m.decode::<TrackInfo>().with_context(|| format!("{}: /track", a.file.display()))?);
-        } else if m.topic == a.odom {
-            let odom = match m.decode::<Odometry>() {
-                Ok(o) => o,
-                Err(e) => {
-                    skipped += 1;
-                    tracing::warn!(error = %e, "odometry message skipped");
-                    continue;
-                }
-            };
-            let p = &odom.pose.pose.position;
-            let v = &odom.twist.twist.linear;
-            samples.push(RecordedSample {
-                t: odom.header.stamp.as_secs_f64(),
-                position: [p.x as f32, p.y as f32, p.z as f32],
-                speed: (v.x * v.x + v.y * v.y + v.z * v.z).sqrt() as f32,
-            });
-        }
-    }
-    if samples.is_empty() {
-        bail!("{}: no {} messages to score", a.file.display(), a.odom);
-    }
+    let (info, samples, skipped) = read_recording(&a.file, &a.odom)?;
     let vehicle = match (a.vehicle, &info) {
         (Some(v), _) => v,
         (None, Some(i)) => i.vehicle.parse().map_err(|e| anyhow::anyhow!("/track names vehicle `{}`: {e}", i.vehicle))?,
@@ -127,6 +101,39 @@ pub fn run(a: EvalArgs) -> Result<()> {
         })
     );
     Ok(())
+}
+
+/// The bag's first `/track` and every odometry sample on `odom_topic`, with
+/// how many odometry messages could not be decoded (skipped with a warning).
+fn read_recording(file: &std::path::Path, odom_topic: &str) -> Result<(Option<TrackInfo>, Vec<RecordedSample>, u64)> {
+    let reader = BagReader::open(file)?;
+    let (mut info, mut samples, mut skipped) = (None::<TrackInfo>, Vec::new(), 0u64);
+    for item in reader.messages() {
+        let (m, _) = item?;
+        if m.topic == topics::TRACK.name && info.is_none() {
+            info = Some(m.decode::<TrackInfo>().with_context(|| format!("{}: /track", file.display()))?);
+        } else if m.topic == odom_topic {
+            let odom = match m.decode::<Odometry>() {
+                Ok(o) => o,
+                Err(e) => {
+                    skipped += 1;
+                    tracing::warn!(error = %e, "odometry message skipped");
+                    continue;
+                }
+            };
+            let p = &odom.pose.pose.position;
+            let v = &odom.twist.twist.linear;
+            samples.push(RecordedSample {
+                t: odom.header.stamp.as_secs_f64(),
+                position: [p.x as f32, p.y as f32, p.z as f32],
+                speed: (v.x * v.x + v.y * v.y + v.z * v.z).sqrt() as f32,
+            });
+        }
+    }
+    if samples.is_empty() {
+        bail!("{}: no {} messages to score", file.display(), odom_topic);
+    }
+    Ok((info, samples, skipped))
 }
 
 /// For a UAV's gates: the tightest one flown through and every one missed,

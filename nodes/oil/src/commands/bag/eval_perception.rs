@@ -21,30 +21,13 @@ pub fn run(file: &FsPath, model: &FsPath, image_topic: &str, waypoints_topic: &s
     let model = PerceptionModel::from_file(model)?;
     let reader = BagReader::open(file)?;
     let (mut images, mut truths) = (HashMap::<Time, Image>::new(), HashMap::<Time, Path>::new());
-    let (mut per_index, mut pairs, mut refused) = ([0.0f64; NUM_WAYPOINTS], 0usize, 0usize);
-    let mut first_refusal = None;
-    let mut score = |img: &Image, truth: &Path, per_index: &mut [f64; NUM_WAYPOINTS]| -> Result<bool> {
-        let Some(gt) = oil_perception::dataset::waypoints_of(truth) else { return Ok(false) };
-        match model.predict_image(img) {
-            Ok(w) => {
-                for (acc, e) in per_index.iter_mut().zip(waypoint_errors(model.vehicle(), &w, &gt)) {
-                    *acc += e;
-                }
-                Ok(true)
-            }
-            Err(e) => {
-                refused += 1;
-                first_refusal.get_or_insert_with(|| e.to_string());
-                Ok(false)
-            }
-        }
-    };
+    let mut tally = PairTally { model: &model, per_index: [0.0; NUM_WAYPOINTS], pairs: 0, refused: 0, first_refusal: None };
     for item in reader.messages() {
         let (m, _) = item?;
         if m.topic == image_topic {
             let img: Image = m.decode()?;
             match truths.remove(&img.header.stamp) {
-                Some(t) => pairs += score(&img, &t, &mut per_index)? as usize,
+                Some(t) => tally.score(&img, &t),
                 None => {
                     images.insert(img.header.stamp, img);
                 }
@@ -52,7 +35,7 @@ pub fn run(file: &FsPath, model: &FsPath, image_topic: &str, waypoints_topic: &s
         } else if m.topic == waypoints_topic {
             let p: Path = m.decode()?;
             match images.remove(&p.header.stamp) {
-                Some(img) => pairs += score(&img, &p, &mut per_index)? as usize,
+                Some(img) => tally.score(&img, &p),
                 None => {
                     truths.insert(p.header.stamp, p);
                 }
@@ -65,6 +48,7 @@ pub fn run(file: &FsPath, model: &FsPath, image_topic: &str, waypoints_topic: &s
             truths.clear();
         }
     }
+    let PairTally { per_index, pairs, refused, first_refusal, .. } = tally;
     if pairs == 0 {
         match first_refusal {
             Some(why) => bail!("{}: the model refused all {refused} images: {why}", file.display()),
@@ -82,4 +66,33 @@ pub fn run(file: &FsPath, model: &FsPath, image_topic: &str, waypoints_topic: &s
         serde_json::json!({ "file": file.display().to_string(), "pairs": pairs, "refused": refused, "mean_error_m": mean, "per_waypoint_m": per_index })
     );
     Ok(())
+}
+
+/// The model's waypoint errors over (image, ground truth) pairs of one stamp.
+struct PairTally<'a> {
+    model: &'a PerceptionModel,
+    per_index: [f64; NUM_WAYPOINTS],
+    pairs: usize,
+    /// Images the model refused (wrong size, encoding ...), and why the first was.
+    refused: usize,
+    first_refusal: Option<String>,
+}
+
+impl PairTally<'_> {
+    /// Scores one pair; ground truth that is not five waypoints is passed over.
+    fn score(&mut self, img: &Image, truth: &Path) {
+        let Some(gt) = oil_perception::dataset::waypoints_of(truth) else { return };
+        match self.model.predict_image(img) {
+            Ok(w) => {
+                for (acc, e) in self.per_index.iter_mut().zip(waypoint_errors(self.model.vehicle(), &w, &gt)) {
+                    *acc += e;
+                }
+                self.pairs += 1;
+            }
+            Err(e) => {
+                self.refused += 1;
+                self.first_refusal.get_or_insert_with(|| e.to_string());
+            }
+        }
+    }
 }

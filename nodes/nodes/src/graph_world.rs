@@ -20,6 +20,7 @@
 //! clock skips ahead on a restore), so a late message of an earlier rollout
 //! can never be taken for one of this rollout.
 
+use crate::command_topics::{CommandPub, CommandSub};
 use oil_core::{Command, Observation, VehicleKind};
 use oil_learn::MlpPolicy;
 use oil_msgs::builtin_interfaces::Time;
@@ -27,7 +28,6 @@ use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus, SimControl, SimControlResult, SimStep};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
-use oil_nodes::command_topics::{CommandPub, CommandSub};
 use oil_ros::executor::drain;
 use oil_ros::{convert, RosNode};
 use oil_ros::{Executor, Wake};
@@ -125,7 +125,7 @@ impl GraphWorld {
         mut exec: Executor,
         on_model: Box<dyn FnMut(&ControlModel)>,
         counts: Rc<RefCell<GraphCounts>>,
-    ) -> anyhow::Result<GraphWorld> {
+    ) -> Result<GraphWorld, crate::NodeError> {
         let GraphPlan { teacher_ids, tracks, timeout } = plan;
         let teachers =
             teacher_ids.iter().map(|k| CommandSub::new(node, vehicle, &topics::teacher_cmd(*k))).collect::<Result<Vec<_>, _>>()?;
