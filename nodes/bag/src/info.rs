@@ -89,12 +89,13 @@ impl BagInfo {
     }
 }
 
-/// The profile from the Header record right after the magic.
+/// The profile from the Header record right after the magic: the first
+/// record only. (Reading on past an error looped for ever on a damaged
+/// header, since the reader repeats its error: found by oil-fuzz, regression
+/// test `a_bag_with_a_damaged_header_record_is_read_not_hung_on`.)
 fn header_profile(bytes: &[u8]) -> Option<String> {
-    for record in mcap::read::LinearReader::new(bytes).ok()? {
-        if let Ok(mcap::records::Record::Header(h)) = record {
-            return Some(h.profile);
-        }
+    match mcap::read::LinearReader::new(bytes).ok()?.next()? {
+        Ok(mcap::records::Record::Header(h)) => Some(h.profile),
+        _ => None,
     }
-    None
 }

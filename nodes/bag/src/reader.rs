@@ -5,11 +5,24 @@
 
 use crate::writer::ChannelSpec;
 use crate::BagError;
+use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use oil_msgs::Message;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 /// The first bytes of every MCAP file.
 pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// How much longer than the file a record inside a compressed chunk may
+/// be: a record can be no longer than the file itself, except inside a
+/// compressed chunk, where 64 MiB more is allowed.
+const COMPRESSED_RECORD_ALLOWANCE: usize = 64 << 20;
+
+/// The longest record a bag of `file_len` bytes is taken to hold: longer
+/// lengths read from it are damage, refused before anything is allocated.
+pub fn record_length_limit(file_len: usize) -> usize {
+    file_len.saturating_add(COMPRESSED_RECORD_ALLOWANCE)
+}
 
 /// One message of a bag.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,27 +83,60 @@ impl BagReader {
 
     /// Every message in file order, each with its channel's spec. A damaged
     /// or truncated file yields the messages before the damage, then one error.
+    ///
+    /// No length read from the file is taken at its word: a record may be
+    /// at most [`record_length_limit`]'s bytes (the file's size, plus some room
+    /// for records inside compressed chunks), so a damaged length is an error,
+    /// not an allocation of petabytes (the mcap crate's `MessageStream` sets
+    /// no limit; regression test `a_damaged_record_length_is_an_error_not_an_abort`).
     pub fn messages(&self) -> Box<dyn Iterator<Item = Result<(BagMessage, ChannelSpec), BagError>> + '_> {
         let path = self.path.clone();
-        let mut stream = match mcap::MessageStream::new(&self.bytes) {
-            Ok(s) => Some(s),
-            Err(e) => return Box::new(std::iter::once(Err(damaged(&path, e)))),
-        };
-        Box::new(std::iter::from_fn(move || match stream.as_mut()?.next()? {
-            Ok(m) => {
-                let spec = spec_of(&m.channel);
-                let msg = BagMessage {
-                    topic: m.channel.topic.clone(),
-                    type_name: spec.type_name.clone(),
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    data: m.data.into_owned(),
-                };
-                Some(Ok((msg, spec)))
-            }
-            Err(e) => {
-                stream = None;
-                Some(Err(damaged(&path, e)))
+        let options = LinearReaderOptions::default().with_record_length_limit(record_length_limit(self.bytes.len()));
+        let mut reader = Some(MessageReader::new_with_options(options));
+        let mut rest: &[u8] = &self.bytes;
+        let mut at_end = false;
+        Box::new(std::iter::from_fn(move || loop {
+            // A panic inside the mcap crate on damaged data is that file's error, not the process's end.
+            let event = match catch_unwind(AssertUnwindSafe(|| reader.as_mut().map(MessageReader::next_event))) {
+                Ok(event) => event?,
+                Err(_) => {
+                    reader = None;
+                    let reason = "the MCAP reader failed on this file's data (a panic in the mcap crate, caught): the file is damaged";
+                    return Some(Err(BagError::File { path: path.clone(), reason: reason.into() }));
+                }
+            };
+            match event {
+                None => {
+                    reader = None;
+                    return None;
+                }
+                Some(Ok(MessageReadEvent::ReadRequest(need))) => {
+                    let n = need.min(rest.len());
+                    if n == 0 && std::mem::replace(&mut at_end, true) {
+                        // The end was already signalled and more is asked for: no reading on for ever.
+                        reader = None;
+                        return Some(Err(damaged(&path, mcap::McapError::UnexpectedEof)));
+                    }
+                    let r = reader.as_mut()?;
+                    r.insert(n).copy_from_slice(&rest[..n]);
+                    r.notify_read(n);
+                    rest = &rest[n..];
+                }
+                Some(Ok(MessageReadEvent::Message(m))) => {
+                    let spec = spec_of(&m.channel);
+                    let msg = BagMessage {
+                        topic: m.channel.topic.clone(),
+                        type_name: spec.type_name.clone(),
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                        data: m.data.into_owned(),
+                    };
+                    return Some(Ok((msg, spec)));
+                }
+                Some(Err(e)) => {
+                    reader = None;
+                    return Some(Err(damaged(&path, e)));
+                }
             }
         }))
     }

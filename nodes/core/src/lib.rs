@@ -21,6 +21,7 @@
 #![warn(missing_docs)]
 
 pub mod command;
+pub mod guard;
 pub mod observation;
 pub mod policy;
 pub mod vehicle;

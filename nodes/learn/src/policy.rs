@@ -80,15 +80,20 @@ impl OnnxPolicy {
     /// Loads ONNX bytes taking `inputs` features.
     pub fn from_bytes(name: impl Into<String>, vehicle: VehicleKind, bytes: &[u8], inputs: usize) -> Result<OnnxPolicy, LearnError> {
         let err = |e: TractError| LearnError::Onnx(format!("{e:#}"));
-        let plan = tract_onnx::onnx()
-            .model_for_read(&mut std::io::Cursor::new(bytes))
-            .map_err(err)?
-            .with_input_fact(0, f32::fact([1, inputs]).into())
-            .map_err(err)?
-            .into_optimized()
-            .map_err(err)?
-            .into_runnable()
-            .map_err(err)?;
+        // tract panics on some malformed models (found by oil-fuzz's control_onnx target): a model
+        // from outside that does not load is refused, the node goes on.
+        let plan = oil_core::guard::catch_panic("loading the ONNX model", || {
+            tract_onnx::onnx()
+                .model_for_read(&mut std::io::Cursor::new(bytes))
+                .map_err(err)?
+                .with_input_fact(0, f32::fact([1, inputs]).into())
+                .map_err(err)?
+                .into_optimized()
+                .map_err(err)?
+                .into_runnable()
+                .map_err(err)
+        })
+        .map_err(LearnError::Onnx)??;
         let policy = OnnxPolicy { name: name.into(), vehicle, inputs, plan };
         let out = policy.run(&vec![0.0; inputs])?;
         if out.len() != vehicle.command_len() {
@@ -101,8 +106,12 @@ impl OnnxPolicy {
     pub fn run(&self, x: &[f32]) -> Result<Vec<f32>, LearnError> {
         let err = |e: TractError| LearnError::Onnx(format!("{e:#}"));
         let input = Tensor::from_shape(&[1, self.inputs], x).map_err(err)?;
-        let out = self.plan.run(tvec!(input.into())).map_err(err)?;
-        let view = out[0].to_plain_array_view::<f32>().map_err(err)?;
+        let out = oil_core::guard::catch_panic("running the ONNX model", || self.plan.run(tvec!(input.into())))
+            .map_err(LearnError::Onnx)?
+            .map_err(err)?;
+        // A model without an output (oil-fuzz's control_onnx, seed 1, input 47124) is an error, not an index panic.
+        let first = out.first().ok_or_else(|| LearnError::Onnx("the model has no output".into()))?;
+        let view = first.to_plain_array_view::<f32>().map_err(err)?;
         Ok(view.iter().copied().collect())
     }
 }

@@ -102,3 +102,27 @@ fn trainers_on_parallel_threads_stay_reproducible() {
         assert_eq!(w, alone);
     }
 }
+
+/// Regression: tract-onnx 0.23 panics ("no entry found for key",
+/// tract-onnx src/model.rs:192) on this 840-byte model, a mutated export
+/// found by oil-fuzz (control_onnx, seed 20261220, input 395). A control
+/// node handed it on /control_model died; now the model is refused.
+#[test]
+fn a_model_that_panics_tract_is_refused_not_a_crash() {
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/tract_panics_on_this_model.onnx")).unwrap();
+    for vehicle in [oil_core::VehicleKind::Car, oil_core::VehicleKind::Uav] {
+        let err = oil_learn::OnnxPolicy::from_bytes("fuzzed", vehicle, &bytes, oil_learn::feature_len(vehicle)).err().expect("refused");
+        assert!(err.to_string().contains("loading the ONNX model"), "{err}");
+    }
+}
+
+/// Regression: a model whose graph has no output (oil-fuzz's control_onnx,
+/// seed 1, input 47124) panicked indexing tract's empty result.
+#[test]
+fn a_model_without_an_output_is_refused_not_an_index_panic() {
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/a_model_without_an_output.onnx")).unwrap();
+    for vehicle in [oil_core::VehicleKind::Car, oil_core::VehicleKind::Uav] {
+        let r = oil_learn::OnnxPolicy::from_bytes("fuzzed", vehicle, &bytes, oil_learn::feature_len(vehicle));
+        assert!(r.is_err(), "refused");
+    }
+}

@@ -130,7 +130,14 @@ impl PerceptionModel {
         header(&proto).map_err(|e| PerceptionError::Onnx(format!("{}: {e}", path.display())))
     }
 
+    /// Loads `bytes`; a panic inside tract on a malformed model (oil-fuzz
+    /// found some, in its ONNX reader) is this model's error, not the node's end.
     fn load(bytes: &[u8], kernels: Kernels) -> Result<PerceptionModel, PerceptionError> {
+        oil_core::guard::catch_panic("loading the ONNX model", || PerceptionModel::load_unguarded(bytes, kernels))
+            .map_err(PerceptionError::Onnx)?
+    }
+
+    fn load_unguarded(bytes: &[u8], kernels: Kernels) -> Result<PerceptionModel, PerceptionError> {
         let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
         let (vehicle, input) = header(&proto)?;
         let (h, w) = (input.height, input.width);
@@ -194,11 +201,16 @@ impl PerceptionModel {
             Some(state) => state,
             None => self.plan.spawn().map_err(err)?,
         };
-        let out = state.run(tvec!(t.into())).map_err(err)?;
+        // A state whose run panicked is dropped, not kept for the next image.
+        let out = oil_core::guard::catch_panic("running the ONNX model", || state.run(tvec!(t.into())))
+            .map_err(PerceptionError::Onnx)?
+            .map_err(err)?;
         if let Ok(mut states) = self.states.lock() {
             states.push(state);
         }
-        let view = out[0].to_plain_array_view::<f32>().map_err(err)?;
+        // A model without an output (oil-fuzz's control_onnx, seed 1, input 47124) is an error, not an index panic.
+        let first = out.first().ok_or_else(|| PerceptionError::Onnx("the model has no output".into()))?;
+        let view = first.to_plain_array_view::<f32>().map_err(err)?;
         Ok(view.iter().copied().collect())
     }
 

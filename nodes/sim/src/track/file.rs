@@ -73,10 +73,11 @@ impl Track {
                 if f.control_points.len() < 4 {
                     return Err(field("control_points", format!("needs at least 4 points, has {}", f.control_points.len())));
                 }
+                check_count(f.control_points.len(), "control_points", origin)?;
+                check_at_most(f.width_m, MAX_SIZE_M, "width_m", origin)?;
+                check_at_most(f.checkpoint_spacing_m, MAX_EXTENT_M, "checkpoint_spacing_m", origin)?;
                 for (i, p) in f.control_points.iter().enumerate() {
-                    if !p.iter().all(|v| v.is_finite()) {
-                        return Err(field(&format!("control_points[{i}]"), "coordinates must be finite numbers".into()));
-                    }
+                    check_coordinates(p, &format!("control_points[{i}]"), origin)?;
                 }
                 Ok(Track::Car(CarTrack::new(f.name, f.seed, f.width_m, f.checkpoint_spacing_m, f.control_points)))
             }
@@ -85,15 +86,23 @@ impl Track {
                 if f.gates.len() < 3 {
                     return Err(field("gates", format!("needs at least 3 gates, has {}", f.gates.len())));
                 }
+                check_count(f.gates.len(), "gates", origin)?;
+                check_count(f.cones.len(), "cones", origin)?;
                 for (i, g) in f.gates.iter().enumerate() {
                     if !g.position.iter().all(|v| v.is_finite()) || !g.yaw_deg.is_finite() {
                         return Err(field(&format!("gates[{i}]"), "position and yaw_deg must be finite numbers".into()));
                     }
+                    check_coordinates(&g.position, &format!("gates[{i}].position"), origin)?;
                     check_positive(g.width_m, 0.5, &format!("gates[{i}].width_m"), origin)?;
                     check_positive(g.height_m, 0.5, &format!("gates[{i}].height_m"), origin)?;
+                    check_at_most(g.width_m, MAX_SIZE_M, &format!("gates[{i}].width_m"), origin)?;
+                    check_at_most(g.height_m, MAX_SIZE_M, &format!("gates[{i}].height_m"), origin)?;
                     if g.position[2] - g.height_m * 0.5 < 0.0 {
                         return Err(field(&format!("gates[{i}].position"), "the opening reaches below the ground".into()));
                     }
+                }
+                for (i, c) in f.cones.iter().enumerate() {
+                    check_coordinates(&c.position, &format!("cones[{i}].position"), origin)?;
                 }
                 Ok(Track::Uav(UavTrack::new(f.name, f.seed, f.gates, f.cones)))
             }
@@ -143,6 +152,45 @@ impl Track {
     }
 }
 
+/// How far from the origin a track may reach, metres. The tracks are a few
+/// hundred metres across; a coordinate of a billion metres (a damaged file:
+/// oil-fuzz's track target) had the spline sampled into 58 GB.
+pub const MAX_EXTENT_M: f32 = 20_000.0;
+/// The widest road, gate or opening, metres.
+pub const MAX_SIZE_M: f32 = 200.0;
+/// The most control points, gates or cones a track may list.
+pub const MAX_ITEMS: usize = 10_000;
+
+fn field_error(origin: &str, name: &str, message: String) -> TrackError {
+    TrackError::Field { origin: origin.to_string(), field: name.to_string(), message }
+}
+
+fn check_coordinates(p: &[f32], name: &str, origin: &str) -> Result<(), TrackError> {
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(field_error(origin, name, "coordinates must be finite numbers".into()));
+    }
+    match p.iter().find(|v| v.abs() > MAX_EXTENT_M) {
+        Some(v) => Err(field_error(origin, name, format!("{v} m is more than {MAX_EXTENT_M} m from the origin"))),
+        None => Ok(()),
+    }
+}
+
+fn check_at_most(v: f32, max: f32, name: &str, origin: &str) -> Result<(), TrackError> {
+    if v <= max {
+        Ok(())
+    } else {
+        Err(field_error(origin, name, format!("must be at most {max}, got {v}")))
+    }
+}
+
+fn check_count(n: usize, name: &str, origin: &str) -> Result<(), TrackError> {
+    if n <= MAX_ITEMS {
+        Ok(())
+    } else {
+        Err(field_error(origin, name, format!("{n} entries, at most {MAX_ITEMS}")))
+    }
+}
+
 fn check_positive(v: f32, min: f32, name: &str, origin: &str) -> Result<(), TrackError> {
     if v.is_finite() && v >= min {
         Ok(())
@@ -168,6 +216,16 @@ mod tests {
         let again = Track::from_yaml(&t.to_yaml(), "b.yaml").unwrap();
         assert_eq!(t, again);
         assert_eq!(t.name(), "t");
+    }
+
+    #[test]
+    fn a_track_a_billion_metres_across_is_refused_not_an_abort() {
+        // oil-fuzz's track target, seed 1, input 37213: car_train_5 with one control
+        // point at y = -122e7 m; its spline was sampled into 58 GB (SIGABRT).
+        let text = include_str!("../../../../params/tracks/car/train_5.yaml").replace("[67.16, -122.27]", "[67.16, -122.e7]");
+        assert_ne!(text, include_str!("../../../../params/tracks/car/train_5.yaml"));
+        let err = Track::from_yaml(&text, "fuzzed.yaml").expect_err("refused").to_string();
+        assert!(err.contains("fuzzed.yaml") && err.contains("control_points[") && err.contains("from the origin"), "{err}");
     }
 
     #[test]
