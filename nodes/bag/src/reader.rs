@@ -7,7 +7,6 @@ use crate::writer::ChannelSpec;
 use crate::BagError;
 use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use oil_msgs::Message;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 /// The first bytes of every MCAP file.
@@ -97,14 +96,14 @@ impl BagReader {
         let mut at_end = false;
         Box::new(std::iter::from_fn(move || loop {
             // A panic inside the mcap crate on damaged data is that file's error, not the process's end.
-            let event = match catch_unwind(AssertUnwindSafe(|| reader.as_mut().map(MessageReader::next_event))) {
-                Ok(event) => event?,
-                Err(_) => {
-                    reader = None;
-                    let reason = "the MCAP reader failed on this file's data (a panic in the mcap crate, caught): the file is damaged";
-                    return Some(Err(BagError::File { path: path.clone(), reason: reason.into() }));
-                }
-            };
+            let event =
+                match oil_core::guard::catch_panic("the MCAP reader on damaged data", || reader.as_mut().map(MessageReader::next_event)) {
+                    Ok(event) => event?,
+                    Err(reason) => {
+                        reader = None;
+                        return Some(Err(BagError::File { path: path.clone(), reason }));
+                    }
+                };
             match event {
                 None => {
                     reader = None;
