@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # Installs the interop peers the tests run against into .venv (Python, from
 # PyPI): onnxruntime and the ONNX checker, the rosbags and mcap-ros2-support
-# ROS 2 message readers. Idempotent; safe to run every time.
+# ROS 2 message readers; as root, Debian's nftables for the packet-loss test.
+# Idempotent; safe to run every time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# nftables injects packet loss in the network namespaces of tests/reliability.rs (root only).
+if [ "$(id -u)" = 0 ] && ! command -v nft >/dev/null 2>&1; then
+  apt-get install -y -qq nftables >/dev/null || { apt-get update -qq && apt-get install -y -qq nftables >/dev/null; }
+fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi

@@ -141,12 +141,29 @@ impl BagReader {
     }
 
     /// The key-value pairs of the metadata record `name` of a finished bag.
+    /// A damaged summary is this file's error: an index whose offset and
+    /// length run past the file is refused before the mcap crate adds them
+    /// (it overflowed there), and any panic of the crate is caught.
     pub fn metadata(&self, name: &str) -> Result<Option<std::collections::BTreeMap<String, String>>, BagError> {
-        let Some(summary) = mcap::Summary::read(&self.bytes).map_err(|e| damaged(&self.path, e))? else { return Ok(None) };
-        match summary.metadata_indexes.iter().find(|i| i.name == name) {
-            Some(index) => Ok(Some(mcap::read::metadata(&self.bytes, index).map_err(|e| damaged(&self.path, e))?.metadata)),
-            None => Ok(None),
+        let file_error = |reason: String| BagError::File { path: self.path.clone(), reason };
+        let summary = oil_core::guard::catch_panic("the MCAP summary on damaged data", || mcap::Summary::read(&self.bytes))
+            .map_err(file_error)?
+            .map_err(|e| damaged(&self.path, e))?;
+        let Some(summary) = summary else { return Ok(None) };
+        let Some(index) = summary.metadata_indexes.iter().find(|i| i.name == name) else { return Ok(None) };
+        let end = index.offset.checked_add(index.length).filter(|end| *end <= self.bytes.len() as u64);
+        if end.is_none() {
+            return Err(file_error(format!(
+                "the metadata index of `{name}` points past the file's end (offset {}, length {}, file {} bytes)",
+                index.offset,
+                index.length,
+                self.bytes.len()
+            )));
         }
+        let record = oil_core::guard::catch_panic("the MCAP metadata record on damaged data", || mcap::read::metadata(&self.bytes, index))
+            .map_err(file_error)?
+            .map_err(|e| damaged(&self.path, e))?;
+        Ok(Some(record.metadata))
     }
 
     /// Every message, failing on the first damage.

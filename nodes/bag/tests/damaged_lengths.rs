@@ -84,3 +84,22 @@ fn a_bag_with_a_damaged_header_record_is_read_not_hung_on() {
     }
     assert_eq!(read.last(), Some(&false), "the damage is an error: {read:?}");
 }
+
+/// Regression (found by oil-fuzz's long run, bag target, seed 2, inputs
+/// 176338 and 254885): a damaged metadata index in the summary made the
+/// mcap crate add its offset and length with overflow ("attempt to add with
+/// overflow", mcap 0.26 `read.rs:954`) when a dataset's or rosbag2's
+/// metadata was read.
+#[test]
+fn a_metadata_index_that_overflows_is_the_files_error_not_a_panic() {
+    let file = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/metadata_index_overflows.mcap")).unwrap();
+    let reader = BagReader::from_bytes("damaged.mcap".into(), file).expect("magic");
+    for name in ["rosbag2", "oil_dataset"] {
+        match reader.metadata(name) {
+            Ok(_) => {}
+            Err(e) => assert!(e.to_string().starts_with("damaged.mcap: "), "{e}"),
+        }
+    }
+    let err = reader.metadata("rosbag2").err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err.contains("points past the file's end") || err.contains("caught"), "the damage is named: {err}");
+}

@@ -49,7 +49,7 @@ pub use mlp::MlpWeights;
 pub use policy::{MlpPolicy, OnnxPolicy};
 pub use replay::{Batch, ReplayBuffer};
 #[cfg(feature = "train")]
-pub use trainer::{ControlTrainer, TrainConfig};
+pub use trainer::{ControlTrainer, TrainConfig, TrainerState};
 
 /// Hidden layer sizes of the paper's control network.
 pub const HIDDEN: [usize; 3] = [64, 32, 16];

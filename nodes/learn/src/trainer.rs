@@ -6,11 +6,12 @@
 
 use crate::dataset::Dataset;
 use crate::mlp::{Dense, MlpWeights};
+use crate::LearnError;
 use crate::HIDDEN;
-use burn::module::{Module, Param};
+use burn::module::{Module, Param, ParamId};
 use burn::nn::{Linear, Relu};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, OptimizerRecord};
+use burn::tensor::{Bytes, Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -83,6 +84,50 @@ impl ControlNet {
     pub fn weights(&self) -> MlpWeights {
         MlpWeights { layers: vec![dense(&self.l1), dense(&self.l2), dense(&self.l3), dense(&self.out)] }
     }
+
+    /// The parameter ids, weight then bias of each layer (the optimiser's state is keyed by them).
+    fn param_ids(&self) -> Vec<u64> {
+        [&self.l1, &self.l2, &self.l3, &self.out]
+            .iter()
+            .flat_map(|l| [l.weight.id.val(), l.bias.as_ref().map(|b| b.id.val()).unwrap_or(0)])
+            .collect()
+    }
+
+    /// The network with `weights` and parameter `ids` (as [`ControlNet::param_ids`] gave them).
+    fn from_weights(weights: &MlpWeights, ids: &[u64], device: &Device) -> ControlNet {
+        let layer = |k: usize| {
+            let d = &weights.layers[k];
+            let mut weight = Param::from_data(TensorData::new(d.weight.clone(), [d.inputs, d.outputs]), device);
+            weight.id = ParamId::from(ids[2 * k]);
+            let mut bias = Param::from_data(TensorData::new(d.bias.clone(), [d.outputs]), device);
+            bias.id = ParamId::from(ids[2 * k + 1]);
+            Linear { weight, bias: Some(bias) }
+        };
+        ControlNet { l1: layer(0), l2: layer(1), l3: layer(2), out: layer(3), relu: Relu::new() }
+    }
+}
+
+/// Everything a [`ControlTrainer`] holds, to make it again exactly
+/// ([`ControlTrainer::state`], [`ControlTrainer::from_state`]): the weights
+/// and their parameter ids, Adam's moments (burn's record, as bytes), where
+/// its generator stands, and the updates made. A training resumed from it
+/// continues as if it had never stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// The network.
+    pub weights: MlpWeights,
+    /// Weight and bias id of each layer.
+    pub param_ids: Vec<u64>,
+    /// Adam's state: burn's `OptimizerRecord` as burnpack bytes.
+    pub optimizer: Vec<u8>,
+    /// The generator's seed.
+    pub rng_seed: [u8; 32],
+    /// The generator's stream.
+    pub rng_stream: u64,
+    /// The generator's word position, high and low 64 bits.
+    pub rng_word_pos: [u64; 2],
+    /// Gradient updates made.
+    pub updates: u64,
 }
 
 fn dense(l: &Linear) -> Dense {
@@ -115,6 +160,46 @@ impl ControlTrainer {
     /// Gradient updates made so far.
     pub fn updates(&self) -> u64 {
         self.updates
+    }
+
+    /// Its whole state, for a checkpoint.
+    pub fn state(&self) -> Result<TrainerState, LearnError> {
+        let model = self.model.as_ref().ok_or_else(|| LearnError::Weights("the trainer holds no network".into()))?;
+        let record = self.optim.to_record().into_bytes().map_err(|e| LearnError::Weights(format!("optimiser state: {e}")))?;
+        let pos = self.rng.get_word_pos();
+        Ok(TrainerState {
+            weights: model.weights(),
+            param_ids: model.param_ids(),
+            optimizer: record.to_vec(),
+            rng_seed: self.rng.get_seed(),
+            rng_stream: self.rng.get_stream(),
+            rng_word_pos: [(pos >> 64) as u64, pos as u64],
+            updates: self.updates,
+        })
+    }
+
+    /// A trainer for `inputs` features and `outputs` commands exactly as
+    /// `state` left it; a state of other shapes, or a damaged optimiser
+    /// record, is an error (burn's own panics on it caught).
+    pub fn from_state(inputs: usize, outputs: usize, cfg: TrainConfig, state: TrainerState) -> Result<ControlTrainer, LearnError> {
+        let sizes: Vec<(usize, usize)> = state.weights.layers.iter().map(|d| (d.inputs, d.outputs)).collect();
+        let want = [(inputs, HIDDEN[0]), (HIDDEN[0], HIDDEN[1]), (HIDDEN[1], HIDDEN[2]), (HIDDEN[2], outputs)];
+        let complete = state.weights.layers.iter().all(|d| d.weight.len() == d.inputs * d.outputs && d.bias.len() == d.outputs);
+        if sizes != want || !complete || state.param_ids.len() != 8 {
+            return Err(LearnError::Weights(format!("checkpoint of a network of layers {sizes:?}, this one is {want:?}")));
+        }
+        let device = Device::flex().autodiff();
+        let model = ControlNet::from_weights(&state.weights, &state.param_ids, &device);
+        let optimizer = state.optimizer;
+        let optim = oil_core::guard::catch_panic("reading the optimiser state", move || {
+            OptimizerRecord::from_bytes(Bytes::from_bytes_vec(optimizer)).map(|r| AdamConfig::new().init().load_record(r))
+        })
+        .map_err(LearnError::Weights)?
+        .map_err(|e| LearnError::Weights(format!("optimiser state: {e}")))?;
+        let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
+        rng.set_stream(state.rng_stream);
+        rng.set_word_pos(((state.rng_word_pos[0] as u128) << 64) | state.rng_word_pos[1] as u128);
+        Ok(ControlTrainer { model: Some(model), optim, cfg, device, rng, updates: state.updates })
     }
 
     /// The configuration.
@@ -194,5 +279,54 @@ impl ControlTrainer {
             Some(m) => m.weights(),
             None => MlpWeights { layers: Vec::new() },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data() -> Dataset {
+        let mut d = Dataset::new(4, 2);
+        for i in 0..200 {
+            let x = i as f32 / 200.0;
+            d.push(&[x, 1.0 - x, x * x, 0.5], &[x.sin(), x.cos()]).unwrap();
+        }
+        d
+    }
+
+    #[test]
+    fn a_trainer_made_again_from_its_state_trains_on_exactly_as_the_original() {
+        let d = data();
+        let mut a = ControlTrainer::new(4, 2, TrainConfig::default());
+        a.train(&d, 30);
+        let state = a.state().unwrap();
+        let mut b = ControlTrainer::from_state(4, 2, TrainConfig::default(), state.clone()).unwrap();
+        // (The optimiser's bytes may order its parameters otherwise: what counts is that it trains the same.)
+        let again = b.state().unwrap();
+        let same = (again.weights == state.weights, again.param_ids == state.param_ids, again.rng_word_pos == state.rng_word_pos);
+        assert_eq!(same, (true, true, true), "the state comes back as it was");
+        let (la, lb) = (a.train(&d, 40), b.train(&d, 40));
+        assert_eq!(la.to_bits(), lb.to_bits());
+        assert!(a.weights() == b.weights(), "Adam's moments and the batches' generator carried over");
+        assert_eq!(b.updates(), 70);
+        // Without Adam's state the same weights train differently: the state is what makes it equal.
+        let mut fresh = state.clone();
+        fresh.optimizer = ControlTrainer::new(4, 2, TrainConfig::default()).state().unwrap().optimizer;
+        let mut c = ControlTrainer::from_state(4, 2, TrainConfig::default(), fresh).unwrap();
+        c.train(&d, 40);
+        assert!(c.weights() != a.weights());
+    }
+
+    #[test]
+    fn a_damaged_trainer_state_is_an_error_not_a_panic() {
+        let mut a = ControlTrainer::new(4, 2, TrainConfig::default());
+        a.train(&data(), 5);
+        let state = a.state().unwrap();
+        let mut cut = state.clone();
+        cut.optimizer.truncate(cut.optimizer.len() / 2);
+        assert!(ControlTrainer::from_state(4, 2, TrainConfig::default(), cut).is_err());
+        let err = ControlTrainer::from_state(5, 2, TrainConfig::default(), state).err().unwrap().to_string();
+        assert!(err.contains("checkpoint of a network of layers"), "{err}");
     }
 }

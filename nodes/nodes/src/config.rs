@@ -3,14 +3,16 @@
 //! file (the embedded params/<vehicle>.yaml by default), the node's own
 //! parameters (`vehicle`, `use_sim_time` and its [`NodeParams`] struct's
 //! fields) and the simulator configuration that any other `-p` sets
-//! (`-p rate_hz:=30`, checked there). Also the teachers, whose gains are
-//! their sections of the file.
+//! (`-p rate_hz:=30`, checked there); the QoS overrides
+//! (`qos_overrides./TOPIC.subscription.reliability`, ROS 2's names) of the
+//! node's section and `-p`, for its topics. Also the teachers, whose gains
+//! are their sections of the file.
 
 use crate::params::NodeParams;
 use crate::NodeError;
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_params::{ParamFile, Params};
-use oil_ros::RosArgs;
+use oil_ros::{QosOverrides, RosArgs};
 use oil_sim::SimConfig;
 use oil_teacher::{CarTeacher, CarTeacherConfig, UavTeacher, UavTeacherConfig};
 use std::collections::BTreeMap;
@@ -60,7 +62,7 @@ pub fn sim_config(file: &ParamFile, overrides: &[String], vehicle: VehicleKind) 
     // The section also holds the simulator node's own parameters (mode, track, ...).
     let node_own = crate::simulator_params::SimulatorParams::names();
     let sim = node_params(file, overrides, "simulator")?
-        .retain(|name| !node_own.iter().any(|n| n == name))
+        .retain(|name| !node_own.iter().any(|n| n == name) && !QosOverrides::is_override(name))
         .overlay_on(&SimConfig::for_vehicle(vehicle))?;
     sim.validate().map_err(|e| NodeError::Config(format!("{}: simulator: {e}", file.origin())))?;
     Ok(sim)
@@ -73,13 +75,23 @@ pub fn teacher(file: &ParamFile, overrides: &[String], vehicle: VehicleKind, k: 
     }
     // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
     let node_own = crate::teacher::TeacherParams::names();
-    let params = node_params(file, overrides, &format!("teacher_{k}"))?.retain(|name| !node_own.iter().any(|n| n == name));
+    let params = node_params(file, overrides, &format!("teacher_{k}"))?
+        .retain(|name| !node_own.iter().any(|n| n == name) && !QosOverrides::is_override(name));
     if params.names().next().is_none() {
         return Err(NodeError::Config(format!("{}: no `teacher_{k}` section", file.origin())));
     }
+    let refused = |e: String| NodeError::Config(format!("{}: teacher_{k}: {e}", file.origin()));
     Ok(match vehicle {
-        VehicleKind::Car => Box::new(CarTeacher::new(params.deserialize::<CarTeacherConfig>()?)),
-        VehicleKind::Uav => Box::new(UavTeacher::new(params.deserialize::<UavTeacherConfig>()?)),
+        VehicleKind::Car => {
+            let cfg = params.deserialize::<CarTeacherConfig>()?;
+            cfg.check().map_err(refused)?;
+            Box::new(CarTeacher::new(cfg))
+        }
+        VehicleKind::Uav => {
+            let cfg = params.deserialize::<UavTeacherConfig>()?;
+            cfg.check().map_err(refused)?;
+            Box::new(UavTeacher::new(cfg))
+        }
     })
 }
 
@@ -95,6 +107,8 @@ pub struct NodeConfig {
     pub own: BTreeMap<String, String>,
     /// Every other `-p`, as `simulator.name:=value`.
     pub overrides: Vec<String>,
+    /// `-p qos_overrides.…:=value`, as written.
+    pub qos: Vec<String>,
     /// The simulator configuration (a node's control period is its step).
     pub sim: SimConfig,
 }
@@ -109,9 +123,12 @@ impl NodeConfig {
         }
         let mut own = BTreeMap::new();
         let mut overrides = Vec::new();
+        let mut qos = Vec::new();
         for p in &ros.params {
             let Some((k, v)) = p.split_once(":=") else { return Err(NodeError::Config(format!("`-p {p}`: expected name:=value"))) };
-            if k == "vehicle" || k == "use_sim_time" || own_keys.contains(&k) {
+            if QosOverrides::is_override(k) {
+                qos.push(p.clone());
+            } else if k == "vehicle" || k == "use_sim_time" || own_keys.contains(&k) {
                 own.insert(k.to_string(), v.to_string());
             } else {
                 overrides.push(format!("simulator.{p}"));
@@ -126,7 +143,7 @@ impl NodeConfig {
         }
         let file = read_param_file(ros.params_files.first().map(std::path::PathBuf::as_path), vehicle)?;
         let sim = sim_config(&file, &overrides, vehicle)?;
-        Ok(NodeConfig { ros, vehicle, file, own, overrides, sim })
+        Ok(NodeConfig { ros, vehicle, file, own, overrides, qos, sim })
     }
 
     /// The same for a node whose own parameters are `P`'s fields.
@@ -138,14 +155,31 @@ impl NodeConfig {
     /// The node's own parameters `P`: its section `node` of the parameter
     /// file (in the namespace `--ros-args` gives), then `-p`.
     pub fn params<P: NodeParams>(&self, node: &str) -> Result<P, NodeError> {
-        let fqn = format!("{}/{node}", self.ros.namespace_or_root().trim_end_matches('/'));
-        let mut p = self.file.params_for(&fqn);
+        let mut p = self.file.params_for(&self.fqn(node));
         let mut cli = Params::new("command line (-p)");
         for (k, v) in &self.own {
             cli.apply_override(&format!("{k}:={v}"))?;
         }
         p.merge(&cli);
         Ok(P::from_params(&p)?)
+    }
+
+    fn fqn(&self, node: &str) -> String {
+        format!("{}/{node}", self.ros.namespace_or_root().trim_end_matches('/'))
+    }
+
+    /// `--ros-args` with the QoS overrides of section `node` of the parameter
+    /// file and of `-p` (which wins), checked: what the node joins DDS with.
+    pub fn ros_for(&self, node: &str) -> Result<RosArgs, NodeError> {
+        let mut p = self.file.params_for(&self.fqn(node)).retain(QosOverrides::is_override);
+        let mut cli = Params::new("command line (-p)");
+        for a in &self.qos {
+            cli.apply_override(a)?;
+        }
+        p.merge(&cli);
+        let mut ros = self.ros.clone();
+        ros.qos_overrides = QosOverrides::parse(p.entries())?;
+        Ok(ros)
     }
 
     /// Own parameter `key` parsed, or `default`.
@@ -187,6 +221,55 @@ mod tests {
         assert!((c.sim.dt() - 1.0 / 30.0).abs() < 1e-6);
         assert_eq!(c.teacher(2).unwrap().name(), "teacher2");
         assert!(c.teacher(6).err().unwrap().to_string().contains("teacher 6 does not exist"));
+    }
+
+    #[test]
+    fn qos_overrides_come_from_the_nodes_section_and_the_command_line_and_configure_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("p.yaml");
+        let (_, car) = embedded_params(VehicleKind::Car);
+        let section = "teacher_2:\n  ros__parameters:\n";
+        let qos = "    qos_overrides:\n      /odom:\n        subscription:\n          reliability: best_effort\n          depth: 2\n";
+        assert!(car.contains(section));
+        std::fs::write(&file, car.replacen(section, &format!("{section}{qos}"), 1)).unwrap();
+        let f = file.to_str().unwrap();
+        let c = NodeConfig::from_args(
+            &args(&["--ros-args", "--params-file", f, "-p", "teacher_id:=2", "-p", "qos_overrides./odom.subscription.depth:=4"]),
+            &["teacher_id"],
+        )
+        .unwrap();
+        // Neither the simulator's configuration nor teacher 2's gains take them for theirs.
+        assert_eq!(c.teacher(2).unwrap().name(), "teacher2");
+        let qos = c.ros_for("teacher_2").unwrap().qos_overrides;
+        let odom = qos.apply("/odom", oil_ros::qos_overrides::Endpoint::Subscription, oil_ros::qos::commands());
+        assert_eq!(odom.reliability, ros2_client::qos::Reliability::BestEffort);
+        assert_eq!(odom.history, ros2_client::qos::History::KeepLast { depth: 4 }, "-p wins over the file");
+        assert!(
+            c.ros_for("teacher_1").unwrap().qos_overrides.topics().all(|(t, _)| t == "/odom"),
+            "the command line's applies to every node"
+        );
+        let err = NodeConfig::from_args(&args(&["--ros-args", "-p", "qos_overrides./odom.subscription.reliability:=maybe"]), &[])
+            .unwrap()
+            .ros_for("teacher_1")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("command line (-p): parameter `qos_overrides./odom.subscription.reliability`: `maybe`"), "{err}");
+    }
+
+    #[test]
+    fn a_parameter_file_with_a_negative_elevator_limit_is_refused_not_a_teacher_panic() {
+        // oil-fuzz's finding (params, seed 2, input 939660): the file loaded and the teacher panicked later.
+        let (_, uav) = embedded_params(VehicleKind::Uav);
+        let bad = uav.replacen("max_elevator: 0.6", "max_elevator: -16", 1);
+        assert_ne!(bad, uav);
+        let file = ParamFile::parse(&bad, "bad.yaml").unwrap();
+        let errors: Vec<String> =
+            (1..=NUM_TEACHERS).filter_map(|k| teacher(&file, &[], VehicleKind::Uav, k).err().map(|e| e.to_string())).collect();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(
+            errors[0].starts_with("bad.yaml: teacher_") && errors[0].contains("max_elevator -16: a fraction of full stick"),
+            "{errors:?}"
+        );
     }
 
     #[test]

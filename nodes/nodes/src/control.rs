@@ -13,7 +13,7 @@
 
 use crate::command_topics::CommandPub;
 use crate::config::NodeConfig;
-use crate::observation_inputs::{ObservationInputs, Observes};
+use crate::observation_inputs::{LastAnswer, ObservationInputs, Observes};
 use crate::params::NodeParams;
 use crate::NodeError;
 use oil_core::{BoxedPolicy, Command, Observation, VehicleKind};
@@ -59,6 +59,7 @@ pub struct ControlNode {
     policy: Option<BoxedPolicy>,
     version: Option<u32>,
     sync: ObservationSync,
+    answers: LastAnswer,
     dt: f32,
     sent: u64,
     safe: u64,
@@ -82,6 +83,7 @@ impl ControlNode {
             policy,
             version: None,
             sync: ObservationSync::new(),
+            answers: LastAnswer::default(),
             dt,
             sent: 0,
             safe: 0,
@@ -124,8 +126,14 @@ impl ControlNode {
         Command::safe(self.vehicle)
     }
 
-    /// Output: the command for the newest stamp with both inputs in, if any.
+    /// Output: the command for the newest stamp with both inputs in, if any;
+    /// else the last command again when its frame came again.
     pub fn command(&mut self) -> Option<(Command, Time)> {
+        let fresh = self.fresh_command();
+        self.answers.answer(fresh, &mut self.sync)
+    }
+
+    fn fresh_command(&mut self) -> Option<(Command, Time)> {
         let (stamp, path, odom) = self.sync.take_ready()?;
         if self.sync.take_restarted() {
             if let Some(p) = self.policy.as_mut() {
@@ -146,7 +154,7 @@ impl ControlNode {
 
     /// What the node prints on exit.
     pub fn summary(&self, name: &str) -> serde_json::Value {
-        serde_json::json!({ "node": name, "commands": self.sent, "safe_commands": self.safe, "models_loaded": self.loaded, "models_refused": self.refused, "model_version": self.version })
+        serde_json::json!({ "node": name, "commands": self.sent, "repeated": self.answers.repeats(), "safe_commands": self.safe, "models_loaded": self.loaded, "models_refused": self.refused, "model_version": self.version })
     }
 }
 
@@ -211,7 +219,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let params: ControlParams = config.params("control")?;
     let vehicle = config.vehicle;
     let policy = params.model.as_deref().map(|dir| oil_learn::model_dir::load_policy(std::path::Path::new(dir), vehicle)).transpose()?;
-    spin(ControlNode::new(vehicle, policy, config.sim.dt()), &params, config.ros)?;
+    spin(ControlNode::new(vehicle, policy, config.sim.dt()), &params, config.ros_for("control")?)?;
     Ok(())
 }
 

@@ -1,8 +1,11 @@
 //! The two inputs of every node that drives from an observation: the
 //! waypoints on `/waypoints` (nav_msgs/Path) and the odometry on `/odom`
-//! (nav_msgs/Odometry), paired by stamp in the node's logic.
+//! (nav_msgs/Odometry), paired by stamp in the node's logic; and the answer
+//! sent for the last frame, sent again when that frame comes again.
 
 use crate::NodeError;
+use oil_core::Command;
+use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::topics;
 use oil_ros::executor::drain;
@@ -49,5 +52,36 @@ impl ObservationInputs {
         if got > 0 {
             exec.input_arrived();
         }
+    }
+}
+
+/// The command a node sent for the frame it answered last. A realtime
+/// simulator sends a frame again while its command has not come (the command
+/// was lost on the way, or is late): the same command goes out again, without
+/// running the policy a second time on the same frame (a PID's integral would
+/// count it twice).
+#[derive(Debug, Default)]
+pub struct LastAnswer {
+    sent: Option<(Command, Time)>,
+    repeats: u64,
+}
+
+impl LastAnswer {
+    /// What to send: `fresh`, the command for a new frame, if there is one;
+    /// else the last answer again if `sync` saw its frame again; else nothing.
+    pub fn answer(&mut self, fresh: Option<(Command, Time)>, sync: &mut ObservationSync) -> Option<(Command, Time)> {
+        let repeated = sync.take_repeated();
+        if let Some(f) = fresh {
+            self.sent = Some(f);
+            return Some(f);
+        }
+        let again = self.sent.filter(|(_, t)| repeated && Some(*t) == sync.last())?;
+        self.repeats += 1;
+        Some(again)
+    }
+
+    /// Answers sent again.
+    pub fn repeats(&self) -> u64 {
+        self.repeats
     }
 }

@@ -163,7 +163,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
             config.vehicle
         )));
     }
-    spin(PerceptionNode::new(model, params.fit_frames), &params, config.ros)?;
+    spin(PerceptionNode::new(model, params.fit_frames), &params, config.ros_for("perception")?)?;
     Ok(())
 }
 

@@ -98,7 +98,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let path = dir.join("model.onnx");
     let onnx = std::fs::read(&path).map_err(|source| NodeError::Io { what: "reading", path: path.clone(), source })?;
     let release = ModelRelease { vehicle: info.vehicle, feature_version: info.feature_version, onnx };
-    spin(&release, &params, config.get("use_sim_time", false)?, config.ros)?;
+    spin(&release, &params, config.get("use_sim_time", false)?, config.ros_for("model_publisher")?)?;
     Ok(())
 }
 

@@ -52,7 +52,6 @@ struct Outputs {
 
 impl Outputs {
     fn publish(&self, sim: &Simulator, stamp: Time) {
-        let obs = sim.observe();
         let mut failures = Vec::new();
         if let Err(e) = self.clock.publish(Clock { clock: stamp }) {
             failures.push(format!("clock: {e}"));
@@ -72,14 +71,29 @@ impl Outputs {
                 failures.push(format!("camera_info: {e}"));
             }
         }
+        self.observation(sim, stamp, &mut failures);
+        if !failures.is_empty() {
+            tracing::warn!(?failures, "publishing failed");
+        }
+    }
+
+    /// The frame's waypoints and odometry, the two inputs a controller answers; again after `publish`.
+    fn observation(&self, sim: &Simulator, stamp: Time, failures: &mut Vec<String>) {
+        let obs = sim.observe();
         if let Err(e) = self.path.publish(convert::path(&obs.waypoints, sim.vehicle(), stamp)) {
             failures.push(format!("waypoints: {e}"));
         }
         if let Err(e) = self.odom.publish(convert::odometry(&obs.state, sim.position(), stamp)) {
             failures.push(format!("odom: {e}"));
         }
+    }
+
+    /// Realtime: the frame's waypoints and odometry once more, while its command has not come.
+    fn resend(&self, sim: &Simulator, stamp: Time) {
+        let mut failures = Vec::new();
+        self.observation(sim, stamp, &mut failures);
         if !failures.is_empty() {
-            tracing::warn!(?failures, "publishing failed");
+            tracing::warn!(?failures, "sending the frame again failed");
         }
     }
 }
@@ -241,9 +255,43 @@ struct Counts {
     resets: u64,
     safe: u64,
     rejected: u64,
+    /// Realtime: steps driven by the command answering their own frame.
+    answered: u64,
+    /// Realtime: steps driven by an older frame's command (within the watchdog).
+    stale: u64,
+    /// Realtime: frames sent again while their command had not come.
+    resent: u64,
+    /// Realtime: times the watchdog stopped a vehicle that had been driven, and the
+    /// longest time from the last command's arrival to the safe command's step.
+    watchdog_stops: u64,
+    longest_stop: Option<Duration>,
+    /// Realtime: safe commands before the first command came (discovery).
+    waiting: u64,
+    /// The first lap, the protocol's score: (steps, mean centre error, resets) when the progress first reached a lap.
+    first_lap: Option<(u64, f64, u64)>,
     /// From the first step to the last: the stepping rate, discovery left out.
     first_step: Option<Instant>,
     stepping: Duration,
+}
+
+/// Realtime: the newest command received (newest by its stamp), and when it arrived.
+#[derive(Debug, Clone, Copy)]
+pub struct Received {
+    /// The command.
+    pub cmd: Command,
+    /// The stamp of the frame it answers.
+    pub stamp: Time,
+    /// When it arrived.
+    pub at: Instant,
+}
+
+impl Received {
+    /// Keeps the newer of `latest` and a command for `stamp` that arrived `at`.
+    pub fn keep_newest(latest: &mut Option<Received>, cmd: Command, stamp: Time, at: Instant) {
+        if latest.is_none_or(|l| stamp >= l.stamp) {
+            *latest = Some(Received { cmd, stamp, at });
+        }
+    }
 }
 
 /// The simulator's logic, without DDS: requests on `/sim/control` are
@@ -312,6 +360,9 @@ impl SimulatorNode {
         c.steps += 1;
         c.progress_m += info.progress_m as f64;
         c.error_sum_m += info.error_m as f64;
+        if c.first_lap.is_none() && c.progress_m >= sim.lap_length() as f64 {
+            c.first_lap = Some((c.steps, c.error_sum_m / c.steps as f64, c.resets + info.terminal as u64));
+        }
         if let Some(e) = &info.rejected {
             c.rejected += 1;
             tracing::warn!(error = %e, "command rejected; safe command applied");
@@ -339,14 +390,59 @@ impl SimulatorNode {
         self.world.sim.safe_command()
     }
 
+    /// Realtime: the command for the step of the frame `stamp` at `now` — the
+    /// newest received if it arrived within `watchdog`, else the safe command;
+    /// counted as answered (it answers this frame), stale (an older frame's) or
+    /// safe. `stopped` is true once the safe command has taken over from `latest`.
+    pub fn realtime_command(
+        &mut self,
+        latest: Option<&Received>,
+        stamp: Time,
+        now: Instant,
+        watchdog: Duration,
+        stopped: &mut bool,
+    ) -> Command {
+        match latest {
+            Some(r) if now.saturating_duration_since(r.at) <= watchdog => {
+                *stopped = false;
+                if r.stamp == stamp {
+                    self.counts.answered += 1;
+                } else {
+                    self.counts.stale += 1;
+                }
+                r.cmd
+            }
+            Some(r) => {
+                if !*stopped {
+                    *stopped = true;
+                    let gap = now.saturating_duration_since(r.at);
+                    self.counts.watchdog_stops += 1;
+                    self.counts.longest_stop = Some(self.counts.longest_stop.map_or(gap, |g| g.max(gap)));
+                    tracing::warn!(since_ms = gap.as_secs_f64() * 1e3, "no command within the watchdog: safe command");
+                }
+                self.safe_command()
+            }
+            None => {
+                self.counts.waiting += 1;
+                self.safe_command()
+            }
+        }
+    }
+
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.counts.steps
     }
 
-    /// What the node prints on exit.
+    /// What the node prints on exit: the counts; `lap_time_s`, `lap_mean_error_m`
+    /// and `lap_resets`, the protocol's car score of the first lap from the
+    /// start (null until a lap is driven; resets are the simulator's, no
+    /// checkpoint timeouts); realtime, the share of steps after the first
+    /// command that their own frame's command drove (`answered_share`).
     pub fn summary(&self, name: &str, mode: SimMode) -> serde_json::Value {
         let c = &self.counts;
+        let dt = self.world.sim.dt() as f64;
+        let driven = c.steps.saturating_sub(c.waiting);
         serde_json::json!({
             "node": name,
             "track": self.world.track.name(),
@@ -357,6 +453,16 @@ impl SimulatorNode {
             "mean_error_m": c.error_sum_m / c.steps.max(1) as f64,
             "resets": c.resets,
             "safe_commands": c.safe,
+            "answered": c.answered,
+            "answered_share": if driven > 0 { c.answered as f64 / driven as f64 } else { 0.0 },
+            "waiting_for_first_command": c.waiting,
+            "lap_time_s": c.first_lap.map(|(steps, _, _)| steps as f64 * dt),
+            "lap_mean_error_m": c.first_lap.map(|(_, e, _)| e),
+            "lap_resets": c.first_lap.map(|(_, _, r)| r),
+            "stale_commands": c.stale,
+            "resent_frames": c.resent,
+            "watchdog_stops": c.watchdog_stops,
+            "watchdog_stop_ms": c.longest_stop.map(|d| d.as_secs_f64() * 1e3),
             "rejected_commands": c.rejected,
             "control_requests": self.world.requests,
             "steps_per_s": if c.steps > 1 { (c.steps - 1) as f64 / c.stepping.as_secs_f64().max(1e-9) } else { 0.0 },
@@ -413,7 +519,7 @@ impl Io {
     }
 
     /// Lockstep: waits for the command answering the frame `stamp`, sending the frame again when it is slow.
-    fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time, watchdog: Duration) -> Result<Frame, NodeError> {
+    fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time, resend: Duration) -> Result<Frame, NodeError> {
         let mut sent = Instant::now();
         loop {
             if self.control.serve(logic, &mut self.unreadable) {
@@ -422,7 +528,7 @@ impl Io {
             if let Some((c, _)) = self.commands.drain(&mut self.unreadable).into_iter().rev().find(|(_, t)| *t == stamp) {
                 return Ok(Frame::Step(c));
             }
-            match exec.wait(Some(sent + watchdog))? {
+            match exec.wait(Some(sent + resend))? {
                 Wake::Stop | Wake::Idle => return Ok(Frame::Stop),
                 Wake::Ready => {}
                 Wake::Deadline => {
@@ -434,36 +540,68 @@ impl Io {
         }
     }
 
-    /// Realtime: waits for the tick, then steps with the newest command (the safe one when it is too old).
+    /// Realtime: takes commands as they arrive until the tick, sending the
+    /// frame's observation again every `timing.resend` while its own command
+    /// has not come; then steps with the newest command (the safe one when it
+    /// is older than the watchdog).
     fn realtime(
         &mut self,
         logic: &mut SimulatorNode,
         exec: &mut Executor,
+        stamp: Time,
         tick: Instant,
-        latest: &mut Option<(Command, Instant)>,
-        watchdog: Duration,
+        rt: &mut Realtime,
     ) -> Result<Frame, NodeError> {
-        // Inputs wait in their readers until the tick.
-        while !matches!(exec.wait(Some(tick))?, Wake::Deadline | Wake::Stop | Wake::Idle) {}
-        if exec.stopping() {
-            return Ok(Frame::Stop);
+        let mut answered = false;
+        let mut resend_at = (rt.resend > Duration::ZERO).then(|| Instant::now() + rt.resend);
+        loop {
+            let deadline = match resend_at {
+                Some(r) if !answered => r.min(tick),
+                _ => tick,
+            };
+            let wake = exec.wait(Some(deadline))?;
+            if exec.stopping() || matches!(wake, Wake::Stop) {
+                return Ok(Frame::Stop);
+            }
+            let now = Instant::now();
+            for (c, t) in self.commands.drain(&mut self.unreadable) {
+                answered |= t == stamp;
+                Received::keep_newest(&mut rt.latest, c, t, now);
+            }
+            if now >= tick {
+                break;
+            }
+            if resend_at.is_some_and(|r| !answered && now >= r) {
+                self.out.resend(logic.sim(), stamp);
+                logic.counts.resent += 1;
+                resend_at = Some(now + rt.resend);
+            }
         }
         if self.control.serve(logic, &mut self.unreadable) {
             return Ok(Frame::NewEpisode);
         }
-        for (c, _) in self.commands.drain(&mut self.unreadable) {
-            *latest = Some((c, Instant::now()));
-        }
-        Ok(Frame::Step(match latest {
-            Some((c, at)) if at.elapsed() <= watchdog => *c,
-            _ => logic.safe_command(),
-        }))
+        Ok(Frame::Step(logic.realtime_command(rt.latest.as_ref(), stamp, Instant::now(), rt.watchdog, &mut rt.stopped)))
     }
+}
+
+/// Realtime: the timing parameters and what is kept from step to step.
+struct Realtime {
+    watchdog: Duration,
+    resend: Duration,
+    latest: Option<Received>,
+    stopped: bool,
 }
 
 /// Runs the simulator over DDS until stopped or `max_steps`; returns its summary.
 pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
-    let watchdog = Duration::from_secs_f64(params.watchdog_s.max(1e-3));
+    params.check()?;
+    let lockstep_resend = Duration::from_secs_f64(params.lockstep_resend_s);
+    let mut rt = Realtime {
+        watchdog: Duration::from_secs_f64(params.watchdog_s),
+        resend: Duration::from_secs_f64(params.resend_s),
+        latest: None,
+        stopped: false,
+    };
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("simulator", ros)?;
     let renderer = |logic: &SimulatorNode| SceneRenderer::for_simulator(logic.sim(), logic.cfg.camera.clone());
@@ -471,7 +609,7 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
     io.publish_track(&logic);
     tracing::info!(track = logic.track().name(), mode = params.mode.as_str(), "simulator running");
     let dt = Duration::from_secs_f64(logic.sim().dt() as f64);
-    let (mut latest, mut next_tick, mut shown_track) = (None, Instant::now(), logic.track().name().to_string());
+    let (mut next_tick, mut shown_track) = (Instant::now(), logic.track().name().to_string());
     while !exec.stopping() && (params.max_steps == 0 || logic.steps() < params.max_steps) {
         if logic.track().name() != shown_track {
             shown_track = logic.track().name().to_string();
@@ -483,10 +621,10 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
         let stamp = logic.stamp();
         io.out.publish(logic.sim(), stamp);
         let frame = match params.mode {
-            SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, watchdog)?,
+            SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, lockstep_resend)?,
             SimMode::Realtime => {
                 next_tick += dt;
-                io.realtime(&mut logic, &mut exec, next_tick, &mut latest, watchdog)?
+                io.realtime(&mut logic, &mut exec, stamp, next_tick, &mut rt)?
             }
         };
         match frame {
@@ -515,7 +653,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let params: SimulatorParams = config.params("simulator")?;
     let track = crate::tracks::find_track(config.vehicle, params.track.as_deref(), params.track_file.as_deref().map(std::path::Path::new))?;
     let logic = SimulatorNode::new(track, crate::tracks::committed_tracks(config.vehicle)?, config.sim.clone(), params.episode_gap_s)?;
-    spin(logic, &params, config.ros)?;
+    spin(logic, &params, config.ros_for("simulator")?)?;
     Ok(())
 }
 
@@ -612,5 +750,49 @@ mod tests {
         assert!(terminal > 0, "full lock at full throttle leaves the road");
         assert_eq!(node.safe_command(), Command::safe(VehicleKind::Car));
         assert_eq!(node.summary("simulator", SimMode::Realtime)["safe_commands"], 1);
+    }
+
+    #[test]
+    fn realtime_steps_are_answered_stale_or_safe_and_the_watchdog_stop_is_measured() {
+        let track = oil_sim::track::generate::track_set(VehicleKind::Car, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0);
+        let mut node = SimulatorNode::new(track, Vec::new(), SimConfig::for_vehicle(VehicleKind::Car), 1.0).unwrap();
+        let drive = Command::Car(CarCommand { throttle: 0.6, steering: 0.0 });
+        let watchdog = Duration::from_millis(80);
+        let t0 = Instant::now();
+        let (mut latest, mut stopped) = (None, false);
+        let stamp = |k: u32| Time::from_secs_f64(k as f64 / 60.0);
+        // Nobody drives yet: safe, but no stop (nothing was driving).
+        assert_eq!(node.realtime_command(None, stamp(0), t0, watchdog, &mut stopped), Command::safe(VehicleKind::Car));
+        Received::keep_newest(&mut latest, drive, stamp(1), t0);
+        // An older frame's answer arriving late does not replace the newer one.
+        Received::keep_newest(&mut latest, Command::safe(VehicleKind::Car), stamp(0), t0);
+        assert_eq!(node.realtime_command(latest.as_ref(), stamp(1), t0, watchdog, &mut stopped), drive);
+        assert_eq!(node.realtime_command(latest.as_ref(), stamp(2), t0 + Duration::from_millis(17), watchdog, &mut stopped), drive);
+        // 80 ms after the last command's arrival it still drives; after that, the safe command, once counted as a stop.
+        assert_eq!(node.realtime_command(latest.as_ref(), stamp(6), t0 + watchdog, watchdog, &mut stopped), drive);
+        let late = t0 + Duration::from_millis(97);
+        assert_eq!(node.realtime_command(latest.as_ref(), stamp(7), late, watchdog, &mut stopped), Command::safe(VehicleKind::Car));
+        assert_eq!(
+            node.realtime_command(latest.as_ref(), stamp(8), late + watchdog, watchdog, &mut stopped),
+            Command::safe(VehicleKind::Car)
+        );
+        let s = node.summary("simulator", SimMode::Realtime);
+        assert_eq!((s["answered"].as_u64(), s["stale_commands"].as_u64(), s["safe_commands"].as_u64()), (Some(1), Some(2), Some(3)));
+        assert_eq!(s["watchdog_stops"], 1);
+        assert!((s["watchdog_stop_ms"].as_f64().unwrap() - 97.0).abs() < 1e-6, "{s}");
+    }
+
+    #[test]
+    fn simulator_timings_that_cannot_work_are_refused_by_name() {
+        for (p, needle) in [
+            (SimulatorParams { watchdog_s: 0.0, ..SimulatorParams::default() }, "watchdog_s:=`0`"),
+            (SimulatorParams { watchdog_s: f64::NAN, ..SimulatorParams::default() }, "watchdog_s:=`NaN`"),
+            (SimulatorParams { lockstep_resend_s: -1.0, ..SimulatorParams::default() }, "lockstep_resend_s"),
+            (SimulatorParams { resend_s: f64::INFINITY, ..SimulatorParams::default() }, "resend_s:=`inf`"),
+        ] {
+            let err = p.check().unwrap_err().to_string();
+            assert!(err.contains(needle), "{err}");
+        }
+        assert!(SimulatorParams { resend_s: 0.0, ..SimulatorParams::default() }.check().is_ok(), "0 = never");
     }
 }

@@ -301,7 +301,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
     let exec = Executor::new(None)?;
     let stop = exec.stop_flag();
-    let mut node = RosNode::new("supervisor", config.ros.clone())?;
+    let mut node = RosNode::new("supervisor", config.ros_for("supervisor")?)?;
     let status = node.publish_on::<OilStatus>(&topics::OIL_STATUS)?;
     let clock = NodeClock::new(&mut node, config.get("use_sim_time", false)?)?;
     let history = Rc::new(RefCell::new(match &params.bag {

@@ -7,7 +7,7 @@
 
 use crate::command_topics::CommandPub;
 use crate::config::NodeConfig;
-use crate::observation_inputs::{ObservationInputs, Observes};
+use crate::observation_inputs::{LastAnswer, ObservationInputs, Observes};
 use crate::params::NodeParams;
 use crate::NodeError;
 use oil_core::{BoxedPolicy, Command, VehicleKind};
@@ -39,6 +39,7 @@ impl NodeParams for TeacherParams {}
 pub struct TeacherNode {
     teacher: BoxedPolicy,
     sync: ObservationSync,
+    answers: LastAnswer,
     dt_default: f64,
     sent: u64,
     dropped: u64,
@@ -55,11 +56,25 @@ impl TeacherNode {
     /// Drives with `teacher`; `dt` is the simulator's step, used where the
     /// stamps' spacing agrees with it.
     pub fn new(teacher: BoxedPolicy, dt: f32) -> TeacherNode {
-        TeacherNode { teacher, sync: ObservationSync::new(), dt_default: dt as f64, sent: 0, dropped: 0, warnings: Throttle::per_second() }
+        TeacherNode {
+            teacher,
+            sync: ObservationSync::new(),
+            answers: LastAnswer::default(),
+            dt_default: dt as f64,
+            sent: 0,
+            dropped: 0,
+            warnings: Throttle::per_second(),
+        }
     }
 
-    /// Output: the command for the newest stamp with both inputs in, if any.
+    /// Output: the command for the newest stamp with both inputs in, if any;
+    /// else the last command again when its frame came again.
     pub fn command(&mut self) -> Option<(Command, Time)> {
+        let fresh = self.fresh_command();
+        self.answers.answer(fresh, &mut self.sync)
+    }
+
+    fn fresh_command(&mut self) -> Option<(Command, Time)> {
         let mut previous = self.sync.last();
         let (stamp, path, odom) = self.sync.take_ready()?;
         if self.sync.take_restarted() {
@@ -88,7 +103,7 @@ impl TeacherNode {
 
     /// What the node prints on exit.
     pub fn summary(&self, name: &str) -> serde_json::Value {
-        serde_json::json!({ "node": name, "commands": self.sent, "dropped": self.dropped })
+        serde_json::json!({ "node": name, "commands": self.sent, "repeated": self.answers.repeats(), "dropped": self.dropped })
     }
 }
 
@@ -125,7 +140,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let id = config.params::<TeacherParams>("teacher_pid")?.teacher_id;
     let params: TeacherParams = config.params(&format!("teacher_{id}"))?;
     let logic = TeacherNode::new(config.teacher(params.teacher_id)?, config.sim.dt());
-    spin(logic, config.vehicle, &params, config.ros)?;
+    spin(logic, config.vehicle, &params, config.ros_for(&format!("teacher_{id}"))?)?;
     Ok(())
 }
 
@@ -146,6 +161,30 @@ mod tests {
         assert!(matches!(cmd, Command::Car(_)));
         assert!(node.command().is_none(), "each stamp is answered once");
         assert_eq!(node.summary("teacher_1")["commands"], 1);
+    }
+
+    #[test]
+    fn a_frame_sent_again_gets_the_same_command_again_without_running_the_teacher() {
+        let policy = ConstantPolicy::new(VehicleKind::Car);
+        let acts = policy.acts();
+        let mut node = TeacherNode::new(Box::new(policy), 1.0 / 60.0);
+        let (path, odom) = frame(1.0);
+        node.on_path(path.clone());
+        node.on_odometry(odom.clone());
+        let first = node.command().expect("the frame's command");
+        // The simulator did not get it and sends the frame again: the same answer, the PID not stepped twice.
+        node.on_odometry(odom.clone());
+        node.on_path(path.clone());
+        assert_eq!(node.command(), Some(first));
+        assert!(node.command().is_none(), "once per repeat");
+        assert_eq!(acts.load(std::sync::atomic::Ordering::Relaxed), 1, "the teacher acted once");
+        let s = node.summary("teacher_1");
+        assert_eq!((s["commands"].as_u64(), s["repeated"].as_u64()), (Some(1), Some(1)));
+        // A frame older than the last one is no repeat.
+        let (old_path, old_odom) = frame(0.5);
+        node.on_path(old_path);
+        node.on_odometry(old_odom);
+        assert!(node.command().is_none());
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Test inputs for the nodes' unit tests: frames of one stamp and a policy
-//! that counts its resets.
+//! that counts its resets and its actions.
 
 use oil_core::{BoxedPolicy, Command, Observation, Policy, VehicleKind, VehicleState, Waypoint, Waypoints};
 use oil_msgs::builtin_interfaces::Time;
@@ -16,21 +16,27 @@ pub fn frame(t: f64) -> (Path, Odometry) {
     (convert::path(&w, VehicleKind::Car, stamp), convert::odometry(&state, [0.0; 3], stamp))
 }
 
-/// The safe command, always; counts resets.
+/// The safe command, always; counts resets and actions.
 #[derive(Clone)]
 pub struct ConstantPolicy {
     vehicle: VehicleKind,
     resets: Arc<AtomicU64>,
+    acts: Arc<AtomicU64>,
 }
 
 impl ConstantPolicy {
     pub fn new(vehicle: VehicleKind) -> ConstantPolicy {
-        ConstantPolicy { vehicle, resets: Arc::new(AtomicU64::new(0)) }
+        ConstantPolicy { vehicle, resets: Arc::new(AtomicU64::new(0)), acts: Arc::new(AtomicU64::new(0)) }
     }
 
     /// The reset counter, shared with every clone.
     pub fn resets(&self) -> Arc<AtomicU64> {
         Arc::clone(&self.resets)
+    }
+
+    /// The action counter, shared with every clone.
+    pub fn acts(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.acts)
     }
 }
 
@@ -42,6 +48,7 @@ impl Policy for ConstantPolicy {
         self.vehicle
     }
     fn act(&mut self, _obs: &Observation, _dt: f32) -> Command {
+        self.acts.fetch_add(1, Ordering::Relaxed);
         Command::safe(self.vehicle)
     }
     fn reset(&mut self) {

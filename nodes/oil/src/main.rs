@@ -4,9 +4,11 @@
 mod commands;
 mod image_io;
 mod memory;
+mod netns;
 mod nodes;
 mod plot;
 mod report;
+mod run_dir;
 mod setup;
 mod trace;
 

@@ -228,3 +228,68 @@ pub fn plot_loss_curve(curve: &[(f64, f64, Option<f64>)], title: &str, path: &Pa
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// `oil bench loss`: the share of control cycles answered (upper) and the
+/// first lap's time (lower) against the loss, a line per driver and QoS.
+pub fn plot_loss_sweep(rows: &[crate::commands::bench_loss::LossRow], path: &Path) -> Result<()> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (upper, lower) = root.split_vertically(350);
+    let mut series: Vec<(String, Vec<&crate::commands::bench_loss::LossRow>)> = Vec::new();
+    for r in rows {
+        let key = format!("{} ({})", r.driver, r.qos);
+        match series.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(r),
+            None => series.push((key, vec![r])),
+        }
+    }
+    let x_max = rows.iter().map(|r| r.loss_percent).max().unwrap_or(1).max(1) as f64;
+    let colours = [RGBColor(30, 90, 200), RGBColor(200, 120, 20), RGBColor(40, 150, 60), RGBColor(180, 40, 40), RGBColor(120, 60, 160)];
+    let mut chart = ChartBuilder::on(&upper)
+        .caption("control cycles answered by their own frame's command", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max * 1.02, 0.0..100.5)
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().y_desc("answered (%)").draw().map_err(|e| err(&e))?;
+    for (i, (name, rs)) in series.iter().enumerate() {
+        let c = colours[i % colours.len()];
+        chart
+            .draw_series(LineSeries::new(rs.iter().map(|r| (r.loss_percent as f64, r.answered_share * 100.0)), c.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+        chart
+            .draw_series(rs.iter().map(|r| Circle::new((r.loss_percent as f64, r.answered_share * 100.0), 3, c.filled())))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    let laps: Vec<f64> = rows.iter().filter_map(|r| r.lap_time_s).collect();
+    let (lo, hi) = (laps.iter().copied().fold(f64::INFINITY, f64::min), laps.iter().copied().fold(0.0, f64::max));
+    let (lo, hi) = if laps.is_empty() { (0.0, 1.0) } else { ((lo - 2.0).max(0.0), hi + 2.0) };
+    let mut chart = ChartBuilder::on(&lower)
+        .caption("first lap time (no lap: not drawn)", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max * 1.02, lo..hi)
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("UDP datagrams dropped on receipt (%)").y_desc("lap time (s)").draw().map_err(|e| err(&e))?;
+    for (i, (_, rs)) in series.iter().enumerate() {
+        let c = colours[i % colours.len()];
+        let pts: Vec<(f64, f64)> = rs.iter().filter_map(|r| Some((r.loss_percent as f64, r.lap_time_s?))).collect();
+        chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(2))).map_err(|e| err(&e))?;
+        chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled()))).map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -45,6 +45,11 @@ impl Params {
         self.values.get(name).map(|(v, _)| v)
     }
 
+    /// Every parameter: name, value and where it was set.
+    pub fn entries(&self) -> impl Iterator<Item = (&str, &Value, &str)> {
+        self.values.iter().map(|(k, (v, source))| (k.as_str(), v, source.as_str()))
+    }
+
     /// Names of every parameter set.
     pub fn names(&self) -> impl Iterator<Item = &str> {
         self.values.keys().map(String::as_str)

@@ -21,6 +21,9 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `--log-level LEVEL`.
     pub log_level: Option<String>,
+    /// The QoS overrides of the node's parameters (`qos_overrides.*`), set by
+    /// whoever reads its parameter file and `-p` (oil-nodes' `NodeConfig`).
+    pub qos_overrides: crate::QosOverrides,
 }
 
 fn split_rule(s: &str, flag: &str) -> Result<(String, String), RosError> {

@@ -29,6 +29,7 @@ pub mod env;
 pub mod executor;
 pub mod node;
 pub mod qos;
+pub mod qos_overrides;
 pub mod rosout;
 pub mod sync;
 
@@ -37,6 +38,7 @@ pub use clock::NodeClock;
 pub use env::DdsEnv;
 pub use executor::{Executor, Throttle, Wake};
 pub use node::RosNode;
+pub use qos_overrides::QosOverrides;
 pub use sync::ObservationSync;
 
 /// What can go wrong setting up or running a node.

@@ -2,10 +2,11 @@
 //! only when ROS 2's switches say so, the node's name and namespace from
 //! `--ros-args`, and typed publishers and subscriptions whose topic names
 //! are resolved (namespace, remaps) and whose DDS type names come from the
-//! message's schema.
+//! message's schema, with the QoS the node's `qos_overrides.*` parameters ask for.
 
 use crate::args::RosArgs;
 use crate::env::DdsEnv;
+use crate::qos_overrides::Endpoint;
 use crate::RosError;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
@@ -86,8 +87,10 @@ impl RosNode {
     }
 
     /// A publisher of `M` on topic `name` (resolved).
+    /// The node's QoS overrides (`qos_overrides.TOPIC.publisher.*`) apply on top of `qos`.
     pub fn publisher<M: Message + Serialize>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>, RosError> {
         let (topic_name, full) = self.topic(name)?;
+        let qos = self.args.qos_overrides.apply(&full, Endpoint::Publisher, qos);
         let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
         let p = self.node.create_publisher::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("publisher on {full}"), e))?;
         tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "publishing");
@@ -107,8 +110,10 @@ impl RosNode {
     }
 
     /// A subscription to `M` on topic `name` (resolved).
+    /// The node's QoS overrides (`qos_overrides.TOPIC.subscription.*`) apply on top of `qos`.
     pub fn subscription<M: Message + 'static>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>, RosError> {
         let (topic_name, full) = self.topic(name)?;
+        let qos = self.args.qos_overrides.apply(&full, Endpoint::Subscription, qos);
         let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
         let s = self.node.create_subscription::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("subscription to {full}"), e))?;
         tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "subscribed");

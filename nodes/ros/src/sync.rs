@@ -26,6 +26,7 @@ pub struct ObservationSync {
     odoms: BTreeMap<Time, Odometry>,
     last: Option<Time>,
     restarted: bool,
+    repeated: bool,
 }
 
 impl ObservationSync {
@@ -34,14 +35,30 @@ impl ObservationSync {
         ObservationSync::default()
     }
 
-    /// Adds waypoints.
+    /// Adds waypoints (of the frame handed out last: noted as a repeat).
     pub fn push_path(&mut self, p: Path) {
-        self.paths.insert(p.header.stamp, p);
+        if Some(p.header.stamp) == self.last {
+            self.repeated = true;
+        } else {
+            self.paths.insert(p.header.stamp, p);
+        }
     }
 
-    /// Adds odometry.
+    /// Adds odometry (of the frame handed out last: noted as a repeat).
     pub fn push_odometry(&mut self, o: Odometry) {
-        self.odoms.insert(o.header.stamp, o);
+        if Some(o.header.stamp) == self.last {
+            self.repeated = true;
+        } else {
+            self.odoms.insert(o.header.stamp, o);
+        }
+    }
+
+    /// True once after waypoints or odometry of the frame handed out last came
+    /// again — a realtime simulator sends a frame again while its command has
+    /// not come (lost or late), so the controller should send that answer
+    /// again; clears the flag.
+    pub fn take_repeated(&mut self) -> bool {
+        std::mem::take(&mut self.repeated)
     }
 
     /// True once after time went back or skipped ahead (see [`JUMP_BACK_S`],
@@ -123,6 +140,11 @@ mod tests {
         assert_eq!((t, p.header.stamp, o.header.stamp), (stamp(3), stamp(3), stamp(3)));
         assert_eq!(s.last(), Some(stamp(3)));
         assert!(!s.take_restarted());
+        // Frame 3 again (sent again by a realtime simulator): a repeat, not a new pair.
+        assert!(!s.take_repeated());
+        s.push_odometry(odom(3));
+        assert!(s.take_ready().is_none());
+        assert!(s.take_repeated() && !s.take_repeated());
         // A restarted clock: frame 0 after frame 3 starts over.
         s.push_path(path(0));
         s.push_odometry(odom(0));

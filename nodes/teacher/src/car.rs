@@ -35,6 +35,23 @@ pub struct CarTeacherConfig {
     pub speed_ki: f32,
 }
 
+impl CarTeacherConfig {
+    /// Refuses what the teacher cannot drive with, naming the field: a gain
+    /// or speed that is not a finite number, a negative speed or
+    /// acceleration, a look-ahead past the fifth waypoint.
+    pub fn check(&self) -> Result<(), String> {
+        let finite = [
+            ("steer_kp", self.steer_kp),
+            ("steer_ki", self.steer_ki),
+            ("steer_kd", self.steer_kd),
+            ("speed_kp", self.speed_kp),
+            ("speed_ki", self.speed_ki),
+        ];
+        let non_negative = [("cruise_speed", self.cruise_speed), ("corner_accel", self.corner_accel), ("min_speed", self.min_speed)];
+        crate::check_fields(&finite, &non_negative, self.lookahead)
+    }
+}
+
 /// A PID car teacher.
 #[derive(Debug, Clone)]
 pub struct CarTeacher {

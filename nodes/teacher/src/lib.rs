@@ -28,6 +28,26 @@ mod pid;
 mod uav;
 
 pub use car::{CarTeacher, CarTeacherConfig};
+
+/// The checks both teachers' configurations share: `finite` fields are
+/// finite numbers, `non_negative` ones finite and at least 0, the look-ahead
+/// one of the five waypoints.
+fn check_fields(finite: &[(&str, f32)], non_negative: &[(&str, f32)], lookahead: usize) -> Result<(), String> {
+    if let Some((name, v)) = finite.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(format!("{name} {v}: a finite number"));
+    }
+    if let Some((name, v)) = non_negative.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+        return Err(format!("{name} {v}: a finite number, 0 or more"));
+    }
+    if lookahead >= oil_core::NUM_WAYPOINTS {
+        return Err(format!(
+            "lookahead {lookahead}: one of the {} waypoints, 0 to {}",
+            oil_core::NUM_WAYPOINTS,
+            oil_core::NUM_WAYPOINTS - 1
+        ));
+    }
+    Ok(())
+}
 pub use pid::Pid;
 pub use uav::{UavTeacher, UavTeacherConfig};
 
@@ -71,7 +91,7 @@ pub fn corner_speed(cruise: f32, a_lat: f32, k: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use oil_core::Waypoint;
+    use oil_core::{Policy, Waypoint};
 
     #[test]
     fn curvature_of_a_circle() {
@@ -88,5 +108,44 @@ mod tests {
         let straight = Waypoints(std::array::from_fn(|k| Waypoint { x: 5.0 * (k as f32 + 1.0), y: 0.0, z: 0.0 }));
         assert!(waypoint_curvature(&straight) < 1e-6);
         assert_eq!(corner_speed(30.0, 8.0, 0.0), 30.0);
+    }
+
+    fn uav(max_elevator: f32, altitude_ki: f32) -> UavTeacherConfig {
+        UavTeacherConfig {
+            name: "t".into(),
+            character: String::new(),
+            lookahead: 2,
+            yaw_kp: 1.0,
+            yaw_kd: 0.1,
+            lateral_kp: 0.1,
+            lateral_kd: 0.1,
+            altitude_kp: 0.2,
+            altitude_ki,
+            altitude_kd: 0.1,
+            hover_throttle: 0.5,
+            cruise_speed: 10.0,
+            corner_accel: 6.0,
+            min_speed: 3.0,
+            speed_kp: 0.1,
+            max_elevator,
+        }
+    }
+
+    #[test]
+    fn a_negative_or_nan_elevator_limit_is_refused_and_never_panics_the_teacher() {
+        // Found by oil-fuzz (params, seed 2, input 939660): `max_elevator: -16` in a UAV parameter file
+        // panicked the teacher ("min > max" in f32::clamp) at its first observation.
+        for (limit, ki) in [(-16.0, 0.1), (f32::NAN, 0.1), (0.6, f32::NAN)] {
+            let cfg = uav(limit, ki);
+            let err = cfg.check().unwrap_err();
+            assert!(err.contains("max_elevator") || err.contains("altitude_ki"), "{err}");
+            let mut t = UavTeacher::new(cfg);
+            let _ = t.act(&oil_core::Observation::default(), 0.05);
+            let _ = t.act(&oil_core::Observation::default(), 0.05);
+        }
+        assert!(uav(0.6, 0.1).check().is_ok());
+        let mut far = uav(0.6, 0.1);
+        far.lookahead = 5;
+        assert!(far.check().unwrap_err().contains("lookahead 5"));
     }
 }

@@ -31,8 +31,9 @@ impl Pid {
         };
         self.prev_error = Some(error);
         if self.ki != 0.0 {
-            let bound = self.i_limit / self.ki.abs();
-            self.integral = (self.integral + error * dt).clamp(-bound, bound);
+            // max/min, not clamp: a NaN gain must not panic here (teacher configs are checked on loading).
+            let bound = (self.i_limit / self.ki.abs()).abs();
+            self.integral = (self.integral + error * dt).min(bound).max(-bound);
         }
         self.kp * error + self.ki * self.integral + self.kd * derivative
     }

@@ -45,6 +45,32 @@ pub struct UavTeacherConfig {
     pub max_elevator: f32,
 }
 
+impl UavTeacherConfig {
+    /// Refuses what the teacher cannot fly with, naming the field: a gain,
+    /// throttle or speed that is not a finite number, a negative speed or
+    /// acceleration, an elevator limit outside 0..=1, a look-ahead past the
+    /// fifth waypoint.
+    pub fn check(&self) -> Result<(), String> {
+        let finite = [
+            ("yaw_kp", self.yaw_kp),
+            ("yaw_kd", self.yaw_kd),
+            ("lateral_kp", self.lateral_kp),
+            ("lateral_kd", self.lateral_kd),
+            ("altitude_kp", self.altitude_kp),
+            ("altitude_ki", self.altitude_ki),
+            ("altitude_kd", self.altitude_kd),
+            ("hover_throttle", self.hover_throttle),
+            ("speed_kp", self.speed_kp),
+        ];
+        let non_negative = [("cruise_speed", self.cruise_speed), ("corner_accel", self.corner_accel), ("min_speed", self.min_speed)];
+        crate::check_fields(&finite, &non_negative, self.lookahead)?;
+        if !(0.0..=1.0).contains(&self.max_elevator) {
+            return Err(format!("max_elevator {}: a fraction of full stick, 0 to 1", self.max_elevator));
+        }
+        Ok(())
+    }
+}
+
 /// A PID UAV teacher.
 #[derive(Debug, Clone)]
 pub struct UavTeacher {
@@ -86,7 +112,8 @@ impl Policy for UavTeacher {
         let tilt = (s.orientation.roll.cos() * s.orientation.pitch.cos()).max(0.5);
         let throttle = (c.hover_throttle + self.altitude.update(dz, dt) - c.altitude_kd * s.velocity[2]) / tilt;
         let speed_target = corner_speed(c.cruise_speed, c.corner_accel, waypoint_curvature(&obs.waypoints)).max(c.min_speed);
-        let elevator = (c.speed_kp * (speed_target - s.speed)).clamp(-c.max_elevator, c.max_elevator);
+        // max/min, not clamp: a limit that is NaN or negative must not panic here (`check` refuses it on loading).
+        let elevator = (c.speed_kp * (speed_target - s.speed)).min(c.max_elevator).max(-c.max_elevator);
         Command::Uav(UavCommand { throttle, aileron, elevator, rudder }.clamped())
     }
 

@@ -9,7 +9,7 @@ use oil_core::{BoxedPolicy, Policy};
 use oil_learn::MlpPolicy;
 use oil_sim::reward::TrajectoryStats;
 use oil_sim::rollout::{parallel_rollouts, rollout};
-use oil_sim::{SimConfig, Simulator, Track};
+use oil_sim::{SimConfig, SimState, Simulator, Track};
 
 /// Simulator copies in this process.
 pub struct InProcessWorld {
@@ -97,6 +97,29 @@ impl OilWorld for InProcessWorld {
         let s1 = self.s1()?;
         let mut all: Vec<BoxedPolicy> = self.teachers.iter().map(|t| t.boxed_clone()).collect();
         Ok(parallel_rollouts(s1, &mut all, steps, false).into_iter().map(|r| r.stats).collect())
+    }
+
+    fn checkpoint(&self) -> Result<Vec<u8>, WorldError> {
+        let kept = (self.laps, self.s1.as_ref().map(|s| s.state()));
+        rmp_serde::to_vec(&kept).map_err(|e| WorldError::Failed(format!("keeping s1: {e}")))
+    }
+
+    fn restore(&mut self, bytes: &[u8]) -> Result<(), WorldError> {
+        let (laps, state): (usize, Option<SimState>) =
+            rmp_serde::from_slice(bytes).map_err(|e| WorldError::Failed(format!("the checkpoint's s1: {e}")))?;
+        self.s1 = match state {
+            None => None,
+            Some(state) => {
+                // s1 is on the track of the lap begun last.
+                let track = laps.checked_sub(1).and_then(|l| self.tracks.get(l % self.tracks.len().max(1)));
+                let track = track.ok_or_else(|| WorldError::Failed(format!("the checkpoint's lap {laps} is on none of the tracks")))?;
+                let mut s1 = Simulator::new(track, self.sim_cfg.clone());
+                s1.restore(state).map_err(|e| WorldError::Failed(format!("the checkpoint's s1: {e}")))?;
+                Some(s1)
+            }
+        };
+        self.laps = laps;
+        Ok(())
     }
 
     fn act(&mut self, steps: usize) -> Result<u64, WorldError> {

@@ -3,7 +3,7 @@
 
 use oil_core::{Command, Observation, VehicleKind};
 use oil_learn::features::features;
-use oil_learn::{ControlTrainer, Dataset, MlpPolicy, TrainConfig};
+use oil_learn::{ControlTrainer, Dataset, LearnError, MlpPolicy, TrainConfig, TrainerState};
 
 /// A network, its optimiser and its dataset.
 pub struct Learner {
@@ -23,6 +23,22 @@ impl Learner {
         let trainer = ControlTrainer::new(inputs, vehicle.command_len(), cfg);
         let policy = MlpPolicy::new("learner", vehicle, trainer.weights());
         Learner { vehicle, trainer, data: Dataset::new(inputs, vehicle.command_len()), policy }
+    }
+
+    /// The learner a checkpoint kept: its trainer's state and its dataset.
+    pub fn from_state(vehicle: VehicleKind, cfg: TrainConfig, trainer: TrainerState, data: Dataset) -> Result<Learner, LearnError> {
+        let inputs = oil_learn::feature_len(vehicle);
+        if (data.inputs, data.outputs) != (inputs, vehicle.command_len()) {
+            return Err(LearnError::Dataset(format!(
+                "checkpoint dataset of {}+{} values a sample, a {vehicle} learner takes {inputs}+{}",
+                data.inputs,
+                data.outputs,
+                vehicle.command_len()
+            )));
+        }
+        let trainer = ControlTrainer::from_state(inputs, vehicle.command_len(), cfg, trainer)?;
+        let policy = MlpPolicy::new("learner", vehicle, trainer.weights());
+        Ok(Learner { vehicle, trainer, data, policy })
     }
 
     /// Adds the state `obs` labelled with `cmd` to D.

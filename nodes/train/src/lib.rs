@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod baselines;
+pub mod checkpoint;
 pub mod claim;
 pub mod config;
 pub mod ddpg;
@@ -29,6 +30,7 @@ pub mod progress;
 pub mod world;
 
 pub use baselines::{behaviour_cloning, best_index, dagger, rank_teachers, BaselineRun};
+pub use checkpoint::CheckpointError;
 pub use claim::{claim, plan, Claim, Job};
 pub use config::{Algorithm, OilConfig, RunConfig};
 pub use ddpg::{ddpg, DdpgRun};

@@ -264,6 +264,18 @@ impl OilRun {
         Ok(())
     }
 
+    pub(crate) fn world_checkpoint(&self) -> Result<Vec<u8>, WorldError> {
+        self.world.checkpoint()
+    }
+
+    pub(crate) fn world_restore(&mut self, bytes: &[u8]) -> Result<(), WorldError> {
+        self.world.restore(bytes)
+    }
+
+    pub(crate) fn world_set_learner(&mut self) -> Result<(), WorldError> {
+        self.world.set_learner(&self.learner.policy(), self.model_version)
+    }
+
     fn record(&mut self, teacher_value: f64, learner_value: f64, best: usize, loss: f32) {
         self.metrics.rows.push(MetricsRow {
             env_steps: self.env_steps,

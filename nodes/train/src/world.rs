@@ -69,4 +69,16 @@ pub trait OilWorld {
     /// is the new s1; a terminal state puts the vehicle back on the track
     /// where it left and ends the phase. Returns the steps driven.
     fn act(&mut self, steps: usize) -> Result<u64, WorldError>;
+
+    /// The world's own state between rounds (s1 and where the laps stand),
+    /// for a checkpoint. The default refuses: a world whose state lives
+    /// elsewhere (another process's simulator) cannot keep it.
+    fn checkpoint(&self) -> Result<Vec<u8>, WorldError> {
+        Err(WorldError::Failed("this world's state lives outside this process: it cannot be checkpointed".into()))
+    }
+
+    /// Takes back what [`OilWorld::checkpoint`] gave.
+    fn restore(&mut self, _bytes: &[u8]) -> Result<(), WorldError> {
+        Err(WorldError::Failed("this world cannot be restored from a checkpoint".into()))
+    }
 }

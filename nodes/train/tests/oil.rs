@@ -132,9 +132,9 @@ fn oil_with_one_good_teacher_converges_to_it() {
     assert!(obs.advantage() > -0.2 * obs.teacher_values[0].abs(), "{obs:?}");
 }
 
-#[test]
-fn running_in_pieces_trains_exactly_like_running_at_once() {
-    let cfg = RunConfig {
+/// A 12,000-step run with small rollouts, seeded `seed`.
+fn short_run(seed: u64) -> RunConfig {
+    RunConfig {
         max_env_steps: 12_000,
         oil: OilConfig {
             rollout_steps: 100,
@@ -144,9 +144,14 @@ fn running_in_pieces_trains_exactly_like_running_at_once() {
             updates_per_rehearsal: 20,
             ..OilConfig::default()
         },
-        train: TrainConfig { seed: 2, ..TrainConfig::default() },
+        train: TrainConfig { seed, ..TrainConfig::default() },
         ..RunConfig::default()
-    };
+    }
+}
+
+#[test]
+fn running_in_pieces_trains_exactly_like_running_at_once() {
+    let cfg = short_run(2);
     let make = || {
         let crawler = Constant(Command::Car(CarCommand { throttle: 0.05, steering: 0.0 }), "crawler");
         let teachers: Vec<BoxedPolicy> = vec![Box::new(good_teacher()), Box::new(crawler)];
@@ -163,4 +168,36 @@ fn running_in_pieces_trains_exactly_like_running_at_once() {
     // (CSV: rows without a rehearsal carry a NaN loss, which == would call unequal.)
     assert_eq!(whole.metrics.to_csv(), pieces.metrics.to_csv());
     assert_eq!(whole.learner.trainer.weights(), pieces.learner.trainer.weights());
+}
+
+#[test]
+fn a_run_resumed_from_a_checkpoint_ends_exactly_like_the_uninterrupted_run() {
+    let cfg = short_run(5);
+    // Two tracks, so that the checkpoint falls on the second lap's track.
+    let tracks = vec![track(), generate::track_set(VehicleKind::Car, generate::UNSEEN_SET, 2).unwrap().remove(1)];
+    let make = || {
+        let crawler = Constant(Command::Car(CarCommand { throttle: 0.05, steering: 0.0 }), "crawler");
+        let teachers: Vec<BoxedPolicy> = vec![Box::new(good_teacher()), Box::new(crawler)];
+        OilRun::new(VehicleKind::Car, cfg.clone(), SimConfig::default(), tracks.clone(), teachers)
+    };
+    let mut whole = make();
+    whole.run(&mut |_| {}).unwrap();
+    // Killed after 5,000 steps: what was left is the checkpoint's bytes.
+    let mut first = make();
+    first.run_until(5_000, &mut |_| {}).unwrap();
+    let bytes = first.checkpoint("car, seed 5").unwrap();
+    drop(first);
+    let mut resumed = make();
+    resumed.resume_from(&bytes, "car, seed 5").unwrap();
+    resumed.run(&mut |_| {}).unwrap();
+    assert_eq!(whole.env_steps, resumed.env_steps);
+    assert_eq!(whole.metrics.to_csv(), resumed.metrics.to_csv());
+    assert_eq!(whole.learner.trainer.weights(), resumed.learner.trainer.weights());
+    assert_eq!(whole.learner.data, resumed.learner.data);
+    assert_eq!((whole.chosen.clone(), whole.rounds, whole.model_version), (resumed.chosen.clone(), resumed.rounds, resumed.model_version));
+    // Another run's checkpoint, or a damaged one, is refused with the reason.
+    let err = make().resume_from(&bytes, "uav, seed 1").unwrap_err().to_string();
+    assert!(err.contains("made with car, seed 5, this run is uav, seed 1"), "{err}");
+    let err = make().resume_from(&bytes[..bytes.len() / 2], "car, seed 5").unwrap_err().to_string();
+    assert!(err.contains("not a readable OIL checkpoint"), "{err}");
 }

@@ -29,6 +29,8 @@ pub enum BenchCommand {
     Perception(super::bench_perception::PerceptionBenchArgs),
     /// Lockstep steps/s over DDS (teacher; camera; camera + perception; OIL) against the same loops in process.
     Lockstep(super::bench_lockstep::LockstepBenchArgs),
+    /// The realtime graph on a lossy link (network namespace, root): control cycles answered, watchdog stops, lap score per loss level.
+    Loss(super::bench_loss::LossBenchArgs),
 }
 
 #[derive(Args)]
@@ -67,6 +69,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Bag(b) => return super::bench_bag::run(b),
         BenchCommand::Perception(p) => return super::bench_perception::run(p),
         BenchCommand::Lockstep(l) => return super::bench_lockstep::run(l),
+        BenchCommand::Loss(l) => return super::bench_loss::run(l),
     };
     sim_bench(a)
 }

@@ -11,6 +11,13 @@
 //! passed to every node so each finishes cleanly. `--record FILE` adds the
 //! bag recorder; `--history FILE` (with `--driver oil`) the supervisor's bag
 //! of models and status.
+//!
+//! Each process's start is reported with its pid; a node that dies (killed,
+//! or failed) while the graph runs is reported by name with how it ended,
+//! and with `--respawn` (ROS 2 launch's `respawn=True`) started again after
+//! `--respawn-delay` with the same arguments: it rejoins the graph (a
+//! restarted simulator starts a new episode, which the drivers see by the
+//! clock going back).
 
 use crate::nodes::{self, NodeArgs};
 use anyhow::{bail, Context, Result};
@@ -60,6 +67,48 @@ pub struct LaunchArgs {
     /// (`oil bag record`, started first so that it misses nothing).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// The control loop's subscriptions (`/odom` and `/waypoints` of the
+    /// drivers, `/cmd` of the simulator), as `qos_overrides` parameters:
+    /// default best effort in realtime (a lost sample does not hold back the
+    /// next; the simulator sends a frame again while its command is missing),
+    /// reliable in lockstep (the catalogue's QoS).
+    #[arg(long, value_enum)]
+    pub control_qos: Option<ControlQos>,
+    /// Start a node that dies while the graph runs again (processes only).
+    #[arg(long)]
+    pub respawn: bool,
+    /// Seconds between a node's death and its restart, with `--respawn`.
+    #[arg(long, default_value_t = 0.5)]
+    pub respawn_delay: f64,
+}
+
+/// The reliability of the control loop's subscriptions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControlQos {
+    /// Reliable, in order: a lost sample is repaired before later ones are delivered.
+    Reliable,
+    /// Best effort: the newest sample, whatever was lost before it.
+    BestEffort,
+}
+
+impl ControlQos {
+    /// What `mode` gets unless told otherwise.
+    pub fn default_for(mode: SimMode) -> ControlQos {
+        match mode {
+            SimMode::Lockstep => ControlQos::Reliable,
+            SimMode::Realtime => ControlQos::BestEffort,
+        }
+    }
+
+    /// The `-p qos_overrides…` arguments for a node subscribing to `topics`.
+    fn overrides(self, topics: &[&str]) -> Vec<String> {
+        match self {
+            ControlQos::Reliable => Vec::new(),
+            ControlQos::BestEffort => {
+                topics.iter().flat_map(|t| ["-p".to_string(), format!("qos_overrides.{t}.subscription.reliability:=best_effort")]).collect()
+            }
+        }
+    }
 }
 
 /// Time the recorder gets to be discovered, once it is listening, before the
@@ -86,12 +135,20 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
         args.extend(extra.iter().cloned());
         Spec { name: node.to_string(), args }
     };
-    let p = |s: String| ["-p".to_string(), s];
+    let p = |s: String| vec!["-p".to_string(), s];
     let oil = a.driver == "oil";
     let sim_steps = if oil { 0 } else { a.steps };
+    let control_qos = a.control_qos.unwrap_or(ControlQos::default_for(a.mode));
+    let observation_qos = control_qos.overrides(&[topics::ODOM.name, topics::WAYPOINTS.name]);
     let mut specs = vec![ros(
         "simulator",
-        &[p(format!("mode:={}", a.mode.as_str())), p(format!("max_steps:={sim_steps}")), p(format!("camera:={}", a.camera))].concat(),
+        &[
+            p(format!("mode:={}", a.mode.as_str())),
+            p(format!("max_steps:={sim_steps}")),
+            p(format!("camera:={}", a.camera)),
+            control_qos.overrides(&[topics::CMD.name]),
+        ]
+        .concat(),
     )];
     let driver_teacher = match a.driver.split_once(':') {
         Some(("teacher", k)) => Some(k.parse::<usize>().with_context(|| format!("--driver {}: teacher number", a.driver))?),
@@ -110,7 +167,7 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
     // Nodes wait this long without input before they leave (OIL pauses to train between rollouts).
     let idle = if oil { "max_idle_s:=30" } else { "max_idle_s:=2" };
     for k in 1..=5 {
-        let mut extra = [p(format!("teacher_id:={k}")), p(idle.into())].concat();
+        let mut extra = [p(format!("teacher_id:={k}")), p(idle.into()), observation_qos.clone()].concat();
         if driver_teacher == Some(k) {
             extra.extend(["-r".to_string(), format!("{}:={}", topics::teacher_cmd(k), topics::CMD.name)]);
         }
@@ -119,11 +176,17 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
         specs.push(s);
     }
     if let Some(("model", dir)) = a.driver.split_once(':') {
-        let extra = [p(format!("model:={dir}")), p("max_idle_s:=2".into()), ["-r".into(), "/control/cmd:=/cmd".into()]].concat();
+        let extra = [
+            p(format!("model:={dir}")),
+            p("max_idle_s:=2".into()),
+            vec!["-r".into(), "/control/cmd:=/cmd".into()],
+            observation_qos.clone(),
+        ]
+        .concat();
         specs.push(ros("control", &extra));
     }
     if oil {
-        specs.push(ros("control", &p(idle.into())));
+        specs.push(ros("control", &[p(idle.into()), observation_qos.clone()].concat()));
         let mut extra = [p("rollouts:=graph".into()), p(format!("seed:={}", a.seed))].concat();
         if a.steps > 0 {
             extra.extend(p(format!("max_env_steps:={}", a.steps)));
@@ -181,8 +244,14 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         std::env::set_var("ROS_LOCALHOST_ONLY", &localhost);
         return run_in_process(specs, &stop);
     }
+    if a.respawn && a.in_process {
+        bail!("--respawn restarts processes: leave out --in-process");
+    }
+    if !(a.respawn_delay.is_finite() && a.respawn_delay >= 0.0) {
+        bail!("--respawn-delay {}: seconds, 0 or more", a.respawn_delay);
+    }
     let children = start_processes(&a, specs, domain, &localhost)?;
-    wait_and_stop(children, &stop)
+    wait_and_stop(children, &stop, a.respawn, Duration::from_secs_f64(a.respawn_delay))
 }
 
 /// The nodes as threads of this process, until the supervisor (if any) ends.
@@ -220,44 +289,84 @@ fn run_in_process(specs: Vec<Spec>, stop: &AtomicBool) -> Result<()> {
     Ok(())
 }
 
+/// One process of the graph: what starts it, and its current run.
+struct Proc {
+    name: String,
+    /// `oil` subcommand: `node` or `bag`.
+    command: &'static str,
+    args: Vec<String>,
+    child: Option<Child>,
+    /// The pid of the current (or last) run.
+    pid: Option<u32>,
+    /// With `--respawn`: when to start it again.
+    restart_at: Option<Instant>,
+    restarts: u32,
+}
+
 /// The graph's processes, with their output forwarded.
 struct Children {
-    children: Vec<(String, Child)>,
+    procs: Vec<Proc>,
     pumps: Vec<std::thread::JoinHandle<()>>,
+    exe: PathBuf,
+    domain: u16,
+    localhost: String,
+    /// Every death while the graph ran: "name (how)".
+    deaths: Vec<String>,
+}
+
+impl Children {
+    /// Starts (or starts again) process `i`, forwarding its output.
+    fn start(&mut self, i: usize) -> Result<()> {
+        let p = &mut self.procs[i];
+        let mut child = Command::new(&self.exe)
+            .arg(p.command)
+            .args(&p.args)
+            .env("ROS_DOMAIN_ID", self.domain.to_string())
+            .env("ROS_LOCALHOST_ONLY", &self.localhost)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .with_context(|| format!("starting {}", p.name))?;
+        if let Some(o) = child.stdout.take() {
+            self.pumps.push(forward(p.name.clone(), o, false));
+        }
+        if let Some(e) = child.stderr.take() {
+            self.pumps.push(forward(p.name.clone(), e, true));
+        }
+        let again = if p.restarts > 0 { format!(" again (restart {})", p.restarts) } else { String::new() };
+        println!("[launch] started {}{again} (pid {})", p.name, child.id());
+        p.pid = Some(child.id());
+        p.child = Some(child);
+        p.restart_at = None;
+        Ok(())
+    }
 }
 
 /// Starts every node (and with `--record` the recorder first, waiting until it listens) as a process.
 fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &str) -> Result<Children> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
-    let (mut children, mut pumps) = (Vec::new(), Vec::new());
-    let mut specs: Vec<(Spec, &str)> = specs.into_iter().map(|s| (s, "node")).collect();
+    let proc = |name: String, command, args| Proc { name, command, args, child: None, pid: None, restart_at: None, restarts: 0 };
+    let mut procs: Vec<Proc> = specs.into_iter().map(|s| proc(s.name, "node", s.args)).collect();
     // The recorder creates this file once it listens on every topic.
     let ready_file = std::env::temp_dir().join(format!("oil-launch-{}-recorder-ready", std::process::id()));
     let _ = std::fs::remove_file(&ready_file);
     if let Some(bag) = &a.record {
         let mut args = vec!["record".into(), "-o".into(), bag.display().to_string(), "--vehicle".into(), a.vehicle.to_string()];
         args.extend(["--ready-file".to_string(), ready_file.display().to_string()]);
-        specs.insert(0, (Spec { name: "recorder".into(), args }, "bag"));
+        procs.insert(0, proc("recorder".into(), "bag", args));
     }
-    for (s, command) in specs {
-        let mut child = Command::new(&exe)
-            .arg(command)
-            .args(&s.args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_LOCALHOST_ONLY", localhost)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .with_context(|| format!("starting {}", s.name))?;
-        if let Some(o) = child.stdout.take() {
-            pumps.push(forward(s.name.clone(), o, false));
-        }
-        if let Some(e) = child.stderr.take() {
-            pumps.push(forward(s.name.clone(), e, true));
-        }
-        if s.name == "recorder" {
+    let n = procs.len();
+    let mut c = Children { procs, pumps: Vec::new(), exe, domain, localhost: localhost.to_string(), deaths: Vec::new() };
+    for i in 0..n {
+        c.start(i)?;
+        if c.procs[i].name == "recorder" {
             let since = std::time::Instant::now();
-            while !ready_file.exists() && since.elapsed() < RECORDER_READY_TIMEOUT && child.try_wait()?.is_none() {
+            while !ready_file.exists() && since.elapsed() < RECORDER_READY_TIMEOUT {
+                if let Some(child) = c.procs[i].child.as_mut() {
+                    if child.try_wait()?.is_some() {
+                        break;
+                    }
+                }
                 std::thread::sleep(Duration::from_millis(20));
             }
             if !ready_file.exists() {
@@ -266,58 +375,98 @@ fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &st
             let _ = std::fs::remove_file(&ready_file);
             std::thread::sleep(RECORDER_HEAD_START);
         }
-        children.push((s.name, child));
     }
-    Ok(Children { children, pumps })
+    Ok(c)
+}
+
+/// How a process ended, in words.
+fn ended(status: &std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match status.signal() {
+        Some(libc::SIGKILL) => "killed by SIGKILL".into(),
+        Some(libc::SIGTERM) => "ended by SIGTERM".into(),
+        Some(libc::SIGSEGV) => "crashed (SIGSEGV)".into(),
+        Some(libc::SIGABRT) => "aborted (SIGABRT)".into(),
+        Some(sig) => format!("killed by signal {sig}"),
+        None => format!("exited with {status}"),
+    }
 }
 
 /// Until the simulator (or the supervisor, which ends an OIL run) ends or
-/// we are told to stop; then everyone else stops cleanly, or is killed
-/// after a grace period. A reaped child's pid is never signalled again (it
-/// could belong to another process by then).
-fn wait_and_stop(c: Children, stop: &AtomicBool) -> Result<()> {
-    let Children { mut children, pumps } = c;
-    let lead = if children.iter().any(|(n, _)| n == "supervisor") { "supervisor" } else { "simulator" };
-    let mut statuses: Vec<Option<std::process::ExitStatus>> = vec![None; children.len()];
-    while !nodes::stopping(stop) {
-        if let Some(i) = children.iter().position(|(n, _)| n == lead) {
-            if let Some(st) = children[i].1.try_wait()? {
-                statuses[i] = Some(st);
-                break;
+/// we are told to stop, reporting (and with `respawn`, restarting after
+/// `delay`) any node that dies meanwhile; then everyone else stops cleanly,
+/// or is killed after a grace period. A reaped child's pid is never
+/// signalled again (it could belong to another process by then).
+fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Duration) -> Result<()> {
+    let lead = if c.procs.iter().any(|p| p.name == "supervisor") { "supervisor" } else { "simulator" };
+    'graph: while !nodes::stopping(stop) {
+        for i in 0..c.procs.len() {
+            if let Some(at) = c.procs[i].restart_at {
+                if Instant::now() >= at {
+                    c.procs[i].restarts += 1;
+                    c.start(i)?;
+                }
+                continue;
+            }
+            let p = &mut c.procs[i];
+            let Some(child) = p.child.as_mut() else { continue };
+            let Some(st) = child.try_wait()? else { continue };
+            p.child = None;
+            if p.name == lead && st.success() {
+                break 'graph;
+            }
+            if nodes::stopping(stop) {
+                break 'graph;
+            }
+            let pid = p.pid.map(|x| x.to_string()).unwrap_or_else(|| "?".into());
+            eprintln!("[launch] {} (pid {pid}) died: {}", p.name, ended(&st));
+            c.deaths.push(format!("{} ({})", p.name, ended(&st)));
+            if respawn {
+                eprintln!("[launch] restarting {} in {:.1} s", p.name, delay.as_secs_f64());
+                p.restart_at = Some(Instant::now() + delay);
+            } else if p.name == lead {
+                break 'graph;
             }
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    for ((_, c), st) in children.iter().zip(&statuses) {
-        if st.is_none() {
-            interrupt(c);
+    let Children { procs, pumps, deaths, .. } = c;
+    for p in &procs {
+        if let Some(child) = &p.child {
+            interrupt(child);
         }
     }
     let deadline = Instant::now() + Duration::from_secs(5);
-    let mut failed = Vec::new();
-    for ((name, mut c), st) in children.into_iter().zip(statuses) {
-        let status = match st {
-            Some(s) => Some(s),
-            None => loop {
-                match c.try_wait()? {
-                    Some(s) => break Some(s),
-                    None if Instant::now() > deadline => {
-                        c.kill().ok();
-                        c.wait().ok();
-                        break None;
-                    }
-                    None => std::thread::sleep(Duration::from_millis(20)),
+    // Without --respawn a death is a failure of the run; with it, a restart.
+    let mut failed = if respawn { Vec::new() } else { deaths };
+    let mut restarted = Vec::new();
+    for mut p in procs {
+        if p.restarts > 0 {
+            restarted.push(format!("{} x{}", p.name, p.restarts));
+        }
+        let Some(mut child) = p.child.take() else { continue };
+        let status = loop {
+            match child.try_wait()? {
+                Some(s) => break Some(s),
+                None if Instant::now() > deadline => {
+                    child.kill().ok();
+                    child.wait().ok();
+                    break None;
                 }
-            },
+                None => std::thread::sleep(Duration::from_millis(20)),
+            }
         };
         match status {
             Some(s) if s.success() => {}
-            Some(s) => failed.push(format!("{name} ({s})")),
-            None => failed.push(format!("{name} (killed after the grace period)")),
+            Some(s) => failed.push(format!("{} ({})", p.name, ended(&s))),
+            None => failed.push(format!("{} (killed after the grace period)", p.name)),
         }
     }
     for p in pumps {
         p.join().ok();
+    }
+    if !restarted.is_empty() {
+        println!("[launch] restarted: {}", restarted.join(", "));
     }
     if !failed.is_empty() {
         bail!("nodes did not end cleanly: {}", failed.join(", "));

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod bench_bag;
 pub mod bench_graph;
 pub mod bench_lockstep;
+pub mod bench_loss;
 pub mod bench_perception;
 pub mod bench_race;
 pub mod eval;

@@ -90,7 +90,7 @@ impl Study<'_> {
             if jb.algo == Algorithm::Ddpg { Vec::new() } else { resolve_teachers(self.setup, &jb.teachers, &cfg, self.train_tracks)? };
         let bar = self.multi.add(ProgressBar::new(cfg.max_env_steps).with_style(self.style.clone()));
         bar.set_message(format!("seed {seed} {}", jb.name));
-        let t = train(self.setup, &cfg, jb.algo, &numbers, self.train_tracks, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
+        let t = train(self.setup, &cfg, jb.algo, &numbers, self.train_tracks, None, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
         bar.finish_and_clear();
         let dir = self.out.join(format!("seed_{seed}")).join(&jb.name);
         let config = serde_json::json!({ "run": cfg, "simulator": self.setup.sim, "protocol": self.setup.protocol });

@@ -1,9 +1,14 @@
 //! `oil train`: OIL, behaviour cloning, DAgger or DDPG on the training tracks,
 //! writing a model directory (ONNX + safetensors, config, metrics, curve).
+//! The output folder is checked first (writable, room for what the run
+//! writes). An OIL run keeps a checkpoint in it (`checkpoint.oil`, every
+//! `--checkpoint-s` seconds, between rounds); `--resume DIR` continues a
+//! killed run from it, with the same flags, to the same model as an
+//! uninterrupted run.
 
 use crate::plot::plot_learning_curve;
 use crate::setup::{load_tracks, Setup, VehicleArgs, NUM_TEACHERS};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use oil_core::BoxedPolicy;
@@ -31,8 +36,42 @@ pub struct TrainArgs {
     #[arg(long = "track")]
     pub tracks: Vec<PathBuf>,
     /// Output model directory.
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the OIL run whose output directory is DIR from its checkpoint
+    /// (give the flags it was started with; another run's is refused).
+    #[arg(long, value_name = "DIR", conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
+    /// OIL: seconds between checkpoints (0 = after every round).
+    #[arg(long, default_value_t = 60.0)]
+    pub checkpoint_s: f64,
+    /// OIL: keep no checkpoint (a killed run starts over).
     #[arg(long)]
-    pub out: PathBuf,
+    pub no_checkpoints: bool,
+}
+
+/// How an OIL run keeps its checkpoint.
+pub struct Checkpoints {
+    /// The file.
+    pub path: PathBuf,
+    /// What the run was started with (checked on resume).
+    pub run: String,
+    /// Between checkpoints; None = none kept.
+    pub every: Option<std::time::Duration>,
+    /// Continue from the file.
+    pub resume: bool,
+}
+
+/// The most the output folder will hold: the model files and, for OIL with
+/// checkpoints, two checkpoints at once (the old and the new) of a dataset
+/// of up to one sample per environment step (MessagePack: 5 bytes a value).
+fn bytes_needed(cfg: &RunConfig, vehicle: oil_core::VehicleKind, checkpoints: bool) -> u64 {
+    let model = 4_000_000 + 100 * cfg.max_env_steps / 10;
+    if !checkpoints {
+        return model;
+    }
+    let per_sample = 5 * (oil_learn::feature_len(vehicle) + vehicle.command_len()) as u64;
+    model + 2 * (cfg.max_env_steps * per_sample + 1_000_000)
 }
 
 /// The run configuration from the `supervisor` section over the defaults.
@@ -54,18 +93,45 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cfg.max_env_steps = s;
     }
     let tracks = load_tracks(setup.vehicle, &a.tracks, Split::Train)?;
+    let out = a.out.clone().or_else(|| a.resume.clone()).context("--out DIR or --resume DIR")?;
+    if a.resume.is_some() && a.algo != Algorithm::Oil {
+        bail!("--resume: only OIL runs keep checkpoints ({} runs are short: start it again)", a.algo);
+    }
+    if !(a.checkpoint_s.is_finite() && a.checkpoint_s >= 0.0) {
+        bail!("--checkpoint-s {}: seconds, 0 or more", a.checkpoint_s);
+    }
+    let keep = a.algo == Algorithm::Oil && !a.no_checkpoints;
+    crate::run_dir::check_out_dir(&out, bytes_needed(&cfg, setup.vehicle, keep))?;
+    let path = crate::run_dir::checkpoint_path(&out);
+    if a.resume.is_some() && !path.exists() {
+        let finished = if out.join("model.json").exists() { " (model.json is there: the run finished)" } else { "" };
+        bail!("--resume {}: no checkpoint {}{finished}", out.display(), path.display());
+    }
     let numbers = if a.algo == Algorithm::Ddpg { Vec::new() } else { resolve_teachers(&setup, &a.teachers, &cfg, &tracks)? };
+    let names: Vec<&str> = tracks.iter().map(|t| t.name()).collect();
+    let run = serde_json::json!({ "vehicle": setup.vehicle, "algo": a.algo.to_string(), "teachers": numbers, "tracks": names, "run": cfg, "simulator": setup.sim });
+    let checkpoints = Checkpoints {
+        path,
+        run: run.to_string(),
+        every: keep.then(|| std::time::Duration::from_secs_f64(a.checkpoint_s)),
+        resume: a.resume.is_some(),
+    };
     let bar = ProgressBar::new(cfg.max_env_steps).with_style(
         ProgressStyle::with_template("{spinner} {msg} {pos}/{len} env steps [{elapsed_precise}<{eta_precise}] {wide_bar}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{} {}", a.algo, setup.vehicle));
-    let trained = train(&setup, &cfg, a.algo, &numbers, &tracks, &mut |steps| bar.set_position(steps.min(cfg.max_env_steps)))?;
+    let trained =
+        train(&setup, &cfg, a.algo, &numbers, &tracks, Some(&checkpoints), &mut |steps| bar.set_position(steps.min(cfg.max_env_steps)))?;
     bar.finish_and_clear();
     let (weights, info) = (&trained.weights, &trained.info);
     let config = serde_json::json!({ "run": cfg, "simulator": setup.sim, "protocol": setup.protocol });
-    model_dir::save(&a.out, info, weights, &config, &trained.metrics.to_csv())?;
-    plot_learning_curve(&trained.metrics, &format!("{} {} (seed {})", a.algo, setup.vehicle, a.seed), &a.out.join("learning_curve.png"))?;
+    model_dir::save(&out, info, weights, &config, &trained.metrics.to_csv())?;
+    plot_learning_curve(&trained.metrics, &format!("{} {} (seed {})", a.algo, setup.vehicle, a.seed), &out.join("learning_curve.png"))?;
+    // The model is written: the run is over, and its checkpoint of no more use.
+    if checkpoints.path.exists() {
+        std::fs::remove_file(&checkpoints.path).with_context(|| format!("removing {}", checkpoints.path.display()))?;
+    }
     println!(
         "{} on {}: {} env steps, {} updates, {} samples -> {}",
         a.algo,
@@ -73,7 +139,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         info.env_steps,
         info.updates,
         info.samples,
-        a.out.display()
+        out.display()
     );
     if !trained.chosen.is_empty() {
         let counts: Vec<String> = info.teachers.iter().zip(&trained.chosen).map(|(k, n)| format!("teacher{k} {n}")).collect();
@@ -91,20 +157,50 @@ pub struct Trained {
     pub chosen: Vec<u64>,
 }
 
-/// Trains `algo` from the teachers numbered `numbers` on `tracks`.
+/// OIL's run, round by round, keeping its checkpoint as `checkpoints` says
+/// (and resuming from it when told to).
+fn run_oil(run: &mut OilRun, checkpoints: Option<&Checkpoints>, tick: &mut dyn FnMut(u64)) -> Result<()> {
+    let Some(c) = checkpoints else {
+        return run.run(&mut |r| tick(r.env_steps)).context("OIL training");
+    };
+    if c.resume {
+        let bytes = std::fs::read(&c.path).with_context(|| format!("reading {}", c.path.display()))?;
+        run.resume_from(&bytes, &c.run).with_context(|| format!("resuming from {}", c.path.display()))?;
+        eprintln!("resuming from {} at {} env steps (round {})", c.path.display(), run.env_steps, run.rounds);
+        tick(run.env_steps);
+    }
+    let mut last = std::time::Instant::now();
+    while run.env_steps < run.cfg.max_env_steps {
+        // One round: every round takes steps, so this ends after the next.
+        run.run_until(run.env_steps + 1, &mut |r| tick(r.env_steps)).context("OIL training")?;
+        if let Some(every) = c.every {
+            if run.env_steps < run.cfg.max_env_steps && last.elapsed() >= every {
+                let bytes = run.checkpoint(&c.run).context("making the checkpoint")?;
+                crate::run_dir::write_atomic(&c.path, &bytes)?;
+                tracing::debug!(env_steps = run.env_steps, bytes = bytes.len(), "checkpoint written");
+                last = std::time::Instant::now();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Trains `algo` from the teachers numbered `numbers` on `tracks`; OIL keeps
+/// (or resumes from) `checkpoints`.
 pub fn train(
     setup: &Setup,
     cfg: &RunConfig,
     algo: Algorithm,
     numbers: &[usize],
     tracks: &[oil_sim::Track],
+    checkpoints: Option<&Checkpoints>,
     tick: &mut dyn FnMut(u64),
 ) -> Result<Trained> {
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| setup.teacher(*k)).collect::<Result<_>>()?;
     let (weights, metrics, env_steps, updates, samples, chosen) = match algo {
         Algorithm::Oil => {
             let mut run = OilRun::new(setup.vehicle, cfg.clone(), setup.sim.clone(), tracks.to_vec(), teachers);
-            run.run(&mut |r| tick(r.env_steps)).context("OIL training")?;
+            run_oil(&mut run, checkpoints, tick)?;
             tracing::info!(chosen = ?run.chosen, "times each teacher was t*");
             let l = &run.learner;
             (l.trainer.weights(), run.metrics, run.env_steps, l.trainer.updates(), l.data.len(), run.chosen)

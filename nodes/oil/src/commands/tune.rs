@@ -165,7 +165,7 @@ fn train_all(
             cfg.train.seed = seed;
             let bar = multi.add(ProgressBar::new(cfg.max_env_steps).with_style(style.clone()));
             bar.set_message(format!("#{} seed {seed}", c + 1));
-            let t = train(setup, &cfg, Algorithm::Oil, &numbers, train_tracks, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
+            let t = train(setup, &cfg, Algorithm::Oil, &numbers, train_tracks, None, &mut |s| bar.set_position(s.min(cfg.max_env_steps)))?;
             bar.finish_and_clear();
             let policy = oil_learn::MlpPolicy::new("oil_all", setup.vehicle, t.weights);
             Ok((score_on(&policy, validation, setup)?, t.chosen))
