@@ -252,7 +252,9 @@ fn a_recorder_killed_mid_run_leaves_a_bag_that_recover_rescues() {
         .filter(|m| m.topic == topics::ODOM.name)
         .map(|m| m.decode::<Odometry>().unwrap().header.stamp.as_secs_f64())
         .collect();
-    assert!(stamps.len() > 20 && stamps.windows(2).all(|w| w[1] > w[0]), "{stamps:?}");
+    // In order; a realtime frame whose command is missing is sent again with its own stamp, so a stamp may repeat.
+    assert!(stamps.len() > 20 && stamps.windows(2).all(|w| w[1] >= w[0]), "{stamps:?}");
+    assert!(stamps.windows(3).filter(|w| w[2] > w[0]).count() > 20, "time goes on: {stamps:?}");
 }
 
 #[test]
