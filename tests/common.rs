@@ -112,3 +112,17 @@ pub fn interrupt(child: &Child) {
         libc::kill(child.id() as libc::pid_t, libc::SIGINT);
     }
 }
+
+/// `oil launch ARGS --domain DOMAIN`, loopback only: its stdout (it must succeed).
+pub fn launch(domain: &str, args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_oil"))
+        .arg("launch")
+        .args(args)
+        .args(["--domain", domain])
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .expect("running oil launch");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "oil launch {args:?}: {text}{}", String::from_utf8_lossy(&out.stderr));
+    text
+}

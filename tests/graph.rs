@@ -242,14 +242,7 @@ fn the_latency_benchmark_answers_every_frame() {
 #[test]
 fn launch_runs_the_graph_as_processes_and_in_process_with_the_same_result() {
     let run = |domain: &str, extra: &[&str]| -> Value {
-        let out = Command::new(env!("CARGO_BIN_EXE_oil"))
-            .args(["launch", "--steps", "300", "--driver", "teacher:3", "--domain", domain])
-            .args(extra)
-            .env("ROS_LOCALHOST_ONLY", "1")
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout).to_string();
-        assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+        let text = common::launch(domain, &[&["--steps", "300", "--driver", "teacher:3"], extra].concat());
         let line = text.lines().find(|l| l.contains("\"node\":\"simulator\"")).unwrap_or_else(|| panic!("no simulator summary: {text}"));
         assert_eq!(text.lines().filter(|l| l.contains("\"commands\"")).count(), 5, "five teacher summaries: {text}");
         serde_json::from_str(line.trim_start_matches("[simulator] ")).unwrap()

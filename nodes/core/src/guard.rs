@@ -10,13 +10,15 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// loaded, one inference), since nothing is unwound back to consistency.
 pub fn catch_panic<T>(what: &str, f: impl FnOnce() -> T) -> Result<T, String> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|payload| {
-        let message = payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
+        let message = panic_message(payload.as_ref()).unwrap_or_else(|| "unknown panic".into());
         format!("{what}: {message} (a panic in a dependency, caught)")
     })
+}
+
+/// The message a panic was raised with (`panic!("...")` gives a `&str` or a
+/// `String` payload), if it has one.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned())
 }
 
 #[cfg(test)]

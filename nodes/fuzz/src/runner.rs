@@ -71,11 +71,7 @@ pub fn run(target: Target, corpus: &[Vec<u8>], budget: &Budget, progress: &mut d
     let previous_hook = std::panic::take_hook();
     // Panics are findings, not noise: keep each one's message and where it was.
     std::panic::set_hook(Box::new(|info| {
-        let message = match (info.payload().downcast_ref::<&str>(), info.payload().downcast_ref::<String>()) {
-            (Some(s), _) => s.to_string(),
-            (_, Some(s)) => s.clone(),
-            _ => "panic".to_string(),
-        };
+        let message = oil_core::guard::panic_message(info.payload()).unwrap_or_else(|| "panic".to_string());
         let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
         LAST_PANIC.with(|p| *p.borrow_mut() = Some(format!("{message}{at}")));
     }));

@@ -57,12 +57,19 @@ pub fn node_params(file: &ParamFile, overrides: &[String], name: &str) -> Result
     Ok(p)
 }
 
+/// True for a parameter of a node's section that configures the library it
+/// runs (the simulator, a teacher's gains): not one of the node's own
+/// parameters `node_own`, not a QoS override.
+fn configures_a_library(name: &str, node_own: &[String]) -> bool {
+    !node_own.iter().any(|n| n == name) && !QosOverrides::is_override(name)
+}
+
 /// The simulator configuration of `vehicle` that `file` and `overrides` give, checked.
 pub fn sim_config(file: &ParamFile, overrides: &[String], vehicle: VehicleKind) -> Result<SimConfig, NodeError> {
     // The section also holds the simulator node's own parameters (mode, track, ...).
     let node_own = crate::simulator_params::SimulatorParams::names();
     let sim = node_params(file, overrides, "simulator")?
-        .retain(|name| !node_own.iter().any(|n| n == name) && !QosOverrides::is_override(name))
+        .retain(|name| configures_a_library(name, &node_own))
         .overlay_on(&SimConfig::for_vehicle(vehicle))?;
     sim.validate().map_err(|e| NodeError::Config(format!("{}: simulator: {e}", file.origin())))?;
     Ok(sim)
@@ -75,8 +82,7 @@ pub fn teacher(file: &ParamFile, overrides: &[String], vehicle: VehicleKind, k: 
     }
     // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
     let node_own = crate::teacher::TeacherParams::names();
-    let params = node_params(file, overrides, &format!("teacher_{k}"))?
-        .retain(|name| !node_own.iter().any(|n| n == name) && !QosOverrides::is_override(name));
+    let params = node_params(file, overrides, &format!("teacher_{k}"))?.retain(|name| configures_a_library(name, &node_own));
     if params.names().next().is_none() {
         return Err(NodeError::Config(format!("{}: no `teacher_{k}` section", file.origin())));
     }

@@ -276,22 +276,11 @@ struct Counts {
 
 /// Realtime: the newest command received (newest by its stamp), and when it arrived.
 #[derive(Debug, Clone, Copy)]
-pub struct Received {
-    /// The command.
-    pub cmd: Command,
+struct Received {
+    cmd: Command,
     /// The stamp of the frame it answers.
-    pub stamp: Time,
-    /// When it arrived.
-    pub at: Instant,
-}
-
-impl Received {
-    /// Keeps the newer of `latest` and a command for `stamp` that arrived `at`.
-    pub fn keep_newest(latest: &mut Option<Received>, cmd: Command, stamp: Time, at: Instant) {
-        if latest.is_none_or(|l| stamp >= l.stamp) {
-            *latest = Some(Received { cmd, stamp, at });
-        }
-    }
+    stamp: Time,
+    at: Instant,
 }
 
 /// The simulator's logic, without DDS: requests on `/sim/control` are
@@ -301,6 +290,9 @@ pub struct SimulatorNode {
     world: World,
     cfg: SimConfig,
     counts: Counts,
+    /// Realtime: the newest command, and whether the watchdog has taken over from it.
+    latest: Option<Received>,
+    stopped: bool,
 }
 
 impl SimulatorNode {
@@ -327,7 +319,7 @@ impl SimulatorNode {
             answered: VecDeque::new(),
             requests: 0,
         };
-        Ok(SimulatorNode { world, cfg, counts: Counts::default() })
+        Ok(SimulatorNode { world, cfg, counts: Counts::default(), latest: None, stopped: false })
     }
 
     /// The stamp of the current frame.
@@ -390,21 +382,22 @@ impl SimulatorNode {
         self.world.sim.safe_command()
     }
 
+    /// Realtime input: a command for the frame `stamp` that arrived `at`;
+    /// kept if it answers a frame no older than the newest kept one.
+    pub fn on_command(&mut self, cmd: Command, stamp: Time, at: Instant) {
+        if self.latest.is_none_or(|l| stamp >= l.stamp) {
+            self.latest = Some(Received { cmd, stamp, at });
+        }
+    }
+
     /// Realtime: the command for the step of the frame `stamp` at `now` — the
     /// newest received if it arrived within `watchdog`, else the safe command;
     /// counted as answered (it answers this frame), stale (an older frame's) or
-    /// safe. `stopped` is true once the safe command has taken over from `latest`.
-    pub fn realtime_command(
-        &mut self,
-        latest: Option<&Received>,
-        stamp: Time,
-        now: Instant,
-        watchdog: Duration,
-        stopped: &mut bool,
-    ) -> Command {
-        match latest {
+    /// safe, and the first safe command after a driven step as a watchdog stop.
+    pub fn realtime_command(&mut self, stamp: Time, now: Instant, watchdog: Duration) -> Command {
+        match self.latest {
             Some(r) if now.saturating_duration_since(r.at) <= watchdog => {
-                *stopped = false;
+                self.stopped = false;
                 if r.stamp == stamp {
                     self.counts.answered += 1;
                 } else {
@@ -413,8 +406,8 @@ impl SimulatorNode {
                 r.cmd
             }
             Some(r) => {
-                if !*stopped {
-                    *stopped = true;
+                if !self.stopped {
+                    self.stopped = true;
                     let gap = now.saturating_duration_since(r.at);
                     self.counts.watchdog_stops += 1;
                     self.counts.longest_stop = Some(self.counts.longest_stop.map_or(gap, |g| g.max(gap)));
@@ -541,7 +534,7 @@ impl Io {
     }
 
     /// Realtime: takes commands as they arrive until the tick, sending the
-    /// frame's observation again every `timing.resend` while its own command
+    /// frame's observation again every `rt.resend` while its own command
     /// has not come; then steps with the newest command (the safe one when it
     /// is older than the watchdog).
     fn realtime(
@@ -550,7 +543,7 @@ impl Io {
         exec: &mut Executor,
         stamp: Time,
         tick: Instant,
-        rt: &mut Realtime,
+        rt: &Realtime,
     ) -> Result<Frame, NodeError> {
         let mut answered = false;
         let mut resend_at = (rt.resend > Duration::ZERO).then(|| Instant::now() + rt.resend);
@@ -566,7 +559,7 @@ impl Io {
             let now = Instant::now();
             for (c, t) in self.commands.drain(&mut self.unreadable) {
                 answered |= t == stamp;
-                Received::keep_newest(&mut rt.latest, c, t, now);
+                logic.on_command(c, t, now);
             }
             if now >= tick {
                 break;
@@ -580,28 +573,21 @@ impl Io {
         if self.control.serve(logic, &mut self.unreadable) {
             return Ok(Frame::NewEpisode);
         }
-        Ok(Frame::Step(logic.realtime_command(rt.latest.as_ref(), stamp, Instant::now(), rt.watchdog, &mut rt.stopped)))
+        Ok(Frame::Step(logic.realtime_command(stamp, Instant::now(), rt.watchdog)))
     }
 }
 
-/// Realtime: the timing parameters and what is kept from step to step.
+/// Realtime: the watchdog and the resend period.
 struct Realtime {
     watchdog: Duration,
     resend: Duration,
-    latest: Option<Received>,
-    stopped: bool,
 }
 
 /// Runs the simulator over DDS until stopped or `max_steps`; returns its summary.
 pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
     params.check()?;
     let lockstep_resend = Duration::from_secs_f64(params.lockstep_resend_s);
-    let mut rt = Realtime {
-        watchdog: Duration::from_secs_f64(params.watchdog_s),
-        resend: Duration::from_secs_f64(params.resend_s),
-        latest: None,
-        stopped: false,
-    };
+    let rt = Realtime { watchdog: Duration::from_secs_f64(params.watchdog_s), resend: Duration::from_secs_f64(params.resend_s) };
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("simulator", ros)?;
     let renderer = |logic: &SimulatorNode| SceneRenderer::for_simulator(logic.sim(), logic.cfg.camera.clone());
@@ -624,7 +610,7 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
             SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, lockstep_resend)?,
             SimMode::Realtime => {
                 next_tick += dt;
-                io.realtime(&mut logic, &mut exec, stamp, next_tick, &mut rt)?
+                io.realtime(&mut logic, &mut exec, stamp, next_tick, &rt)?
             }
         };
         match frame {
@@ -759,23 +745,19 @@ mod tests {
         let drive = Command::Car(CarCommand { throttle: 0.6, steering: 0.0 });
         let watchdog = Duration::from_millis(80);
         let t0 = Instant::now();
-        let (mut latest, mut stopped) = (None, false);
         let stamp = |k: u32| Time::from_secs_f64(k as f64 / 60.0);
         // Nobody drives yet: safe, but no stop (nothing was driving).
-        assert_eq!(node.realtime_command(None, stamp(0), t0, watchdog, &mut stopped), Command::safe(VehicleKind::Car));
-        Received::keep_newest(&mut latest, drive, stamp(1), t0);
+        assert_eq!(node.realtime_command(stamp(0), t0, watchdog), Command::safe(VehicleKind::Car));
+        node.on_command(drive, stamp(1), t0);
         // An older frame's answer arriving late does not replace the newer one.
-        Received::keep_newest(&mut latest, Command::safe(VehicleKind::Car), stamp(0), t0);
-        assert_eq!(node.realtime_command(latest.as_ref(), stamp(1), t0, watchdog, &mut stopped), drive);
-        assert_eq!(node.realtime_command(latest.as_ref(), stamp(2), t0 + Duration::from_millis(17), watchdog, &mut stopped), drive);
+        node.on_command(Command::safe(VehicleKind::Car), stamp(0), t0);
+        assert_eq!(node.realtime_command(stamp(1), t0, watchdog), drive);
+        assert_eq!(node.realtime_command(stamp(2), t0 + Duration::from_millis(17), watchdog), drive);
         // 80 ms after the last command's arrival it still drives; after that, the safe command, once counted as a stop.
-        assert_eq!(node.realtime_command(latest.as_ref(), stamp(6), t0 + watchdog, watchdog, &mut stopped), drive);
+        assert_eq!(node.realtime_command(stamp(6), t0 + watchdog, watchdog), drive);
         let late = t0 + Duration::from_millis(97);
-        assert_eq!(node.realtime_command(latest.as_ref(), stamp(7), late, watchdog, &mut stopped), Command::safe(VehicleKind::Car));
-        assert_eq!(
-            node.realtime_command(latest.as_ref(), stamp(8), late + watchdog, watchdog, &mut stopped),
-            Command::safe(VehicleKind::Car)
-        );
+        assert_eq!(node.realtime_command(stamp(7), late, watchdog), Command::safe(VehicleKind::Car));
+        assert_eq!(node.realtime_command(stamp(8), late + watchdog, watchdog), Command::safe(VehicleKind::Car));
         let s = node.summary("simulator", SimMode::Realtime);
         assert_eq!((s["answered"].as_u64(), s["stale_commands"].as_u64(), s["safe_commands"].as_u64()), (Some(1), Some(2), Some(3)));
         assert_eq!(s["watchdog_stops"], 1);

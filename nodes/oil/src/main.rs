@@ -60,6 +60,10 @@ enum Command {
     Bag(commands::bag::BagCommand),
     /// Start the graph (simulator, teachers, controller) on a private DDS domain.
     Launch(commands::launch::LaunchArgs),
+    /// DDS Security: SROS2 keystores and enclaves (`create-keystore`, `create-enclave`, `generate-artifacts`).
+    #[cfg(feature = "security")]
+    #[command(subcommand)]
+    Security(commands::security::SecurityCommand),
 }
 
 fn main() -> Result<()> {
@@ -79,6 +83,8 @@ fn main() -> Result<()> {
         Command::Node(a) => nodes::run(a),
         Command::Launch(a) => commands::launch::run(a),
         Command::Bag(c) => commands::bag::run(c),
+        #[cfg(feature = "security")]
+        Command::Security(c) => commands::security::run(c),
     }
 }
 
@@ -96,6 +102,7 @@ mod tests {
         ("docs/performance.md", include_str!("../../../docs/performance.md")),
         ("docs/protocol.md", include_str!("../../../docs/protocol.md")),
         ("docs/ros2-nodes.md", include_str!("../../../docs/ros2-nodes.md")),
+        ("docs/security.md", include_str!("../../../docs/security.md")),
     ];
 
     /// Splits a shell line into words: whitespace, '...' and "..." quoting,

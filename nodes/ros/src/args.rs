@@ -1,6 +1,7 @@
 //! ROS 2 command-line arguments (`--ros-args ... [--]`), which ros2-client
 //! does not read: remaps `-r from:=to` (`__ns` and `__node` included),
-//! parameters `-p name:=value`, `--params-file FILE`, `--log-level LEVEL`;
+//! parameters `-p name:=value`, `--params-file FILE`, `--log-level LEVEL`,
+//! the security enclave `-e` / `--enclave NAME`;
 //! and topic-name resolution against the node's namespace and the remaps.
 
 use crate::RosError;
@@ -21,6 +22,8 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `--log-level LEVEL`.
     pub log_level: Option<String>,
+    /// `--enclave NAME` (`-e`): the node's DDS Security enclave.
+    pub enclave: Option<String>,
     /// The QoS overrides of the node's parameters (`qos_overrides.*`), set by
     /// whoever reads its parameter file and `-p` (oil-nodes' `NodeConfig`).
     pub qos_overrides: crate::QosOverrides,
@@ -69,6 +72,7 @@ impl RosArgs {
                 }
                 "--params-file" => out.params_files.push(PathBuf::from(value(a)?)),
                 "--log-level" => out.log_level = Some(value(a)?),
+                "-e" | "--enclave" => out.enclave = Some(value(a)?),
                 "--enable-rosout-logs" | "--disable-rosout-logs" | "--enable-stdout-logs" | "--disable-stdout-logs" => {}
                 other => return Err(RosError::Args(format!("unknown ROS argument `{other}`"))),
             }

@@ -4,7 +4,7 @@
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
-//! `/rosout` ([`rosout`]), a node with typed, remapped topics ([`node`]), and
+//! `/rosout` ([`rosout`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
 //! polling; the stop signal, idle timeouts, rate-limited warnings). The nodes
 //! themselves are types in `oil-nodes`.
@@ -31,6 +31,7 @@ pub mod node;
 pub mod qos;
 pub mod qos_overrides;
 pub mod rosout;
+pub mod security;
 pub mod sync;
 
 pub use args::RosArgs;
@@ -56,4 +57,7 @@ pub enum RosError {
     /// The poll the executor waits in.
     #[error("executor: {0}")]
     Executor(String),
+    /// DDS Security: an enclave that cannot be used under `ROS_SECURITY_STRATEGY=Enforce`.
+    #[error("DDS Security: {0}")]
+    Security(String),
 }

@@ -2,11 +2,13 @@
 //! only when ROS 2's switches say so, the node's name and namespace from
 //! `--ros-args`, and typed publishers and subscriptions whose topic names
 //! are resolved (namespace, remaps) and whose DDS type names come from the
-//! message's schema, with the QoS the node's `qos_overrides.*` parameters ask for.
+//! message's schema, with the QoS the node's `qos_overrides.*` parameters ask for;
+//! secured by DDS Security when ROS 2's `ROS_SECURITY_*` variables say so.
 
 use crate::args::RosArgs;
 use crate::env::DdsEnv;
 use crate::qos_overrides::Endpoint;
+use crate::security::SecurityEnv;
 use crate::RosError;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
@@ -38,20 +40,34 @@ fn check_type<M: Message>(topic: &Topic) -> Result<(), RosError> {
 }
 
 impl RosNode {
-    /// Joins the DDS domain as node `default_name` (or `__node`), in `__ns`.
+    /// Joins the DDS domain as node `default_name` (or `__node`), in `__ns`,
+    /// secured as the process's `ROS_SECURITY_*` variables say.
     pub fn new(default_name: &str, args: RosArgs) -> Result<RosNode, RosError> {
+        RosNode::with_security(default_name, args, &SecurityEnv::from_env())
+    }
+
+    /// [`RosNode::new`] with security settings of its own instead of the process's.
+    pub fn with_security(default_name: &str, args: RosArgs, security: &SecurityEnv) -> Result<RosNode, RosError> {
         let env = DdsEnv::from_env()?;
         let mut builder = DomainParticipantBuilder::new(env.domain_id);
         if env.localhost_only {
             builder = builder.with_only_networks([Ipv4Addr::LOCALHOST]);
         }
-        let participant = builder.build().map_err(|e| dds("creating the DDS participant", e))?;
+        let enclave = security.enclave(args.enclave.as_deref())?;
+        if let Some(e) = &enclave {
+            builder = crate::security::secure(builder, e)?;
+        }
+        let participant = builder.build().map_err(|e| match &enclave {
+            Some(enc) => RosError::Security(format!("enclave {} ({}) refused: {e}", enc.name, enc.dir.display())),
+            None => dds("creating the DDS participant", e),
+        })?;
         let context = Context::from_domain_participant(participant).map_err(|e| dds("creating the ROS context", e))?;
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let node_name = NodeName::new(args.namespace_or_root(), &name).map_err(|e| RosError::Args(format!("node name `{name}`: {e}")))?;
         let node = context.new_node(node_name, NodeOptions::new().enable_rosout(true)).map_err(|e| dds("creating the node", e))?;
         crate::rosout::attach(node.logging_handle(), &name);
-        tracing::info!(node = %name, namespace = args.namespace_or_root(), domain = env.domain_id, localhost_only = env.localhost_only, "ROS 2 node up");
+        let secured = enclave.as_ref().map_or("off".to_string(), |e| e.name.clone());
+        tracing::info!(node = %name, namespace = args.namespace_or_root(), domain = env.domain_id, localhost_only = env.localhost_only, security = %secured, "ROS 2 node up");
         Ok(RosNode { node, args, name, env })
     }
 

@@ -67,7 +67,7 @@ impl OilRun {
             metrics: self.metrics.clone(),
             trainer: self.learner.trainer.state()?,
             data: self.learner.data.clone(),
-            world: self.world_checkpoint()?,
+            world: self.world.checkpoint()?,
         };
         rmp_serde::to_vec(&c).map_err(|e| CheckpointError::Unreadable(e.to_string()))
     }
@@ -86,7 +86,7 @@ impl OilRun {
         }
         let vehicle = self.learner.vehicle;
         self.learner = crate::Learner::from_state(vehicle, self.cfg.train.clone(), c.trainer, c.data)?;
-        self.world_restore(&c.world)?;
+        self.world.restore(&c.world)?;
         self.env_steps = c.env_steps;
         self.rounds = c.rounds;
         self.model_version = c.model_version;
@@ -94,7 +94,7 @@ impl OilRun {
         self.last_teacher_values = c.last_teacher_values;
         self.metrics = c.metrics;
         if self.model_version > 0 {
-            self.world_set_learner()?;
+            self.world.set_learner(&self.learner.policy(), self.model_version)?;
         }
         Ok(())
     }

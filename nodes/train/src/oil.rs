@@ -158,7 +158,8 @@ pub struct OilRun {
     pub last_teacher_values: Vec<f64>,
     /// Networks handed to the world so far (the initial one is 1).
     pub model_version: u32,
-    world: Box<dyn OilWorld>,
+    /// Where the rollouts happen (the checkpoint keeps and restores its state).
+    pub(crate) world: Box<dyn OilWorld>,
 }
 
 impl OilRun {
@@ -262,18 +263,6 @@ impl OilRun {
         self.env_steps += self.world.act(c.act_steps)?;
         progress(&report(self, Phase::Act, learner_value));
         Ok(())
-    }
-
-    pub(crate) fn world_checkpoint(&self) -> Result<Vec<u8>, WorldError> {
-        self.world.checkpoint()
-    }
-
-    pub(crate) fn world_restore(&mut self, bytes: &[u8]) -> Result<(), WorldError> {
-        self.world.restore(bytes)
-    }
-
-    pub(crate) fn world_set_learner(&mut self) -> Result<(), WorldError> {
-        self.world.set_learner(&self.learner.policy(), self.model_version)
     }
 
     fn record(&mut self, teacher_value: f64, learner_value: f64, best: usize, loss: f32) {

@@ -23,6 +23,9 @@ pub enum BenchCommand {
     Race(super::bench_race::RaceBenchArgs),
     /// DDS latency: 320x180 image publish -> command received, p50/p99 per hop, at 30 and 60 Hz.
     Graph(super::bench_graph::GraphBenchArgs),
+    /// The controller of `oil bench graph --secure`, as a process of its own.
+    #[command(hide = true)]
+    GraphPeer,
     /// Bag writing MB/s with zstd, lz4 and none; the recorder's CPU share on the live car graph.
     Bag(super::bench_bag::BagBenchArgs),
     /// Perception CNN: training images/s, inference p50/p99 with tract against onnxruntime.
@@ -66,6 +69,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Train(t) => return run_train(t),
         BenchCommand::Race(r) => return super::bench_race::run(r),
         BenchCommand::Graph(g) => return super::bench_graph::run(g),
+        BenchCommand::GraphPeer => return super::bench_graph::peer(),
         BenchCommand::Bag(b) => return super::bench_bag::run(b),
         BenchCommand::Perception(p) => return super::bench_perception::run(p),
         BenchCommand::Lockstep(l) => return super::bench_lockstep::run(l),

@@ -6,7 +6,12 @@
 //! measures image publish -> command received, and the controller side the
 //! first hop (publish -> image received). Percentiles over all frames.
 //! With `--ddsperf`, Cyclone DDS's own ping/pong tool measures the round
-//! trip of the same payload on the same loopback, as the reference.
+//! trip of the same payload on the same loopback, as the reference. With
+//! `--secure`, the exchange runs twice more with the controller in a process
+//! of its own (rustdds 0.15 cannot match two secured participants of one
+//! process): open, then secured by DDS Security (a fresh SROS2 keystore,
+//! SROS2's default governance: signed RTPS, encrypted discovery and data),
+//! and the secured latencies are printed against those open ones.
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -15,7 +20,8 @@ use oil_msgs::oil_msgs::CarControl;
 use oil_msgs::sensor_msgs::Image;
 use oil_msgs::std_msgs::Header;
 use oil_ros::executor::drain;
-use oil_ros::{qos, DdsEnv, Executor, RosArgs, RosNode};
+use oil_ros::security::SecurityEnv;
+use oil_ros::{qos, DdsEnv, Executor, RosArgs, RosNode, Wake};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -33,6 +39,24 @@ pub struct GraphBenchArgs {
     /// against its round trip.
     #[arg(long)]
     ddsperf: bool,
+    /// Also measure the exchange secured by DDS Security and print the secured
+    /// latencies against the open ones.
+    #[arg(long)]
+    secure: bool,
+}
+
+/// The longest the two participants may take to match (and, secured, to authenticate).
+const DISCOVERY_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// One rate's measurement.
+struct RateResult {
+    rate: f64,
+    frames: usize,
+    answered: usize,
+    p50: f64,
+    p99: f64,
+    hop_p50: f64,
+    hop_p99: f64,
 }
 
 /// Cyclone on loopback only (the same configuration the tests give their peers).
@@ -89,6 +113,195 @@ pub fn percentile(v: &mut [f64], p: f64) -> f64 {
 pub fn run(a: GraphBenchArgs) -> Result<()> {
     let env = DdsEnv::from_env()?;
     println!("oil bench graph — domain {}, localhost only: {}", env.domain_id, env.localhost_only);
+    let open = measure(&a)?;
+    for r in &open {
+        print_rate(r);
+        if a.ddsperf {
+            let (d50, d99) = ddsperf_round_trip(r.rate, 320 * 180 * 3, a.seconds.ceil() as u32, env.domain_id.wrapping_add(1))?;
+            println!(
+                "        ddsperf ping/pong of the same payload: round trip p50 {d50:.3} ms  p99 {d99:.3} ms   ours / ddsperf: p50 {:.2}x  p99 {:.2}x",
+                r.p50 / d50,
+                r.p99 / d99
+            );
+        }
+    }
+    if a.secure {
+        secured(&a, &open)?;
+    }
+    Ok(())
+}
+
+fn print_rate(r: &RateResult) {
+    println!(
+        "  {:>4.0} Hz  {:>4}/{} answered  image -> command p50 {:.3} ms  p99 {:.3} ms   (image hop p50 {:.3} ms  p99 {:.3} ms; command hop p50 {:.3} ms)",
+        r.rate,
+        r.answered,
+        r.frames,
+        r.p50,
+        r.p99,
+        r.hop_p50,
+        r.hop_p99,
+        r.p50 - r.hop_p50
+    );
+}
+
+/// The exchange with the controller in a child process, open and then
+/// secured by a fresh keystore: the secured latencies against the open ones.
+#[cfg(feature = "security")]
+fn secured(a: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
+    use oil_security::{EnclavePolicy, Keystore};
+    let dir = std::env::temp_dir().join(format!("oil-bench-graph-keystore-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let keystore = Keystore::create(&dir)?;
+    for n in ["bench_camera", "bench_controller"] {
+        keystore.create_enclave(&EnclavePolicy::allow_all(&enclave_name(n)))?;
+    }
+    let on = SecurityEnv {
+        enabled: true,
+        strategy: oil_ros::security::Strategy::Enforce,
+        keystore: Some(keystore.root().to_path_buf()),
+        enclave_override: None,
+    };
+    let off = SecurityEnv { enabled: false, ..on.clone() };
+    println!("controller in a process of its own, open:");
+    let open = measure_across(a, &off);
+    let secure = open.as_ref().ok().map(|_| {
+        println!("the same, secured by DDS Security (SROS2 default governance: RTPS signed, discovery and data encrypted):");
+        measure_across(a, &on)
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let (open, secure) = (open?, secure.transpose()?.unwrap_or_default());
+    for (s, o) in secure.iter().zip(&open) {
+        println!(
+            "  {:>4.0} Hz  secured {:>4}/{} answered p50 {:.3} ms  p99 {:.3} ms   open p50 {:.3} ms  p99 {:.3} ms   secured / open: p50 {:.2}x  p99 {:.2}x",
+            s.rate,
+            s.answered,
+            s.frames,
+            s.p50,
+            s.p99,
+            o.p50,
+            o.p99,
+            s.p50 / o.p50,
+            s.p99 / o.p99
+        );
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "security"))]
+fn secured(_: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
+    anyhow::bail!("--secure: this build has no DDS Security (cargo feature `security`)")
+}
+
+/// Enclave of bench participant `node`.
+fn enclave_name(node: &str) -> String {
+    format!("/oil/{node}")
+}
+
+/// The exchange with `oil bench graph-peer` as the controller, both sides secured as `security` says.
+fn measure_across(a: &GraphBenchArgs, security: &SecurityEnv) -> Result<Vec<RateResult>> {
+    use std::process::{Command, Stdio};
+    let mut cmd = Command::new(std::env::current_exe().context("finding the oil binary")?);
+    cmd.args(["--log", "error,rustdds=off", "bench", "graph-peer"]).stdout(Stdio::null()).stderr(Stdio::inherit());
+    if security.enabled {
+        let keystore = security.keystore.as_deref().unwrap_or(std::path::Path::new(""));
+        cmd.env("ROS_SECURITY_ENABLE", "true")
+            .env("ROS_SECURITY_STRATEGY", "Enforce")
+            .env("ROS_SECURITY_KEYSTORE", keystore)
+            .env("ROS_SECURITY_ENCLAVE_OVERRIDE", enclave_name("bench_controller"));
+    } else {
+        cmd.env_remove("ROS_SECURITY_ENABLE");
+    }
+    let mut child = cmd.spawn().context("starting oil bench graph-peer")?;
+    // rustdds 0.15 loses the endpoint keys of secured participants that discover each other
+    // while both start (as `oil launch --secure` staggers its nodes): the camera joins later.
+    std::thread::sleep(crate::commands::launch::SECURE_HEAD_START);
+    let result = (|| -> Result<Vec<RateResult>> {
+        let epoch = std::time::SystemTime::UNIX_EPOCH;
+        let now_ns = move || epoch.elapsed().map(|d| d.as_nanos() as i64).unwrap_or(0);
+        let mut camera = RosNode::with_security("bench_camera", enclave("bench_camera"), security)?;
+        let images = camera.publisher::<Image>("/bench/image_raw", qos::sensor_data())?;
+        let commands = camera.subscription::<CarControl>("/bench/cmd", qos::commands())?;
+        wait_for_answers(&images, &commands, now_ns)?;
+        Ok(rates(a, &images, &commands, now_ns, |_| Vec::new()))
+    })();
+    crate::commands::launch::interrupt(&child);
+    let _ = child.wait();
+    result
+}
+
+/// `oil bench graph-peer`: the controller of [`measure_across`], until SIGINT
+/// (or 30 s without a frame), secured as the process's `ROS_SECURITY_*` say.
+pub fn peer() -> Result<()> {
+    let mut node = RosNode::new("bench_controller", RosArgs::default())?;
+    let mut sub = node.subscription::<Image>("/bench/image_raw", qos::sensor_data())?;
+    let publisher = node.publisher::<CarControl>("/bench/cmd", qos::commands())?;
+    let mut exec = Executor::new(Some(DISCOVERY_TIMEOUT))?;
+    exec.watch(&mut sub)?;
+    let mut unreadable = 0;
+    while let Ok(Wake::Ready) = exec.wait(None) {
+        drain(
+            || sub.take(),
+            |(img, _)| {
+                let _ = publisher.publish(CarControl { header: Header::new(img.header.stamp, "base_link"), throttle: 0.5, steering: 0.0 });
+            },
+            &mut unreadable,
+        );
+    }
+    Ok(())
+}
+
+/// Sends a frame every 100 ms until one is answered (discovery and, secured, the
+/// authentication handshakes), for up to [`DISCOVERY_TIMEOUT`].
+fn wait_for_answers(
+    images: &ros2_client::Publisher<Image>,
+    commands: &ros2_client::Subscription<CarControl>,
+    now_ns: impl Fn() -> i64 + Copy,
+) -> Result<()> {
+    let discovery = Instant::now();
+    while send_frames(images, commands, 10.0, 1, now_ns).is_empty() {
+        if discovery.elapsed() > DISCOVERY_TIMEOUT {
+            anyhow::bail!("no frame answered within {DISCOVERY_TIMEOUT:?}: the two participants did not match");
+        }
+    }
+    println!("    (first frame answered {:.2} s after the camera started)", discovery.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// A warm-up second, then every rate of `a`; `hop(k)` gives the first hops measured meanwhile.
+fn rates(
+    a: &GraphBenchArgs,
+    images: &ros2_client::Publisher<Image>,
+    commands: &ros2_client::Subscription<CarControl>,
+    now_ns: impl Fn() -> i64 + Copy,
+    mut hop: impl FnMut(bool) -> Vec<f64>,
+) -> Vec<RateResult> {
+    let mut out = Vec::new();
+    for (k, rate) in std::iter::once(30.0).chain(a.rates.iter().copied()).enumerate() {
+        let warmup = k == 0;
+        let frames = if warmup { rate as usize } else { (a.seconds * rate) as usize };
+        hop(true);
+        let mut total = send_frames(images, commands, rate, frames, now_ns);
+        if warmup {
+            continue;
+        }
+        let mut hop1 = hop(false);
+        out.push(RateResult {
+            rate,
+            frames,
+            answered: total.len(),
+            p50: percentile(&mut total, 0.5),
+            p99: percentile(&mut total, 0.99),
+            hop_p50: percentile(&mut hop1, 0.5),
+            hop_p99: percentile(&mut hop1, 0.99),
+        });
+    }
+    out
+}
+
+/// Both nodes up in this process (open: rustdds 0.15 cannot match two secured
+/// participants of one process), then every rate of `a`.
+fn measure(a: &GraphBenchArgs) -> Result<Vec<RateResult>> {
     let epoch = Instant::now();
     let now_ns = move || epoch.elapsed().as_nanos() as i64;
     let mut camera = RosNode::new("bench_camera", RosArgs::default())?;
@@ -99,36 +312,22 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
     let controller = spawn_controller(Arc::clone(&stop), Arc::clone(&first_hop), now_ns)?;
     // Discovery, then a warm-up second that is not counted.
     std::thread::sleep(Duration::from_millis(1500));
-    for (k, rate) in std::iter::once(30.0).chain(a.rates.iter().copied()).enumerate() {
-        let warmup = k == 0;
-        let frames = if warmup { rate as usize } else { (a.seconds * rate) as usize };
-        if let Ok(mut v) = first_hop.lock() {
+    let out = rates(a, &images, &commands, now_ns, |clear| match first_hop.lock() {
+        Ok(mut v) if clear => {
             v.clear();
+            Vec::new()
         }
-        let mut total = send_frames(&images, &commands, rate, frames, now_ns);
-        if warmup {
-            continue;
-        }
-        let mut hop1 = first_hop.lock().map(|v| v.clone()).unwrap_or_default();
-        let n = total.len();
-        let (p50, p99) = (percentile(&mut total, 0.5), percentile(&mut total, 0.99));
-        let (h50, h99) = (percentile(&mut hop1, 0.5), percentile(&mut hop1, 0.99));
-        println!(
-            "  {rate:>4.0} Hz  {n:>4}/{frames} answered  image -> command p50 {p50:.3} ms  p99 {p99:.3} ms   (image hop p50 {h50:.3} ms  p99 {h99:.3} ms; command hop p50 {:.3} ms)",
-            p50 - h50
-        );
-        if a.ddsperf {
-            let (d50, d99) = ddsperf_round_trip(rate, 320 * 180 * 3, a.seconds.ceil() as u32, env.domain_id.wrapping_add(1))?;
-            println!(
-                "        ddsperf ping/pong of the same payload: round trip p50 {d50:.3} ms  p99 {d99:.3} ms   ours / ddsperf: p50 {:.2}x  p99 {:.2}x",
-                p50 / d50,
-                p99 / d99
-            );
-        }
-    }
+        Ok(v) => v.clone(),
+        Err(_) => Vec::new(),
+    });
     stop.store(true, Ordering::Relaxed);
     let _ = controller.join();
-    Ok(())
+    Ok(out)
+}
+
+/// `--ros-args --enclave /oil/<node>` (used only when security is on).
+fn enclave(node: &str) -> RosArgs {
+    RosArgs { enclave: Some(enclave_name(node)), ..RosArgs::default() }
 }
 
 /// The controller node on its own thread: waits in the executor as every

@@ -69,11 +69,9 @@ pub struct LossRow {
     pub progress_m: f64,
 }
 
-fn qos_name(q: ControlQos) -> &'static str {
-    match q {
-        ControlQos::Reliable => "reliable",
-        ControlQos::BestEffort => "best-effort",
-    }
+/// `q` as `--control-qos` spells it (clap's own name for the value).
+fn qos_name(q: ControlQos) -> String {
+    clap::ValueEnum::to_possible_value(&q).map(|v| v.get_name().to_string()).unwrap_or_default()
 }
 
 /// The simulator's summary line out of `oil launch`'s output.
@@ -91,7 +89,7 @@ fn run_one(a: &LossBenchArgs, driver: &str, qos: ControlQos, loss: u32) -> Resul
     let exe = std::env::current_exe().context("finding the oil binary")?;
     let mut cmd = ns.command(&exe);
     cmd.args(["launch", "--vehicle", &a.vehicle.to_string(), "--mode", "realtime", "--steps", &a.steps.to_string()])
-        .args(["--driver", driver, "--domain", &a.domain.to_string(), "--control-qos", qos_name(qos)])
+        .args(["--driver", driver, "--domain", &a.domain.to_string(), "--control-qos", &qos_name(qos)])
         .env("ROS_LOCALHOST_ONLY", "1")
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .stdout(Stdio::piped())
@@ -108,7 +106,7 @@ fn run_one(a: &LossBenchArgs, driver: &str, qos: ControlQos, loss: u32) -> Resul
     let u = |k: &str| s[k].as_u64().unwrap_or(0);
     Ok(LossRow {
         driver: driver.to_string(),
-        qos: qos_name(qos).to_string(),
+        qos: qos_name(qos),
         loss_percent: loss,
         measured_loss: dropped as f64 / all.max(1) as f64,
         steps: u("steps"),
@@ -217,5 +215,6 @@ mod tests {
         let out = "launching 6 nodes\n[teacher_1] {\"node\":\"teacher_1\",\"commands\":3}\n[simulator] not json\n[simulator] {\"node\":\"simulator\",\"steps\":5}\n";
         assert_eq!(simulator_summary(out).unwrap()["steps"], 5);
         assert!(simulator_summary("[teacher_1] {\"node\":\"teacher_1\"}").is_none());
+        assert_eq!((qos_name(ControlQos::BestEffort).as_str(), qos_name(ControlQos::Reliable).as_str()), ("best-effort", "reliable"));
     }
 }

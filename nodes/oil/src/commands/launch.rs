@@ -80,6 +80,47 @@ pub struct LaunchArgs {
     /// Seconds between a node's death and its restart, with `--respawn`.
     #[arg(long, default_value_t = 0.5)]
     pub respawn_delay: f64,
+    /// Secure the graph with DDS Security (SROS2): every node joins with
+    /// its enclave `/oil/<node>` of this keystore (make one with `oil
+    /// security generate-artifacts DIR`), under ROS_SECURITY_STRATEGY=Enforce.
+    #[arg(long, value_name = "KEYSTORE")]
+    pub secure: Option<PathBuf>,
+}
+
+/// In a secured graph, how long the simulator runs before the other nodes
+/// start, and the gap between those: rustdds 0.15 loses the endpoint keys of
+/// secured participants that discover each other while both are starting
+/// (measured: of seven nodes started together, four never received a frame;
+/// with the simulator 1.5 s ahead, all did).
+pub const SECURE_HEAD_START: Duration = Duration::from_millis(1500);
+/// The gap between the other secured nodes' starts.
+const SECURE_STAGGER: Duration = Duration::from_millis(300);
+
+/// The enclave of node (or recorder) `name` in a secured graph.
+pub fn enclave_of(name: &str) -> String {
+    format!("/oil/{name}")
+}
+
+/// ROS 2's security variables for a graph secured by `keystore`, after
+/// checking that every one of `names` has a usable enclave in it.
+fn security_env(keystore: &std::path::Path, names: &[&str]) -> Result<Vec<(String, String)>> {
+    let keystore = std::path::absolute(keystore).with_context(|| format!("--secure {}", keystore.display()))?;
+    let env = oil_ros::security::SecurityEnv {
+        enabled: true,
+        strategy: oil_ros::security::Strategy::Enforce,
+        keystore: Some(keystore.clone()),
+        enclave_override: None,
+    };
+    for n in names {
+        env.enclave(Some(&enclave_of(n))).map_err(|e| {
+            anyhow::anyhow!("--secure: {e} (or make them all with `oil security generate-artifacts {}`)", keystore.display())
+        })?;
+    }
+    Ok(vec![
+        ("ROS_SECURITY_ENABLE".into(), "true".into()),
+        ("ROS_SECURITY_STRATEGY".into(), "Enforce".into()),
+        ("ROS_SECURITY_KEYSTORE".into(), keystore.display().to_string()),
+    ])
 }
 
 /// The reliability of the control loop's subscriptions.
@@ -164,8 +205,13 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
     if a.history.is_some() && !oil {
         bail!("--history is the OIL supervisor's bag: it needs --driver oil");
     }
-    // Nodes wait this long without input before they leave (OIL pauses to train between rollouts).
-    let idle = if oil { "max_idle_s:=30" } else { "max_idle_s:=2" };
+    // Nodes wait this long without input before they leave (OIL pauses to train between rollouts;
+    // secured nodes first authenticate each other, which takes seconds on a busy machine).
+    let idle = match (oil, a.secure.is_some()) {
+        (true, _) => "max_idle_s:=30",
+        (false, true) => "max_idle_s:=20",
+        (false, false) => "max_idle_s:=2",
+    };
     for k in 1..=5 {
         let mut extra = [p(format!("teacher_id:={k}")), p(idle.into()), observation_qos.clone()].concat();
         if driver_teacher == Some(k) {
@@ -176,13 +222,8 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
         specs.push(s);
     }
     if let Some(("model", dir)) = a.driver.split_once(':') {
-        let extra = [
-            p(format!("model:={dir}")),
-            p("max_idle_s:=2".into()),
-            vec!["-r".into(), "/control/cmd:=/cmd".into()],
-            observation_qos.clone(),
-        ]
-        .concat();
+        let extra =
+            [p(format!("model:={dir}")), p(idle.into()), vec!["-r".into(), "/control/cmd:=/cmd".into()], observation_qos.clone()].concat();
         specs.push(ros("control", &extra));
     }
     if oil {
@@ -195,6 +236,11 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
             extra.extend(p(format!("bag:={}", h.display())));
         }
         specs.push(ros("supervisor", &extra));
+    }
+    if a.secure.is_some() {
+        for s in &mut specs {
+            s.args.extend(["--enclave".to_string(), enclave_of(&s.name)]);
+        }
     }
     Ok(specs)
 }
@@ -229,19 +275,39 @@ pub fn run(a: LaunchArgs) -> Result<()> {
     };
     let localhost = std::env::var("ROS_LOCALHOST_ONLY").unwrap_or_else(|_| "1".into());
     let specs = graph(&a)?;
+    let security = match &a.secure {
+        Some(k) => {
+            let mut names: Vec<&str> = specs.iter().map(|s| s.name.as_str()).collect();
+            if a.record.is_some() {
+                names.push("recorder");
+            }
+            security_env(k, &names)?
+        }
+        None => Vec::new(),
+    };
     println!(
-        "launching {} nodes on DDS domain {domain} (ROS_LOCALHOST_ONLY={localhost}){}",
+        "launching {} nodes on DDS domain {domain} (ROS_LOCALHOST_ONLY={localhost}){}{}",
         specs.len(),
-        if a.in_process { ", in process" } else { "" }
+        if a.in_process { ", in process" } else { "" },
+        match &a.secure {
+            Some(k) => format!(", secured by DDS Security (keystore {}, enclaves /oil/<node>)", k.display()),
+            None => String::new(),
+        }
     );
     let stop = nodes::shutdown_flag()?;
     if a.in_process && a.record.is_some() {
         bail!("--record runs the recorder as its own process: leave out --in-process");
     }
+    if a.in_process && a.secure.is_some() {
+        bail!("--secure runs every node as a process of its own: rustdds 0.15 never matches two secured participants of one process; leave out --in-process");
+    }
     if a.in_process {
         // Set before any node thread starts; every node reads the domain when it joins.
         std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
         std::env::set_var("ROS_LOCALHOST_ONLY", &localhost);
+        for (k, v) in &security {
+            std::env::set_var(k, v);
+        }
         return run_in_process(specs, &stop);
     }
     if a.respawn && a.in_process {
@@ -250,7 +316,7 @@ pub fn run(a: LaunchArgs) -> Result<()> {
     if !(a.respawn_delay.is_finite() && a.respawn_delay >= 0.0) {
         bail!("--respawn-delay {}: seconds, 0 or more", a.respawn_delay);
     }
-    let children = start_processes(&a, specs, domain, &localhost)?;
+    let children = start_processes(&a, specs, domain, &localhost, security)?;
     wait_and_stop(children, &stop, a.respawn, Duration::from_secs_f64(a.respawn_delay))
 }
 
@@ -296,8 +362,6 @@ struct Proc {
     command: &'static str,
     args: Vec<String>,
     child: Option<Child>,
-    /// The pid of the current (or last) run.
-    pid: Option<u32>,
     /// With `--respawn`: when to start it again.
     restart_at: Option<Instant>,
     restarts: u32,
@@ -310,23 +374,27 @@ struct Children {
     exe: PathBuf,
     domain: u16,
     localhost: String,
-    /// Every death while the graph ran: "name (how)".
-    deaths: Vec<String>,
+    /// `ROS_SECURITY_*` for every process (empty: an open graph).
+    security: Vec<(String, String)>,
 }
 
 impl Children {
     /// Starts (or starts again) process `i`, forwarding its output.
     fn start(&mut self, i: usize) -> Result<()> {
         let p = &mut self.procs[i];
-        let mut child = Command::new(&self.exe)
-            .arg(p.command)
+        let mut cmd = Command::new(&self.exe);
+        cmd.arg(p.command)
             .args(&p.args)
             .env("ROS_DOMAIN_ID", self.domain.to_string())
             .env("ROS_LOCALHOST_ONLY", &self.localhost)
+            .envs(self.security.iter().map(|(k, v)| (k, v)))
             .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .with_context(|| format!("starting {}", p.name))?;
+            .stderr(Stdio::piped());
+        if !self.security.is_empty() && p.command == "bag" {
+            // `oil bag record` takes no --ros-args: its enclave comes the other way ROS 2 offers.
+            cmd.env("ROS_SECURITY_ENCLAVE_OVERRIDE", enclave_of(&p.name));
+        }
+        let mut child = cmd.spawn().with_context(|| format!("starting {}", p.name))?;
         if let Some(o) = child.stdout.take() {
             self.pumps.push(forward(p.name.clone(), o, false));
         }
@@ -335,7 +403,6 @@ impl Children {
         }
         let again = if p.restarts > 0 { format!(" again (restart {})", p.restarts) } else { String::new() };
         println!("[launch] started {}{again} (pid {})", p.name, child.id());
-        p.pid = Some(child.id());
         p.child = Some(child);
         p.restart_at = None;
         Ok(())
@@ -343,9 +410,9 @@ impl Children {
 }
 
 /// Starts every node (and with `--record` the recorder first, waiting until it listens) as a process.
-fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &str) -> Result<Children> {
+fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &str, security: Vec<(String, String)>) -> Result<Children> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
-    let proc = |name: String, command, args| Proc { name, command, args, child: None, pid: None, restart_at: None, restarts: 0 };
+    let proc = |name: String, command, args| Proc { name, command, args, child: None, restart_at: None, restarts: 0 };
     let mut procs: Vec<Proc> = specs.into_iter().map(|s| proc(s.name, "node", s.args)).collect();
     // The recorder creates this file once it listens on every topic.
     let ready_file = std::env::temp_dir().join(format!("oil-launch-{}-recorder-ready", std::process::id()));
@@ -356,8 +423,11 @@ fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &st
         procs.insert(0, proc("recorder".into(), "bag", args));
     }
     let n = procs.len();
-    let mut c = Children { procs, pumps: Vec::new(), exe, domain, localhost: localhost.to_string(), deaths: Vec::new() };
+    let mut c = Children { procs, pumps: Vec::new(), exe, domain, localhost: localhost.to_string(), security };
     for i in 0..n {
+        if !c.security.is_empty() && i > 0 {
+            std::thread::sleep(if c.procs[i - 1].name == "simulator" { SECURE_HEAD_START } else { SECURE_STAGGER });
+        }
         c.start(i)?;
         if c.procs[i].name == "recorder" {
             let since = std::time::Instant::now();
@@ -399,6 +469,8 @@ fn ended(status: &std::process::ExitStatus) -> String {
 /// signalled again (it could belong to another process by then).
 fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Duration) -> Result<()> {
     let lead = if c.procs.iter().any(|p| p.name == "supervisor") { "supervisor" } else { "simulator" };
+    // Every death while the graph ran: "name (how)".
+    let mut deaths = Vec::new();
     'graph: while !nodes::stopping(stop) {
         for i in 0..c.procs.len() {
             if let Some(at) = c.procs[i].restart_at {
@@ -411,6 +483,7 @@ fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Durat
             let p = &mut c.procs[i];
             let Some(child) = p.child.as_mut() else { continue };
             let Some(st) = child.try_wait()? else { continue };
+            let pid = child.id();
             p.child = None;
             if p.name == lead && st.success() {
                 break 'graph;
@@ -418,9 +491,9 @@ fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Durat
             if nodes::stopping(stop) {
                 break 'graph;
             }
-            let pid = p.pid.map(|x| x.to_string()).unwrap_or_else(|| "?".into());
-            eprintln!("[launch] {} (pid {pid}) died: {}", p.name, ended(&st));
-            c.deaths.push(format!("{} ({})", p.name, ended(&st)));
+            let how = ended(&st);
+            eprintln!("[launch] {} (pid {pid}) died: {how}", p.name);
+            deaths.push(format!("{} ({how})", p.name));
             if respawn {
                 eprintln!("[launch] restarting {} in {:.1} s", p.name, delay.as_secs_f64());
                 p.restart_at = Some(Instant::now() + delay);
@@ -430,7 +503,7 @@ fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Durat
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let Children { procs, pumps, deaths, .. } = c;
+    let Children { procs, pumps, .. } = c;
     for p in &procs {
         if let Some(child) = &p.child {
             interrupt(child);

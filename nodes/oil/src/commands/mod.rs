@@ -13,6 +13,8 @@ pub mod launch;
 pub mod perception;
 pub mod render;
 pub mod reproduce;
+#[cfg(feature = "security")]
+pub mod security;
 pub mod track;
 pub mod train;
 pub mod tune;
