@@ -38,11 +38,13 @@ pub enum Target {
     PerceptionOnnx,
     /// A `/sim/control` request to the simulator node, then a few steps.
     SimControl,
+    /// An SROS2 access-control policy (`oil security generate-artifacts --policy`), then every enclave's permissions written.
+    SecurityPolicy,
 }
 
 impl Target {
     /// Every target.
-    pub const ALL: [Target; 8] = [
+    pub const ALL: [Target; 9] = [
         Target::Cdr,
         Target::Bag,
         Target::Track,
@@ -51,6 +53,7 @@ impl Target {
         Target::ControlOnnx,
         Target::PerceptionOnnx,
         Target::SimControl,
+        Target::SecurityPolicy,
     ];
 
     /// Its name on the command line.
@@ -64,6 +67,7 @@ impl Target {
             Target::ControlOnnx => "control_onnx",
             Target::PerceptionOnnx => "perception_onnx",
             Target::SimControl => "sim_control",
+            Target::SecurityPolicy => "security_policy",
         }
     }
 
@@ -106,6 +110,26 @@ impl Target {
             Target::RosArgs => {
                 &[b" --ros-args", b" -p ", b" -r ", b" --params-file ", b":=", b"__ns:=", b"__node:=", b" --", b"/", b"~/", b"nan", b" -e"]
             }
+            Target::SecurityPolicy => &[
+                b"<",
+                b">",
+                b"/>",
+                b"\"",
+                b"<topic>",
+                b"</topic>",
+                b"<topics publish=\"ALLOW\">",
+                b"<services reply=\"DENY\">",
+                b"<enclave path=\"/a/b\">",
+                b"<profile ns=\"/\" node=\"n\">",
+                b"~/",
+                b"&amp;",
+                b"&#0;",
+                b"<!--",
+                b"-->",
+                b"<![CDATA[",
+                b"]]>",
+                b"xmlns:xi=\"http://www.w3.org/2001/XInclude\"",
+            ],
             _ => &[b"\x00\x01\x00\x00", b"\xff\xff\xff\xff", b"\x00\x00\x00\x00", b"\x89MCAP0\r\n"],
         }
     }
@@ -125,6 +149,7 @@ impl Target {
             Target::ControlOnnx => control_onnx(input),
             Target::PerceptionOnnx => perception_onnx(input),
             Target::SimControl => sim_control(input),
+            Target::SecurityPolicy => security_policy(input),
         }
     }
 
@@ -177,8 +202,22 @@ impl Target {
             Target::ControlOnnx => [VehicleKind::Car, VehicleKind::Uav].iter().map(|v| control_network(*v)).collect::<Result<_, _>>()?,
             Target::PerceptionOnnx => vec![perception_network()?],
             Target::SimControl => sim_control_seeds(),
+            Target::SecurityPolicy => vec![read(&root.join("params/security/policy.xml"))?],
         })
     }
+}
+
+/// A policy file as `oil security` reads it; what parses has its permissions written.
+fn security_policy(input: &[u8]) -> Result<(), String> {
+    let text = std::str::from_utf8(input).map_err(|e| e.to_string())?;
+    let policy = oil_security::Policy::parse(text)?;
+    for e in &policy.enclaves {
+        let xml = oil_security::documents::permissions_xml(e, "2026-01-01T00:00:00", "2036-01-01T00:00:00");
+        if !xml.contains(&oil_security::documents::subject_name(&e.path)) {
+            panic!("the permissions of {} do not name its identity", e.path);
+        }
+    }
+    Ok(())
 }
 
 /// Decodes `data` as `M`; what decodes must encode and decode back.

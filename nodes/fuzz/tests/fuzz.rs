@@ -54,3 +54,8 @@ fn perception_networks_survive_mutation() {
 fn sim_control_requests_survive_mutation() {
     fuzz(Target::SimControl, 2_000);
 }
+
+#[test]
+fn security_policies_survive_mutation() {
+    fuzz(Target::SecurityPolicy, 5_000);
+}

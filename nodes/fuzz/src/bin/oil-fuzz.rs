@@ -13,7 +13,7 @@ use std::time::Duration;
 #[derive(Parser)]
 #[command(name = "oil-fuzz", about = "Mutation fuzzing of OIL's decoders of outside data")]
 struct Cli {
-    /// Targets (default: all): cdr, bag, track, params, ros_args, control_onnx, perception_onnx, sim_control.
+    /// Targets (default: all): cdr, bag, track, params, ros_args, control_onnx, perception_onnx, sim_control, security_policy.
     #[arg(long = "target")]
     targets: Vec<String>,
     /// Inputs per target.
