@@ -126,3 +126,11 @@ pub fn launch(domain: &str, args: &[&str]) -> String {
     assert!(out.status.success(), "oil launch {args:?}: {text}{}", String::from_utf8_lossy(&out.stderr));
     text
 }
+
+static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// One test of a binary at a time, for the tests that measure timing or
+/// wait on handshakes (held until the guard is dropped; a failed test does not block the rest).
+pub fn turn() -> std::sync::MutexGuard<'static, ()> {
+    TURN.lock().unwrap_or_else(|e| e.into_inner())
+}

@@ -14,13 +14,6 @@ use std::io::{BufRead, BufReader};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// One test at a time: the realtime ones measure timing.
-static TURN: Mutex<()> = Mutex::new(());
-
-fn turn() -> std::sync::MutexGuard<'static, ()> {
-    TURN.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 /// Why the namespace cannot be made here, if it cannot.
 fn netns_unavailable() -> Option<String> {
     // SAFETY: geteuid(2) has no preconditions.
@@ -36,7 +29,7 @@ fn at_20_percent_packet_loss_the_realtime_car_graph_answers_nine_cycles_in_ten_a
         eprintln!("skipped: {why} (network namespaces need root)");
         return;
     }
-    let _turn = turn();
+    let _turn = common::turn();
     let dir = tempfile::tempdir().unwrap();
     // 4500 steps = 75 s: a lap of car_test_1 at teacher 1's pace (about 69 s).
     let out = common::oil(&["bench", "loss", "--levels", "20", "--steps", "4500", "--domain", "95", "--out", dir.path().to_str().unwrap()]);
@@ -112,7 +105,7 @@ fn sigkill(pid: i32) {
 
 #[test]
 fn every_node_killed_in_turn_is_reported_and_restarted_and_the_graph_carries_on() {
-    let _turn = turn();
+    let _turn = common::turn();
     let mut launch = Launch::start(&["launch", "--mode", "realtime", "--steps", "1500", "--domain", "96", "--respawn"], 96);
     let t = Duration::from_secs(60);
     launch.pid("teacher_5", t);
@@ -167,7 +160,7 @@ fn train_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 
 #[test]
 fn a_killed_oil_train_resumes_from_its_checkpoint_and_ends_with_the_same_model() {
-    let _turn = turn();
+    let _turn = common::turn();
     let dir = tempfile::tempdir().unwrap();
     let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
     let (whole, killed) = (whole.to_str().unwrap(), killed.to_str().unwrap());
@@ -235,7 +228,7 @@ fn a_full_disk_or_an_unwritable_folder_stops_oil_train_before_it_trains() {
         eprintln!("skipped: mounting a small file system needs root");
         return;
     }
-    let _turn = turn();
+    let _turn = common::turn();
     for (options, needle) in [("size=2m", "MB free; this run writes up to"), ("size=2m,ro", "cannot be written")] {
         let disk = SmallDisk::mount(options).expect("mount -t tmpfs");
         let out_dir = disk.0.path().join(if options.ends_with("ro") { "." } else { "model" });
