@@ -360,6 +360,9 @@ fn launch_records_the_whole_graph_from_its_first_frame() {
     // lockstep a busy machine makes them skip some; each is recorded all the same.
     assert!((2..=5).all(|k| count(&format!("/teacher_{k}/cmd")) > 100), "every teacher is recorded: {:?}", info.topics);
     assert!(info.topics.iter().all(|t| t.count > 0), "no empty channels: {:?}", info.topics);
+    // The tf tree: a transform per frame and the latched static frames once.
+    assert!(count(topics::TF.name) >= 299 && count(topics::TF_STATIC.name) == 1, "{:?}", info.topics);
+    assert_eq!(python_reads(&bag, None), info.messages as usize, "both Python readers decode every message, /tf included");
     let refused = common::oil(&["launch", "--in-process", "--record", bag.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&refused.stderr).contains("leave out --in-process"));
 }

@@ -115,6 +115,26 @@ pub struct TwistWithCovariance {
     pub covariance: Covariance,
 }
 
+/// A rigid transform: where a child frame's origin is and how it is turned, in its parent.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// The child's origin in the parent frame, metres.
+    pub translation: Vector3,
+    /// The child's orientation in the parent frame.
+    pub rotation: Quaternion,
+}
+
+/// A transform from `header.frame_id` (the parent) to `child_frame_id`, at `header.stamp`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Stamp; the parent frame.
+    pub header: Header,
+    /// The child frame.
+    pub child_frame_id: String,
+    /// The child's pose in the parent.
+    pub transform: Transform,
+}
+
 const XYZ: &str = "float64 x\nfloat64 y\nfloat64 z\n";
 message!(Point, POINT, "geometry_msgs/msg/Point", XYZ, []);
 message!(Vector3, VECTOR3, "geometry_msgs/msg/Vector3", XYZ, []);
@@ -129,4 +149,12 @@ message!(
     "geometry_msgs/msg/TwistWithCovariance",
     "Twist twist\nfloat64[36] covariance\n",
     [TWIST]
+);
+message!(Transform, TRANSFORM, "geometry_msgs/msg/Transform", "Vector3 translation\nQuaternion rotation\n", [VECTOR3, QUATERNION]);
+message!(
+    TransformStamped,
+    TRANSFORM_STAMPED,
+    "geometry_msgs/msg/TransformStamped",
+    "std_msgs/Header header\nstring child_frame_id\nTransform transform\n",
+    [HEADER, TRANSFORM]
 );

@@ -37,6 +37,7 @@ pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod tf2_msgs;
 pub mod topics;
 
 pub use cdr::{decode, encode};

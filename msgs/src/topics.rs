@@ -6,7 +6,7 @@
 //! The QoS classes are plain data: `oil-ros` turns a class into a DDS
 //! profile, `oil-bag` into rosbag2's `offered_qos_profiles`.
 
-use crate::{nav_msgs, oil_msgs, rosgraph_msgs, sensor_msgs, Message};
+use crate::{nav_msgs, oil_msgs, rosgraph_msgs, sensor_msgs, tf2_msgs, Message};
 
 /// How a topic's samples are delivered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,6 +101,12 @@ pub const SIM_CONTROL: Topic = fixed("/sim/control", oil_msgs::SimControl::SCHEM
 /// The simulator's answers to them.
 pub const SIM_CONTROL_RESULT: Topic = fixed("/sim/control_result", oil_msgs::SimControlResult::SCHEMA, QosClass::Commands);
 
+/// The vehicle's moving frames (`odom` -> `base_link`; for the UAV also `base_link` ->
+/// `base_stabilized`), stamped like `/odom`. Reliable, keep last 10 (tf2's listeners are reliable).
+pub const TF: Topic = fixed("/tf", tf2_msgs::TFMessage::SCHEMA, QosClass::Commands);
+/// The fixed frames (`map` -> `odom`, `base_link` -> `camera_link` -> `camera_optical_frame`), latched.
+pub const TF_STATIC: Topic = fixed("/tf_static", tf2_msgs::TFMessage::SCHEMA, QosClass::Latched);
+
 /// Every topic of the graph, in the order the recorder lists them; the
 /// teachers' `/teacher_K/cmd` come from [`teacher_cmd`].
 pub const GRAPH: &[Topic] = &[
@@ -119,6 +125,8 @@ pub const GRAPH: &[Topic] = &[
     SIM_CONTROL_RESULT,
     CONTROL_MODEL_STATUS,
     PERCEPTION_WAYPOINTS,
+    TF,
+    TF_STATIC,
 ];
 
 /// The command topic of teacher `k` (1-5) as `oil launch` names it: the

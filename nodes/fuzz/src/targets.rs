@@ -14,6 +14,7 @@ use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimCo
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
+use oil_msgs::tf2_msgs::TFMessage;
 use oil_msgs::Message;
 use oil_nodes::params::NodeParams;
 use oil_sim::{SimConfig, Simulator, Track};
@@ -246,6 +247,8 @@ const DECODERS: &[(&str, Check)] = &[
     (UavControl::SCHEMA.name, command::<UavControl>),
     (ControlModel::SCHEMA.name, roundtrip::<ControlModel>),
     (ModelStatus::SCHEMA.name, roundtrip::<ModelStatus>),
+    // `oil bag play` and `eval` decode what a bag's /tf and /tf_static hold.
+    (TFMessage::SCHEMA.name, roundtrip::<TFMessage>),
     (OilStatus::SCHEMA.name, roundtrip::<OilStatus>),
     (TrackInfo::SCHEMA.name, roundtrip::<TrackInfo>),
     (SimControl::SCHEMA.name, roundtrip::<SimControl>),

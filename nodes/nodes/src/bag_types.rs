@@ -66,6 +66,7 @@ macro_rules! with_known_types {
         use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl};
         use oil_msgs::rosgraph_msgs::Clock;
         use oil_msgs::sensor_msgs::{CameraInfo, Image};
+        use oil_msgs::tf2_msgs::TFMessage;
         match $name {
             n if n == Odometry::SCHEMA.name => $f::<Odometry>($($arg),*),
             n if n == Path::SCHEMA.name => $f::<Path>($($arg),*),
@@ -81,6 +82,7 @@ macro_rules! with_known_types {
             n if n == SimControlResult::SCHEMA.name => $f::<SimControlResult>($($arg),*),
             n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
             n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
+            n if n == TFMessage::SCHEMA.name => $f::<TFMessage>($($arg),*),
             other => Err(NodeError::Config(format!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")))),
         }
     }};
@@ -102,16 +104,18 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/SimControlResult",
     "oil_msgs/msg/SimStep",
     "oil_msgs/msg/ModelStatus",
+    "tf2_msgs/msg/TFMessage",
 ];
 
-/// The QoS our nodes offer for a type: that of the catalogue topic
-/// (`oil_msgs::topics`) carrying it — camera and clock best effort, models
-/// and the track latched — and reliable, keep last 10 for any other type
-/// (the commands among them).
-pub fn offered_qos(type_name: &str) -> QosDescription {
-    let class =
-        topics::GRAPH.iter().find(|t| matches!(t.msg_type, TopicType::Fixed(n) if n == type_name)).map_or(QosClass::Commands, |t| t.qos);
-    QosDescription::of(class)
+/// The QoS our nodes offer on `topic` of `type_name`: that of the catalogue
+/// topic of that name (`oil_msgs::topics`), else of the first catalogue topic
+/// carrying the type — camera and clock best effort, models, the track and
+/// `/tf_static` latched — and reliable, keep last 10 for any other (the
+/// commands among them).
+pub fn offered_qos(topic: &str, type_name: &str) -> QosDescription {
+    let by_name = topics::GRAPH.iter().find(|t| t.name == topic);
+    let by_type = || topics::GRAPH.iter().find(|t| matches!(t.msg_type, TopicType::Fixed(n) if n == type_name));
+    QosDescription::of(by_name.or_else(by_type).map_or(QosClass::Commands, |t| t.qos))
 }
 
 /// The DDS profile for a description; `depth` overrides its history depth.
@@ -159,12 +163,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_qos_offered_per_type_is_the_catalogues_for_every_graph_topic() {
+    fn the_qos_offered_per_topic_is_the_catalogues_for_every_graph_topic() {
         for t in topics::GRAPH {
             if let TopicType::Fixed(type_name) = t.msg_type {
                 assert!(KNOWN_TYPES.contains(&type_name), "{} ({type_name}) cannot be recorded", t.name);
-                assert_eq!(offered_qos(type_name), QosDescription::of(t.qos), "{}", t.name);
+                assert_eq!(offered_qos(t.name, type_name), QosDescription::of(t.qos), "{}", t.name);
             }
         }
+        // A remapped topic gets its type's QoS: /tf_static's latching does not leak onto /tf.
+        assert_eq!(offered_qos("/robot/tf", "tf2_msgs/msg/TFMessage"), QosDescription::of(topics::TF.qos));
+        assert!(offered_qos("/tf_static", "tf2_msgs/msg/TFMessage").transient_local);
     }
 }

@@ -82,7 +82,7 @@ fn load(a: &PlayArgs) -> Result<Loaded, NodeError> {
 fn advertise_all(node: &mut RosNode, a: &PlayArgs, specs: &HashMap<(String, String), ChannelSpec>) -> Result<Publishers, NodeError> {
     let mut pubs: Publishers = HashMap::new();
     for ((topic, ty), spec) in specs {
-        let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(ty));
+        let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(topic, ty));
         match advertise(node, ty, topic, profile(&q, play_depth(&q))) {
             Ok(p) => {
                 pubs.insert((topic.clone(), ty.clone()), p);

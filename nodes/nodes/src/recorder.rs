@@ -119,7 +119,7 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     // only the topics it sees: no empty channels in the bag.
     let mut taps: Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)> = Vec::new();
     for (topic, ty) in &topics {
-        let offered = offered_qos(ty);
+        let offered = offered_qos(topic, ty);
         let mut sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH))
             .map_err(|e| NodeError::Config(format!("topic {topic}: {e}")))?;
         sub.watch(&mut exec)?;

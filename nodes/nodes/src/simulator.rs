@@ -34,6 +34,7 @@ use oil_msgs::oil_msgs::{SimControl, SimControlResult, SimStep, TrackInfo};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
+use oil_msgs::tf2_msgs::TFMessage;
 use oil_msgs::topics;
 use oil_ros::executor::{drain, print_summary};
 use oil_ros::{convert, Executor, RosArgs, RosNode, Wake};
@@ -47,6 +48,8 @@ struct Outputs {
     odom: Publisher<Odometry>,
     path: Publisher<Path>,
     clock: Publisher<Clock>,
+    tf: Publisher<TFMessage>,
+    vehicle: VehicleKind,
     camera: Option<(Publisher<Image>, Publisher<CameraInfo>, SceneRenderer)>,
 }
 
@@ -59,7 +62,7 @@ impl Outputs {
         if let Some((image, info, renderer)) = &self.camera {
             let frame = renderer.render(sim);
             let (w, h) = (frame.width, frame.height);
-            let header = Header::new(stamp, "camera");
+            let header = Header::new(stamp, convert::frames::CAMERA_OPTICAL);
             if let Err(e) = image.publish(Image::rgb8(header.clone(), w, h, frame.data)) {
                 failures.push(format!("image: {e}"));
             }
@@ -83,7 +86,11 @@ impl Outputs {
         if let Err(e) = self.path.publish(convert::path(&obs.waypoints, sim.vehicle(), stamp)) {
             failures.push(format!("waypoints: {e}"));
         }
-        if let Err(e) = self.odom.publish(convert::odometry(&obs.state, sim.position(), stamp)) {
+        let odom = convert::odometry(&obs.state, sim.position(), stamp);
+        if let Err(e) = self.tf.publish(convert::tf(&odom, self.vehicle)) {
+            failures.push(format!("tf: {e}"));
+        }
+        if let Err(e) = self.odom.publish(odom) {
             failures.push(format!("odom: {e}"));
         }
     }
@@ -96,6 +103,12 @@ impl Outputs {
             tracing::warn!(?failures, "sending the frame again failed");
         }
     }
+}
+
+/// `/tf_static` of the simulated vehicle: the camera where the renderer mounts it.
+pub fn static_frames(sim: &Simulator, stamp: Time) -> TFMessage {
+    let cam = &sim.config().camera;
+    convert::tf_static(cam.mount_position, cam.mount_pitch_deg, stamp)
 }
 
 /// What `/track` says about `track`.
@@ -470,6 +483,7 @@ struct Io {
     control: Control,
     steps: Publisher<SimStep>,
     track: Publisher<TrackInfo>,
+    tf_static: Publisher<TFMessage>,
     unreadable: u64,
 }
 
@@ -493,6 +507,8 @@ impl Io {
             odom: node.publish_on(&topics::ODOM)?,
             path: node.publish_on(&topics::WAYPOINTS)?,
             clock: node.publish_on(&topics::CLOCK)?,
+            tf: node.publish_on(&topics::TF)?,
+            vehicle,
             camera,
         };
         let mut commands = CommandSub::new(node, vehicle, topics::CMD.name)?;
@@ -502,12 +518,17 @@ impl Io {
         exec.watch(&mut control.requests)?;
         // Latched, so that a recorder started later still learns what the run was driven on.
         let track = node.publish_on(&topics::TRACK)?;
-        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, unreadable: 0 })
+        let tf_static = node.publish_on(&topics::TF_STATIC)?;
+        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, tf_static, unreadable: 0 })
     }
 
+    /// The latched `/track` and `/tf_static` of the episode.
     fn publish_track(&self, logic: &SimulatorNode) {
         if let Err(e) = self.track.publish(track_info(logic.track(), logic.stamp())) {
             tracing::warn!(error = %e, "could not publish /track");
+        }
+        if let Err(e) = self.tf_static.publish(static_frames(logic.sim(), logic.stamp())) {
+            tracing::warn!(error = %e, "could not publish /tf_static");
         }
     }
 
@@ -672,6 +693,28 @@ mod tests {
     fn drive(w: &mut World, steps: usize) {
         for _ in 0..steps {
             w.sim.step(Command::Car(CarCommand { throttle: 0.6, steering: 0.05 }));
+        }
+    }
+
+    #[test]
+    fn the_static_camera_frame_looks_where_the_renderer_looks() {
+        for vehicle in [VehicleKind::Car, VehicleKind::Uav] {
+            let (track, cfg) = (
+                oil_sim::track::generate::track_set(vehicle, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0),
+                oil_sim::SimConfig::for_vehicle(vehicle),
+            );
+            let sim = Simulator::new(&track, cfg.clone());
+            let st = static_frames(&sim, Time::from_secs_f64(0.0));
+            let q = |k: usize| {
+                let r = st.transforms[k].transform.rotation;
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z))
+            };
+            // The optical axis (z of camera_optical_frame) in base_link, against the renderer's forward ray.
+            let ours = (q(1) * q(2)) * nalgebra::Vector3::z();
+            let fwd = cfg.camera.mount_rotation() * nalgebra::Vector3::<f32>::x();
+            assert!((ours - nalgebra::Vector3::new(fwd.x as f64, fwd.y as f64, fwd.z as f64)).norm() < 1e-6, "{vehicle}: {ours} vs {fwd}");
+            let t = st.transforms[1].transform.translation;
+            assert_eq!([t.x as f32, t.y as f32, t.z as f32], cfg.camera.mount_position);
         }
     }
 

@@ -13,11 +13,71 @@ use nalgebra::{Rotation3, Vector3};
 use oil_core::{CarCommand, Command, Observation, Orientation, UavCommand, VehicleKind, VehicleState, Waypoint, Waypoints, NUM_WAYPOINTS};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::geometry_msgs::{
-    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3 as MsgVector3,
+    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistWithCovariance,
+    Vector3 as MsgVector3,
 };
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{CarControl, UavControl};
 use oil_msgs::std_msgs::Header;
+use oil_msgs::tf2_msgs::TFMessage;
+
+/// The tf tree's frames (REP 105 for the vehicle, REP 103 for the camera).
+pub mod frames {
+    /// The track's fixed frame (`/track`, the markers).
+    pub const MAP: &str = "map";
+    /// The odometry's fixed frame; the simulator's is the track's (`map` -> `odom` is the identity).
+    pub const ODOM: &str = "odom";
+    /// The vehicle's body: x forward, y left, z up.
+    pub const BASE_LINK: &str = "base_link";
+    /// The UAV's heading frame (its waypoints'): at the body, yawed as it, level.
+    pub const BASE_STABILIZED: &str = "base_stabilized";
+    /// The camera's mount, body axes turned by its pitch.
+    pub const CAMERA_LINK: &str = "camera_link";
+    /// The image's frame: z forward, x right, y down.
+    pub const CAMERA_OPTICAL: &str = "camera_optical_frame";
+}
+
+fn transform(stamp: Time, parent: &str, child: &str, t: [f64; 3], r: Quaternion) -> TransformStamped {
+    TransformStamped {
+        header: Header::new(stamp, parent),
+        child_frame_id: child.into(),
+        transform: Transform { translation: MsgVector3 { x: t[0], y: t[1], z: t[2] }, rotation: r },
+    }
+}
+
+/// `/tf` for a frame's odometry: `odom` -> `base_link` (its pose), and for
+/// the UAV `base_link` -> `base_stabilized` (its tilt taken out).
+pub fn tf(odom: &Odometry, vehicle: VehicleKind) -> TFMessage {
+    let p = odom.pose.pose;
+    let stamp = odom.header.stamp;
+    let mut transforms = vec![transform(stamp, frames::ODOM, frames::BASE_LINK, [p.position.x, p.position.y, p.position.z], p.orientation)];
+    if vehicle == VehicleKind::Uav {
+        let (roll, pitch, _) = p.orientation.to_euler();
+        let level = Rotation3::from_euler_angles(roll, pitch, 0.0).inverse();
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&level);
+        let r = Quaternion { x: q.i, y: q.j, z: q.k, w: q.w };
+        transforms.push(transform(stamp, frames::BASE_LINK, frames::BASE_STABILIZED, [0.0; 3], r));
+    }
+    TFMessage { transforms }
+}
+
+/// `/tf_static`: `map` -> `odom` (the identity), `base_link` -> `camera_link`
+/// (the mount: `position` in the body, pitched up by `pitch_deg`) and
+/// `camera_link` -> `camera_optical_frame` (REP 103's optical axes).
+pub fn tf_static(position: [f32; 3], pitch_deg: f32, stamp: Time) -> TFMessage {
+    // A positive rotation about +y pitches the nose down, so tilting up is negative (as the renderer mounts it).
+    let (s, c) = ((-pitch_deg as f64).to_radians() * 0.5).sin_cos();
+    let mount = Quaternion { x: 0.0, y: s, z: 0.0, w: c };
+    let optical = Quaternion { x: -0.5, y: 0.5, z: -0.5, w: 0.5 };
+    let t = [position[0] as f64, position[1] as f64, position[2] as f64];
+    TFMessage {
+        transforms: vec![
+            transform(stamp, frames::MAP, frames::ODOM, [0.0; 3], Quaternion::default()),
+            transform(stamp, frames::BASE_LINK, frames::CAMERA_LINK, t, mount),
+            transform(stamp, frames::CAMERA_LINK, frames::CAMERA_OPTICAL, [0.0; 3], optical),
+        ],
+    }
+}
 
 /// Frame of the waypoints.
 pub fn waypoint_frame(vehicle: VehicleKind) -> &'static str {
@@ -154,6 +214,66 @@ pub fn uav_command(m: &UavControl) -> Command {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+    fn iso(t: &TransformStamped) -> Isometry3<f64> {
+        let (v, q) = (t.transform.translation, t.transform.rotation);
+        Isometry3::from_parts(
+            Translation3::new(v.x, v.y, v.z),
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+        )
+    }
+
+    fn tilted_uav() -> (VehicleState, [f32; 3]) {
+        let s = VehicleState {
+            speed: 9.0,
+            velocity: [9.0, 0.5, -0.3],
+            orientation: Orientation { roll: 0.2, pitch: -0.15, yaw: 2.4 },
+            angular_rate: [0.1, 0.0, -0.2],
+            ..VehicleState::default()
+        };
+        (s, [12.0, -4.0, 6.5])
+    }
+
+    #[test]
+    fn the_tf_tree_agrees_with_the_odometry_both_ways() {
+        let (s, position) = tilted_uav();
+        let odom = odometry(&s, position, Time::from_secs_f64(3.25));
+        let tf = tf(&odom, VehicleKind::Uav);
+        assert_eq!(tf.transforms[0].header, odom.header, "stamped like /odom, in its frame");
+        assert_eq!(tf.transforms[0].child_frame_id, odom.child_frame_id);
+        let base = iso(&tf.transforms[0]);
+        // A point 3 m ahead of the body, through the tree and through the odometry's pose.
+        let p_body = nalgebra::Point3::new(3.0, 0.5, -0.2);
+        let (pp, q) = (odom.pose.pose.position, odom.pose.pose.orientation);
+        let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+        let via_odom = nalgebra::Point3::new(pp.x, pp.y, pp.z) + r * p_body.coords;
+        assert!((base * p_body - via_odom).norm() < 1e-12);
+        assert!((base.inverse() * via_odom - p_body).norm() < 1e-9, "and back");
+        // The UAV's waypoint frame is level and yawed as the body: a waypoint 4 m ahead in it lies
+        // 4 m along the heading in odom, at the body's height.
+        assert_eq!(tf.transforms[1].child_frame_id, frames::BASE_STABILIZED);
+        let stabilized = base * iso(&tf.transforms[1]);
+        let w = stabilized * nalgebra::Point3::new(4.0, 0.0, 0.0);
+        let yaw = s.orientation.yaw as f64;
+        let want = nalgebra::Point3::new(pp.x + 4.0 * yaw.cos(), pp.y + 4.0 * yaw.sin(), pp.z);
+        assert!((w - want).norm() < 1e-6, "{w} vs {want}");
+        assert_eq!(super::tf(&odom, VehicleKind::Car).transforms.len(), 1, "the car's waypoints are in base_link");
+    }
+
+    #[test]
+    fn the_camera_frames_follow_the_mount_and_rep_103() {
+        let st = tf_static([0.5, 0.0, 1.3], -6.0, Time::from_secs_f64(0.0));
+        let names: Vec<_> = st.transforms.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
+        assert_eq!(names, [("map", "odom"), ("base_link", "camera_link"), ("camera_link", "camera_optical_frame")]);
+        let mount = iso(&st.transforms[1]) * iso(&st.transforms[2]);
+        // The optical axis (z) looks forward and 6 degrees down; image x is the body's right, y down.
+        let ahead = mount * nalgebra::Point3::new(0.0, 0.0, 10.0);
+        let down = 6f64.to_radians();
+        assert!((ahead - nalgebra::Point3::new(0.5 + 10.0 * down.cos(), 0.0, 1.3 - 10.0 * down.sin())).norm() < 1e-6, "{ahead}");
+        let right = mount.rotation * nalgebra::Vector3::x();
+        assert!((right - nalgebra::Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-9, "{right}");
+    }
 
     #[test]
     fn state_survives_odometry_with_a_tilted_uav() {
