@@ -237,3 +237,21 @@ fn enforce_refuses_a_node_without_its_enclave_and_permissive_runs_it_open() {
     let permissions = std::fs::read_to_string(keys.join("enclaves/lab/tool/permissions.xml")).unwrap();
     assert!(permissions.contains("<topic>rt/*</topic>") && permissions.contains("CN=/lab/tool"), "{permissions}");
 }
+
+#[test]
+fn the_graph_policy_covers_every_topic_of_the_catalogue() {
+    // Regression: the simulator's new /tf was refused ("Not allowed to create the topic rt/tf")
+    // because the policy did not list it. Every catalogue topic has a publisher and the recorder.
+    use oil_security::policy::{Access, Verdict};
+    let policy = oil_security::Policy::parse(oil_security::GRAPH_POLICY).unwrap();
+    let recorder = policy.enclave("/oil/recorder").unwrap();
+    for t in oil_msgs::topics::GRAPH {
+        let dds = format!("rt{}", t.name);
+        assert!(
+            policy.enclaves.iter().any(|e| e.topics(Verdict::Allow, Access::Publish).contains(&dds.as_str())),
+            "no enclave may publish {}",
+            t.name
+        );
+        assert!(recorder.topics(Verdict::Allow, Access::Subscribe).contains(&dds.as_str()), "the recorder may not record {}", t.name);
+    }
+}

@@ -20,6 +20,8 @@
             <topic>/track</topic>
             <topic>/sim/step</topic>
             <topic>/sim/control_result</topic>
+            <topic>/tf</topic>
+            <topic>/tf_static</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -297,6 +299,8 @@
             <topic>/sim/control_result</topic>
             <topic>/control/model_status</topic>
             <topic>/perception/waypoints</topic>
+            <topic>/tf</topic>
+            <topic>/tf_static</topic>
             <topic>/teacher_1/cmd</topic>
             <topic>/teacher_2/cmd</topic>
             <topic>/teacher_3/cmd</topic>

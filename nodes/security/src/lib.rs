@@ -87,6 +87,8 @@ mod tests {
         assert_eq!(publishers("rt/cmd"), ["/oil/control", "/oil/supervisor"]);
         assert_eq!(publishers("rt/odom"), ["/oil/simulator"]);
         assert_eq!(publishers("rt/camera/image_raw"), ["/oil/simulator"]);
+        assert_eq!(publishers("rt/tf"), ["/oil/simulator"]);
+        assert_eq!(publishers("rt/tf_static"), ["/oil/simulator"]);
         for e in &p.enclaves {
             assert!(e.topics(Verdict::Allow, Access::Publish).contains(&"rt/rosout"), "{} logs", e.path);
         }
