@@ -194,11 +194,13 @@ fn secured(_: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
 }
 
 /// Enclave of bench participant `node`.
+#[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn enclave_name(node: &str) -> String {
     format!("/oil/{node}")
 }
 
 /// The exchange with `oil bench graph-peer` as the controller, both sides secured as `security` says.
+#[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn measure_across(a: &GraphBenchArgs, security: &SecurityEnv) -> Result<Vec<RateResult>> {
     use std::process::{Command, Stdio};
     let mut cmd = Command::new(std::env::current_exe().context("finding the oil binary")?);
@@ -253,6 +255,7 @@ pub fn peer() -> Result<()> {
 
 /// Sends a frame every 100 ms until one is answered (discovery and, secured, the
 /// authentication handshakes), for up to [`DISCOVERY_TIMEOUT`].
+#[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn wait_for_answers(
     images: &ros2_client::Publisher<Image>,
     commands: &ros2_client::Subscription<CarControl>,
@@ -326,6 +329,7 @@ fn measure(a: &GraphBenchArgs) -> Result<Vec<RateResult>> {
 }
 
 /// `--ros-args --enclave /oil/<node>` (used only when security is on).
+#[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn enclave(node: &str) -> RosArgs {
     RosArgs { enclave: Some(enclave_name(node)), ..RosArgs::default() }
 }
