@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{finish, interrupt, oil_node, oil_on};
+use common::{finish, interrupt, oil_node, oil_on, python};
 use oil_bag::{BagInfo, BagOptions, BagReader, BagWriter, Compression, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
@@ -20,12 +20,8 @@ use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::{topics, Message};
 use serde_json::Value;
-use std::path::{Path as FsPath, PathBuf};
+use std::path::Path as FsPath;
 use std::time::Duration;
-
-fn python() -> PathBuf {
-    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"))
-}
 
 /// A fresh scratch folder, removed again when dropped.
 fn temp(name: &str) -> tempfile::TempDir {

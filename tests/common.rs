@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests: the repository root, the
-//! committed parameter files and tracks, and the `oil` binary.
+//! committed parameter files and tracks, the `oil` binary, and the Python
+//! interop peers (tests/interop/, installed by tests/setup.sh).
 
 #![allow(dead_code)]
 
@@ -133,4 +134,28 @@ static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// wait on handshakes (held until the guard is dropped; a failed test does not block the rest).
 pub fn turn() -> std::sync::MutexGuard<'static, ()> {
     TURN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The Python of the interop peers (`OIL_PYTHON`, else the venv tests/setup.sh makes).
+pub fn python() -> PathBuf {
+    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| root().join(".venv/bin/python"))
+}
+
+/// Cyclone on loopback only: interface `lo`, unicast discovery to 127.0.0.1.
+pub const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\
+    <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
+    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
+
+/// A Python Cyclone DDS peer `tests/interop/SCRIPT ARGS...` on loopback, output captured.
+pub fn cyclone_peer(script: &str, args: &[String]) -> Child {
+    let py = python();
+    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
+    Command::new(&py)
+        .arg(root().join("tests/interop").join(script))
+        .args(args)
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
 }

@@ -11,14 +11,13 @@
 
 mod common;
 
-use common::{finish, oil_node};
+use common::{cyclone_peer, finish, oil_node};
 
 use oil_core::VehicleKind;
 use oil_msgs::topics;
 use oil_sim::Simulator;
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 #[test]
@@ -50,29 +49,6 @@ fn lockstep_simulator_and_teacher_over_dds_drive_like_in_process() {
     assert!((p - progress).abs() < 1e-6 * progress, "over DDS {p} m, in process {progress} m");
     assert!((e - error / steps as f64).abs() < 1e-6, "over DDS {e} m, in process {} m", error / steps as f64);
     assert!(progress > 100.0);
-}
-
-fn python() -> PathBuf {
-    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"))
-}
-
-/// Cyclone on loopback only: interface `lo`, unicast discovery to 127.0.0.1.
-const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\
-    <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
-    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
-
-/// A Python Cyclone DDS peer `tests/interop/SCRIPT ARGS...` on loopback, output captured.
-fn cyclone_peer(script: &str, args: &[String]) -> std::process::Child {
-    let py = python();
-    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
-    Command::new(&py)
-        .arg(common::root().join("tests/interop").join(script))
-        .args(args)
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
 }
 
 #[test]

@@ -9,13 +9,9 @@
 
 mod common;
 
+use common::python;
 use oil_core::VehicleKind;
 use oil_learn::{MlpWeights, OnnxPolicy};
-use std::path::PathBuf;
-
-fn python() -> PathBuf {
-    std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"))
-}
 
 #[test]
 fn onnxruntime_agrees_with_tract_on_a_trained_model() {

@@ -7,16 +7,11 @@ mod common;
 
 // The tests take turns: a secured participant's handshakes take seconds when
 // the two cores are shared with another graph, and rustdds 0.15 matches late.
-use common::{finish, interrupt, oil_node, oil_ok, oil_on, turn};
+use common::{cyclone_peer, finish, interrupt, oil_node, oil_ok, oil_on, turn};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::Duration;
-
-/// Cyclone on loopback only: interface `lo`, unicast discovery to 127.0.0.1.
-const CYCLONE_LOOPBACK: &str = "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>\
-    <AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address=\"127.0.0.1\"/></Peers>\
-    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>";
 
 fn temp(tag: &str) -> tempfile::TempDir {
     tempfile::Builder::new().prefix(&format!("oil-security-{tag}-")).tempdir().unwrap()
@@ -89,27 +84,10 @@ fn intrude(domain: u16, keys: Option<&Path>, foreign: &Path, dir: &Path) -> (Val
     let own_bag = dir.join(format!("own-{domain}.mcap"));
     let own =
         keys.map(|k| secured(oil_on(domain), k, "/oil/recorder").args(["bag", "record", "-o", own_bag.to_str().unwrap()]).spawn().unwrap());
-    let teacher = |extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = ["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=0", "-r", "/teacher_1/cmd:=/cmd"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        a.extend(extra.iter().map(|s| s.to_string()));
-        a
-    };
-    let plain = oil_node(domain, &teacher(&[]).iter().map(String::as_str).collect::<Vec<_>>()).spawn().unwrap();
-    let forged =
-        secured(oil_node(domain, &teacher(&[]).iter().map(String::as_str).collect::<Vec<_>>()), foreign, "/oil/control").spawn().unwrap();
-    let py = std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| common::root().join(".venv/bin/python"));
-    assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
-    let cyclone = Command::new(&py)
-        .arg(common::root().join("tests/interop/cyclone_intruder.py"))
-        .args([domain.to_string(), "12".to_string()])
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let teacher_on_cmd = ["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=0", "-r", "/teacher_1/cmd:=/cmd"];
+    let plain = oil_node(domain, &teacher_on_cmd).spawn().unwrap();
+    let forged = secured(oil_node(domain, &teacher_on_cmd), foreign, "/oil/control").spawn().unwrap();
+    let cyclone = cyclone_peer("cyclone_intruder.py", &[domain.to_string(), "12".to_string()]);
     std::thread::sleep(Duration::from_millis(1500));
     let sim = sim.spawn().unwrap();
     let summary = finish(sim, Duration::from_secs(60), "simulator");
@@ -117,9 +95,8 @@ fn intrude(domain: u16, keys: Option<&Path>, foreign: &Path, dir: &Path) -> (Val
     for c in [&recorder, &plain, &forged].into_iter().chain(own.as_ref()) {
         interrupt(c);
     }
-    let stop = |c: Child| {
-        let out = c.wait_with_output().unwrap();
-        String::from_utf8_lossy(&out.stderr).to_string()
+    let stop = |mut c: Child| {
+        c.wait().unwrap();
     };
     stop(recorder);
     stop(plain);
