@@ -71,6 +71,31 @@ impl SecurityEnv {
         }
     }
 
+    /// Security on under Enforce with `keystore`; each node's enclave from its `--enclave`.
+    pub fn enforce(keystore: PathBuf) -> SecurityEnv {
+        SecurityEnv { enabled: true, strategy: Strategy::Enforce, keystore: Some(keystore), enclave_override: None }
+    }
+
+    /// The ROS 2 variables that say the same to a child process (what
+    /// [`SecurityEnv::from_vars`] reads back); none when security is off.
+    pub fn vars(&self) -> Vec<(&'static str, String)> {
+        if !self.enabled {
+            return Vec::new();
+        }
+        let strategy = match self.strategy {
+            Strategy::Enforce => "Enforce",
+            Strategy::Permissive => "Permissive",
+        };
+        let mut v = vec![("ROS_SECURITY_ENABLE", "true".to_string()), ("ROS_SECURITY_STRATEGY", strategy.to_string())];
+        if let Some(k) = &self.keystore {
+            v.push(("ROS_SECURITY_KEYSTORE", k.display().to_string()));
+        }
+        if let Some(e) = &self.enclave_override {
+            v.push(("ROS_SECURITY_ENCLAVE_OVERRIDE", e.clone()));
+        }
+        v
+    }
+
     /// The enclave this node must join with (`from_args`: its `--enclave`),
     /// `None` to run open: security off, or (Permissive) an enclave that cannot
     /// be used, which is logged as a warning. Enforce makes that an error.
@@ -130,6 +155,16 @@ mod tests {
     fn env(pairs: &[(&str, &str)]) -> SecurityEnv {
         let m: HashMap<String, String> = pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
         SecurityEnv::from_vars(|k| m.get(k).cloned())
+    }
+
+    #[test]
+    fn the_variables_written_for_a_child_read_back_the_same() {
+        let mut on = SecurityEnv::enforce(PathBuf::from("/keys"));
+        on.enclave_override = Some("/oil/x".into());
+        let vars: HashMap<String, String> = on.vars().into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        assert_eq!(SecurityEnv::from_vars(|k| vars.get(k).cloned()), on);
+        let off = SecurityEnv { enabled: false, ..on };
+        assert!(off.vars().is_empty());
     }
 
     #[test]

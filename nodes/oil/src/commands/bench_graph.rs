@@ -13,6 +13,7 @@
 //! SROS2's default governance: signed RTPS, encrypted discovery and data),
 //! and the secured latencies are printed against those open ones.
 
+use crate::commands::launch::enclave_of;
 use anyhow::{Context, Result};
 use clap::Args;
 use oil_msgs::builtin_interfaces::Time;
@@ -126,7 +127,7 @@ pub fn run(a: GraphBenchArgs) -> Result<()> {
         }
     }
     if a.secure {
-        secured(&a, &open)?;
+        secured(&a)?;
     }
     Ok(())
 }
@@ -148,20 +149,15 @@ fn print_rate(r: &RateResult) {
 /// The exchange with the controller in a child process, open and then
 /// secured by a fresh keystore: the secured latencies against the open ones.
 #[cfg(feature = "security")]
-fn secured(a: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
+fn secured(a: &GraphBenchArgs) -> Result<()> {
     use oil_security::{EnclavePolicy, Keystore};
     let dir = std::env::temp_dir().join(format!("oil-bench-graph-keystore-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let keystore = Keystore::create(&dir)?;
     for n in ["bench_camera", "bench_controller"] {
-        keystore.create_enclave(&EnclavePolicy::allow_all(&enclave_name(n)))?;
+        keystore.create_enclave(&EnclavePolicy::allow_all(&enclave_of(n)))?;
     }
-    let on = SecurityEnv {
-        enabled: true,
-        strategy: oil_ros::security::Strategy::Enforce,
-        keystore: Some(keystore.root().to_path_buf()),
-        enclave_override: None,
-    };
+    let on = SecurityEnv::enforce(keystore.root().to_path_buf());
     let off = SecurityEnv { enabled: false, ..on.clone() };
     println!("controller in a process of its own, open:");
     let open = measure_across(a, &off);
@@ -189,14 +185,8 @@ fn secured(a: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
 }
 
 #[cfg(not(feature = "security"))]
-fn secured(_: &GraphBenchArgs, _: &[RateResult]) -> Result<()> {
+fn secured(_: &GraphBenchArgs) -> Result<()> {
     anyhow::bail!("--secure: this build has no DDS Security (cargo feature `security`)")
-}
-
-/// Enclave of bench participant `node`.
-#[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
-fn enclave_name(node: &str) -> String {
-    format!("/oil/{node}")
 }
 
 /// The exchange with `oil bench graph-peer` as the controller, both sides secured as `security` says.
@@ -206,11 +196,8 @@ fn measure_across(a: &GraphBenchArgs, security: &SecurityEnv) -> Result<Vec<Rate
     let mut cmd = Command::new(std::env::current_exe().context("finding the oil binary")?);
     cmd.args(["--log", "error,rustdds=off", "bench", "graph-peer"]).stdout(Stdio::null()).stderr(Stdio::inherit());
     if security.enabled {
-        let keystore = security.keystore.as_deref().unwrap_or(std::path::Path::new(""));
-        cmd.env("ROS_SECURITY_ENABLE", "true")
-            .env("ROS_SECURITY_STRATEGY", "Enforce")
-            .env("ROS_SECURITY_KEYSTORE", keystore)
-            .env("ROS_SECURITY_ENCLAVE_OVERRIDE", enclave_name("bench_controller"));
+        let controller = SecurityEnv { enclave_override: Some(enclave_of("bench_controller")), ..security.clone() };
+        cmd.envs(controller.vars());
     } else {
         cmd.env_remove("ROS_SECURITY_ENABLE");
     }
@@ -331,7 +318,7 @@ fn measure(a: &GraphBenchArgs) -> Result<Vec<RateResult>> {
 /// `--ros-args --enclave /oil/<node>` (used only when security is on).
 #[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn enclave(node: &str) -> RosArgs {
-    RosArgs { enclave: Some(enclave_name(node)), ..RosArgs::default() }
+    RosArgs { enclave: Some(enclave_of(node)), ..RosArgs::default() }
 }
 
 /// The controller node on its own thread: waits in the executor as every

@@ -103,24 +103,15 @@ pub fn enclave_of(name: &str) -> String {
 
 /// ROS 2's security variables for a graph secured by `keystore`, after
 /// checking that every one of `names` has a usable enclave in it.
-fn security_env(keystore: &std::path::Path, names: &[&str]) -> Result<Vec<(String, String)>> {
-    let keystore = std::path::absolute(keystore).with_context(|| format!("--secure {}", keystore.display()))?;
-    let env = oil_ros::security::SecurityEnv {
-        enabled: true,
-        strategy: oil_ros::security::Strategy::Enforce,
-        keystore: Some(keystore.clone()),
-        enclave_override: None,
-    };
+fn security_env(keystore: &std::path::Path, names: &[&str]) -> Result<Vec<(&'static str, String)>> {
+    let absolute = std::path::absolute(keystore).with_context(|| format!("--secure {}", keystore.display()))?;
+    let env = oil_ros::security::SecurityEnv::enforce(absolute.clone());
     for n in names {
         env.enclave(Some(&enclave_of(n))).map_err(|e| {
-            anyhow::anyhow!("--secure: {e} (or make them all with `oil security generate-artifacts {}`)", keystore.display())
+            anyhow::anyhow!("--secure: {e} (or make them all with `oil security generate-artifacts {}`)", absolute.display())
         })?;
     }
-    Ok(vec![
-        ("ROS_SECURITY_ENABLE".into(), "true".into()),
-        ("ROS_SECURITY_STRATEGY".into(), "Enforce".into()),
-        ("ROS_SECURITY_KEYSTORE".into(), keystore.display().to_string()),
-    ])
+    Ok(env.vars())
 }
 
 /// The reliability of the control loop's subscriptions.
@@ -305,9 +296,6 @@ pub fn run(a: LaunchArgs) -> Result<()> {
         // Set before any node thread starts; every node reads the domain when it joins.
         std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
         std::env::set_var("ROS_LOCALHOST_ONLY", &localhost);
-        for (k, v) in &security {
-            std::env::set_var(k, v);
-        }
         return run_in_process(specs, &stop);
     }
     if a.respawn && a.in_process {
@@ -375,7 +363,7 @@ struct Children {
     domain: u16,
     localhost: String,
     /// `ROS_SECURITY_*` for every process (empty: an open graph).
-    security: Vec<(String, String)>,
+    security: Vec<(&'static str, String)>,
 }
 
 impl Children {
@@ -387,7 +375,7 @@ impl Children {
             .args(&p.args)
             .env("ROS_DOMAIN_ID", self.domain.to_string())
             .env("ROS_LOCALHOST_ONLY", &self.localhost)
-            .envs(self.security.iter().map(|(k, v)| (k, v)))
+            .envs(self.security.iter().map(|(k, v)| (*k, v)))
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         if !self.security.is_empty() && p.command == "bag" {
@@ -410,7 +398,13 @@ impl Children {
 }
 
 /// Starts every node (and with `--record` the recorder first, waiting until it listens) as a process.
-fn start_processes(a: &LaunchArgs, specs: Vec<Spec>, domain: u16, localhost: &str, security: Vec<(String, String)>) -> Result<Children> {
+fn start_processes(
+    a: &LaunchArgs,
+    specs: Vec<Spec>,
+    domain: u16,
+    localhost: &str,
+    security: Vec<(&'static str, String)>,
+) -> Result<Children> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
     let proc = |name: String, command, args| Proc { name, command, args, child: None, restart_at: None, restarts: 0 };
     let mut procs: Vec<Proc> = specs.into_iter().map(|s| proc(s.name, "node", s.args)).collect();
