@@ -49,7 +49,6 @@ struct Outputs {
     path: Publisher<Path>,
     clock: Publisher<Clock>,
     tf: Publisher<TFMessage>,
-    vehicle: VehicleKind,
     camera: Option<(Publisher<Image>, Publisher<CameraInfo>, SceneRenderer)>,
 }
 
@@ -87,7 +86,7 @@ impl Outputs {
             failures.push(format!("waypoints: {e}"));
         }
         let odom = convert::odometry(&obs.state, sim.position(), stamp);
-        if let Err(e) = self.tf.publish(convert::tf(&odom, self.vehicle)) {
+        if let Err(e) = self.tf.publish(convert::tf(&odom, sim.vehicle())) {
             failures.push(format!("tf: {e}"));
         }
         if let Err(e) = self.odom.publish(odom) {
@@ -508,7 +507,6 @@ impl Io {
             path: node.publish_on(&topics::WAYPOINTS)?,
             clock: node.publish_on(&topics::CLOCK)?,
             tf: node.publish_on(&topics::TF)?,
-            vehicle,
             camera,
         };
         let mut commands = CommandSub::new(node, vehicle, topics::CMD.name)?;
