@@ -36,30 +36,31 @@ pub fn governance_xml() -> String {
         <!-- Camera images are larger than one RTPS fragment. rustdds 0.15 decrypts a fragmented
              sample fragment by fragment, so payload encryption (data_protection_kind) loses every
              image; their submessages are encrypted instead (metadata_protection_kind ENCRYPT):
-             AES-GCM over each DATA_FRAG, with the same access control as every topic. -->
-        <topic_rule>
-          <topic_expression>{LARGE_SAMPLE_TOPICS}</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
-          <enable_read_access_control>true</enable_read_access_control>
-          <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>NONE</data_protection_kind>
-        </topic_rule>
-        <topic_rule>
-          <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
-          <enable_read_access_control>true</enable_read_access_control>
-          <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
-        </topic_rule>
+             AES-GCM over each DATA_FRAG, with the same access control as every topic. -->{large}{rest}
       </topic_access_rules>
     </domain_rule>
   </domain_access_rules>
 </dds>
-"#
+"#,
+        large = topic_rule(LARGE_SAMPLE_TOPICS, "NONE"),
+        rest = topic_rule("*", "ENCRYPT"),
+    )
+}
+
+/// One governance topic rule: discovery and liveliness protected, read and
+/// write access control, metadata encrypted, data as `data_protection`.
+fn topic_rule(expression: &str, data_protection: &str) -> String {
+    format!(
+        r#"
+        <topic_rule>
+          <topic_expression>{expression}</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>{data_protection}</data_protection_kind>
+        </topic_rule>"#
     )
 }
 

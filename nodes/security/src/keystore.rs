@@ -196,8 +196,7 @@ impl Keystore {
     /// permissions from `policy`. Returns its folder.
     pub fn create_enclave(&self, policy: &EnclavePolicy) -> Result<PathBuf, SecurityError> {
         let path = &policy.path;
-        let bad_component = path.split('/').skip(1).any(|c| c.is_empty() || c == "." || c == "..");
-        if !path.starts_with('/') || (bad_component && path != "/") {
+        if !crate::policy::is_enclave_path(path) {
             return Err(SecurityError::Policy(format!("enclave path `{path}`: an absolute ROS name such as /oil/simulator")));
         }
         let dir = self.enclave_dir(path);

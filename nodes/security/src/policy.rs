@@ -179,13 +179,17 @@ fn resolve(name: &str, ns: &str, node: &str) -> Result<String, String> {
     }
 }
 
-fn parse_enclave(n: roxmltree::Node) -> Result<EnclavePolicy, String> {
-    let path = attr(n, "path")?.to_string();
-    let valid = path.starts_with('/')
+/// An enclave path a node can use: `/`, or an absolute ROS name (`/a/b`: letters, digits, `_`).
+pub fn is_enclave_path(path: &str) -> bool {
+    path.starts_with('/')
         && (path == "/" || !path.ends_with('/'))
         && !path.contains("//")
-        && path.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/');
-    if !valid {
+        && path.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/')
+}
+
+fn parse_enclave(n: roxmltree::Node) -> Result<EnclavePolicy, String> {
+    let path = attr(n, "path")?.to_string();
+    if !is_enclave_path(&path) {
         return Err(format!("enclave path `{path}`: an absolute ROS name (/a/b, letters, digits, _)"));
     }
     let mut rules = Vec::new();
