@@ -358,7 +358,16 @@ fn launch_records_the_whole_graph_from_its_first_frame() {
     assert!(info.topics.iter().all(|t| t.count > 0), "no empty channels: {:?}", info.topics);
     // The tf tree: a transform per frame and the latched static frames once.
     assert!(count(topics::TF.name) >= 299 && count(topics::TF_STATIC.name) == 1, "{:?}", info.topics);
-    assert_eq!(python_reads(&bag, None), info.messages as usize, "both Python readers decode every message, /tf included");
+    // What a 3D view draws: the track once (latched), the waypoints per frame (best effort, so nearly every frame).
+    assert!(count(topics::TRACK_MARKERS.name) == 1 && count(topics::WAYPOINT_MARKERS.name) > 200, "{:?}", info.topics);
+    // The nodes' health as they stop (a run this short ends before their first 1 s report).
+    assert!(count(topics::DIAGNOSTICS.name) >= 1, "{:?}", info.topics);
+    let msgs = BagReader::open(&bag).unwrap().read_all().unwrap();
+    let drawn: oil_msgs::visualization_msgs::MarkerArray =
+        msgs.iter().find(|m| m.topic == topics::TRACK_MARKERS.name).unwrap().decode().unwrap();
+    let track = oil_nodes::tracks::committed_tracks(oil_core::VehicleKind::Car).unwrap().remove(0);
+    assert_eq!(drawn, oil_nodes::markers::track_markers(&track, drawn.markers[0].header.stamp), "the track, as drawn");
+    assert_eq!(python_reads(&bag, None), info.messages as usize, "both Python readers decode every message, /tf and the markers included");
     let refused = common::oil(&["launch", "--in-process", "--record", bag.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&refused.stderr).contains("leave out --in-process"));
 }
@@ -451,4 +460,81 @@ fn evaluating_a_reference_bag_gives_the_in_process_protocol_score() {
             (a, b) => panic!("{bag}: {a:?} vs {b:?}"),
         }
     }
+}
+
+/// The fields of each type in a ros2msg full definition text: type name -> [(field, type)].
+fn fields_of(definition: &str, own: &str) -> std::collections::HashMap<String, Vec<(String, String)>> {
+    let mut out = std::collections::HashMap::new();
+    let mut current = own.to_string();
+    for section in definition.split(&"=".repeat(80)) {
+        let mut lines = section.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).peekable();
+        if let Some(name) = lines.peek().and_then(|l| l.strip_prefix("MSG: ")) {
+            current = name.to_string();
+            lines.next();
+        }
+        let package = current.split('/').next().unwrap().to_string();
+        let fields = lines
+            .filter(|l| !l.contains('='))
+            .filter_map(|l| {
+                let mut parts = l.split_whitespace();
+                let ty = parts.next()?.split('[').next()?.to_string();
+                let field = parts.next()?.to_string();
+                let ty = if ty.contains('/') || ty.chars().next()?.is_lowercase() { ty } else { format!("{package}/{ty}") };
+                Some((field, ty))
+            })
+            .collect();
+        out.insert(current.clone(), fields);
+    }
+    out
+}
+
+#[test]
+fn the_foxglove_layout_shows_only_topics_and_fields_the_graph_has() {
+    let layout: serde_json::Value = serde_json::from_str(&common::read("docs/foxglove/oil.json")).expect("the layout is JSON");
+    let panels = layout["configById"].as_object().unwrap();
+    // Every panel is placed, and every placed panel is configured.
+    let text = layout["layout"].to_string();
+    for id in panels.keys() {
+        assert!(text.contains(&format!("\"{id}\"")), "panel {id} is not in the layout");
+    }
+    let catalogue = |name: &str| {
+        let t = topics::GRAPH.iter().find(|t| t.name == name).unwrap_or_else(|| panic!("{name} is not a topic of the graph"));
+        let ty = match t.msg_type {
+            oil_msgs::topics::TopicType::Fixed(n) => n,
+            oil_msgs::topics::TopicType::VehicleCommand => CarControl::SCHEMA.name,
+        };
+        oil_nodes::bag_types::channel_spec(ty, name, &oil_nodes::bag_types::offered_qos(name, ty)).unwrap()
+    };
+    let mut shown = 0;
+    for (id, cfg) in panels {
+        for topic in cfg["topics"].as_object().into_iter().flatten().map(|(t, _)| t.as_str()) {
+            catalogue(topic);
+            shown += 1;
+        }
+        for key in ["imageTopic", "calibrationTopic"] {
+            if let Some(t) = cfg["imageMode"][key].as_str() {
+                assert!(catalogue(t).type_name.starts_with("sensor_msgs/"), "{id}: {t}");
+            }
+        }
+        if let Some(t) = cfg["topicToRender"].as_str() {
+            assert_eq!(catalogue(t).type_name, "diagnostic_msgs/msg/DiagnosticArray");
+        }
+        // A plotted path is TOPIC.field.field...: each field exists and the last is a number.
+        for path in cfg["paths"].as_array().into_iter().flatten() {
+            let value = path["value"].as_str().unwrap();
+            let (topic, rest) = value.split_once('.').unwrap_or_else(|| panic!("{id}: {value}"));
+            let spec = catalogue(topic);
+            let (package, name) = (spec.type_name.split('/').next().unwrap(), spec.type_name.rsplit('/').next().unwrap());
+            let types = fields_of(&spec.definition, &format!("{package}/{name}"));
+            let mut ty = format!("{package}/{name}");
+            for field in rest.split('.') {
+                let fields = types.get(&ty).unwrap_or_else(|| panic!("{value}: no type {ty} in {:?}", types.keys()));
+                let (_, t) = fields.iter().find(|(f, _)| f == field).unwrap_or_else(|| panic!("{value}: {ty} has no field {field}"));
+                ty = t.clone();
+            }
+            assert!(["float32", "float64", "int32", "uint32", "uint64"].contains(&ty.as_str()), "{value} is a {ty}, not a number");
+            shown += 1;
+        }
+    }
+    assert!(shown >= 10, "{shown} topics and paths");
 }

@@ -4,7 +4,8 @@
 //! (PyPI `cyclonedds`) receives our Odometry, Path and Image with the right
 //! fields; a Cyclone camera drives our perception node through a remap and
 //! the waypoints that come back equal our own inference (also from a
-//! camera's larger bgr8 frames, fitted to the model); bad arguments are
+//! camera's larger bgr8 frames, fitted to the model); every node's
+//! `/diagnostics` reaches a Cyclone peer with its rates; bad arguments are
 //! clear errors. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by tests/setup.sh); without
 //! it the test fails, it is never skipped.
@@ -549,6 +550,47 @@ fn a_cyclone_peer_reads_our_logs_on_rosout() {
     let stopped = find("simulator stopped").unwrap_or_else(|| panic!("no stop record: {seen}"));
     assert!(stopped["msg"].as_str().unwrap().contains("steps=40"), "{stopped}");
     assert!(stopped["stamp"].as_f64().unwrap() >= running["stamp"].as_f64().unwrap());
+}
+
+#[test]
+fn every_node_reports_its_rates_and_loop_time_on_diagnostics_to_a_cyclone_peer() {
+    let domain = 97u16;
+    let listener = cyclone_peer("cyclone_diagnostics.py", &[domain.to_string(), "9".to_string()]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let teacher =
+        oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=3", "-r", "/teacher_1/cmd:=/cmd"])
+            .spawn()
+            .unwrap();
+    // Four seconds at 60 Hz: three full report windows.
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=240"]).spawn().unwrap();
+    let summary = finish(sim, Duration::from_secs(30), "simulator");
+    finish(teacher, Duration::from_secs(30), "teacher");
+    let seen = finish(listener, Duration::from_secs(30), "cyclone diagnostics");
+    let of = |name: &str| -> Vec<Value> {
+        seen["statuses"].as_array().unwrap().iter().filter(|s| s["name"] == format!("{name}: node")).cloned().collect()
+    };
+    let rate = |s: &Value, key: &str| -> f64 { s["values"][key].as_str().unwrap_or_else(|| panic!("no {key}: {s}")).parse().unwrap() };
+    let (sim, teacher) = (of("simulator"), of("teacher_1"));
+    assert!(sim.len() >= 3 && teacher.len() >= 2, "a report a second from each: {seen}");
+    // A full window in the middle of the run, when the teacher drove every frame.
+    let full = &sim[1];
+    assert_eq!((full["level"].as_u64(), full["hardware_id"].as_str()), (Some(0), Some("car")), "{full}");
+    for key in ["out /odom [Hz]", "out /waypoints [Hz]", "in /cmd [Hz]"] {
+        let hz = rate(full, key);
+        assert!((40.0..=75.0).contains(&hz), "{key} = {hz} Hz, 60 expected: {full}");
+    }
+    // A frame's tick and its command's arrival each wake the loop.
+    assert!(rate(full, "handled [Hz]") >= 40.0, "{full}");
+    assert!(rate(full, "loop p99 [ms]") > 0.0 && rate(full, "loop max [ms]") >= rate(full, "loop p99 [ms]"), "{full}");
+    assert_eq!(full["values"]["mode"], "realtime");
+    let t = &teacher[1];
+    for key in ["in /odom [Hz]", "in /waypoints [Hz]", "out /cmd [Hz]"] {
+        let hz = rate(t, key);
+        assert!((40.0..=75.0).contains(&hz), "teacher {key} = {hz} Hz: {t}");
+    }
+    // The last report, as the simulator stops, has its totals.
+    let last = sim.last().unwrap();
+    assert_eq!(last["values"]["steps"].as_str(), Some(summary["steps"].to_string().as_str()), "{last}");
 }
 
 #[test]

@@ -130,7 +130,7 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
     };
     use oil_msgs::rosgraph_msgs::Clock;
     use oil_msgs::sensor_msgs::{CameraInfo, Image};
-    use oil_msgs::std_msgs::Header;
+    use oil_msgs::std_msgs::{ColorRGBA, Header};
     let py = python();
     assert!(py.exists(), "the interop peer is missing: {} (run tests/setup.sh)", py.display());
     let dir = std::env::temp_dir().join(format!("oil-msgs-{}", std::process::id()));
@@ -226,7 +226,7 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
         &dir,
         "oil_status",
         &OilStatus {
-            header: h,
+            header: h.clone(),
             round: 12,
             phase: "rehearse".into(),
             teacher_names: (1..=5).map(|k| format!("teacher{k}")).collect(),
@@ -235,6 +235,46 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
             learner_value: 7.5,
             advantage: -3.75,
             env_steps: 5_000_000_000,
+        },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "tf",
+        &oil_msgs::tf2_msgs::TFMessage {
+            transforms: vec![TransformStamped {
+                header: Header::new(h.stamp, "odom"),
+                child_frame_id: "base_link".into(),
+                transform: Transform { translation: Vector3 { x: 1.5, y: -2.0, z: 0.25 }, rotation: pose.orientation },
+            }],
+        },
+        &mut index,
+    );
+    // Markers as the simulator draws a track (every marker type we use), and a texture and mesh filled in.
+    let track = oil_nodes::tracks::committed_tracks(oil_core::VehicleKind::Uav).unwrap().remove(0);
+    let mut markers = oil_nodes::markers::track_markers(&track, h.stamp);
+    markers.markers.truncate(12);
+    let m = &mut markers.markers[1];
+    m.colors = vec![ColorRGBA { r: 0.25, g: 0.5, b: 0.75, a: 1.0 }];
+    m.texture.format = "png".into();
+    m.texture.data = vec![137, 80, 78, 71];
+    m.uv_coordinates = vec![oil_msgs::visualization_msgs::UVCoordinate { u: 0.5, v: 0.25 }];
+    m.mesh_file = oil_msgs::visualization_msgs::MeshFile { filename: "gate.stl".into(), data: vec![1, 2, 3] };
+    m.lifetime = oil_msgs::builtin_interfaces::Duration { sec: 2, nanosec: 500 };
+    m.frame_locked = true;
+    write_case(&dir, "markers", &markers, &mut index);
+    write_case(
+        &dir,
+        "diagnostics",
+        &oil_msgs::diagnostic_msgs::DiagnosticArray {
+            header: h.clone(),
+            status: vec![oil_msgs::diagnostic_msgs::DiagnosticStatus {
+                level: oil_msgs::diagnostic_msgs::level::WARN,
+                name: "simulator: health".into(),
+                message: "2 safe commands".into(),
+                hardware_id: "car".into(),
+                values: vec![oil_msgs::diagnostic_msgs::KeyValue { key: "loop_time_p99_ms".into(), value: "0.42".into() }],
+            }],
         },
         &mut index,
     );

@@ -8,7 +8,8 @@
 //! * [`cdr`]: CDR encoding with the 4-byte encapsulation header (MCAP,
 //!   rosbag2) or without it (the payload a DDS writer frames itself).
 //! * one module per ROS package: [`builtin_interfaces`], [`std_msgs`],
-//!   [`rosgraph_msgs`], [`geometry_msgs`], [`sensor_msgs`], [`nav_msgs`] and
+//!   [`rosgraph_msgs`], [`geometry_msgs`], [`sensor_msgs`], [`nav_msgs`],
+//!   [`tf2_msgs`], [`visualization_msgs`], [`diagnostic_msgs`] and
 //!   our own [`oil_msgs`], whose `.msg` files live in `msgs/msg/` with a
 //!   package.xml and CMakeLists.txt so a ROS install can `colcon build` them.
 //! * [`topics`]: the graph's topics in one catalogue (name, type, QoS class).
@@ -30,6 +31,7 @@
 pub mod builtin_interfaces;
 pub mod cdr;
 pub mod covariance;
+pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod nav_msgs;
 pub mod oil_msgs;
@@ -39,6 +41,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
 pub mod topics;
+pub mod visualization_msgs;
 
 pub use cdr::{decode, encode};
 pub use schema::{Message, Schema};

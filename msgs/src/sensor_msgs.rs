@@ -1,5 +1,5 @@
-//! `sensor_msgs`: Image (the camera frame), CameraInfo (its intrinsics) and
-//! RegionOfInterest. [`Image::check`] validates a frame from outside before
+//! `sensor_msgs`: Image (the camera frame), CameraInfo (its intrinsics),
+//! RegionOfInterest and CompressedImage (a marker's texture). [`Image::check`] validates a frame from outside before
 //! anyone reads its pixels.
 
 use crate::schema::message;
@@ -137,6 +137,25 @@ impl CameraInfo {
     }
 }
 
+/// A compressed image (`jpeg`, `png`); here only as the texture field of a marker.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CompressedImage {
+    /// Stamp and frame of the camera.
+    pub header: Header,
+    /// `jpeg` or `png`.
+    pub format: String,
+    #[serde(with = "serde_bytes")]
+    /// The compressed bytes.
+    pub data: Vec<u8>,
+}
+
+message!(
+    CompressedImage,
+    COMPRESSED_IMAGE,
+    "sensor_msgs/msg/CompressedImage",
+    "std_msgs/Header header\nstring format\nuint8[] data\n",
+    [HEADER]
+);
 message!(
     Image,
     IMAGE,

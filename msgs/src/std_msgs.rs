@@ -1,4 +1,4 @@
-//! `std_msgs`: Header (stamp and frame).
+//! `std_msgs`: Header (stamp and frame) and ColorRGBA.
 
 use crate::builtin_interfaces::{Time, TIME};
 use crate::schema::message;
@@ -21,3 +21,25 @@ impl Header {
 }
 
 message!(Header, HEADER, "std_msgs/msg/Header", "builtin_interfaces/Time stamp\nstring frame_id\n", [TIME]);
+
+/// A colour, each channel 0..1 (`a` 1 = opaque).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ColorRGBA {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+    /// Opacity.
+    pub a: f32,
+}
+
+impl ColorRGBA {
+    /// An opaque colour.
+    pub const fn rgb(r: f32, g: f32, b: f32) -> ColorRGBA {
+        ColorRGBA { r, g, b, a: 1.0 }
+    }
+}
+
+message!(ColorRGBA, COLOR_RGBA, "std_msgs/msg/ColorRGBA", "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n", []);

@@ -6,7 +6,7 @@
 //! The QoS classes are plain data: `oil-ros` turns a class into a DDS
 //! profile, `oil-bag` into rosbag2's `offered_qos_profiles`.
 
-use crate::{nav_msgs, oil_msgs, rosgraph_msgs, sensor_msgs, tf2_msgs, Message};
+use crate::{diagnostic_msgs, nav_msgs, oil_msgs, rosgraph_msgs, sensor_msgs, tf2_msgs, visualization_msgs, Message};
 
 /// How a topic's samples are delivered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -107,6 +107,16 @@ pub const TF: Topic = fixed("/tf", tf2_msgs::TFMessage::SCHEMA, QosClass::Comman
 /// The fixed frames (`map` -> `odom`, `base_link` -> `camera_link` -> `camera_optical_frame`), latched.
 pub const TF_STATIC: Topic = fixed("/tf_static", tf2_msgs::TFMessage::SCHEMA, QosClass::Latched);
 
+/// What the track looks like in a 3D view (`visualization_msgs/MarkerArray`, latched, in `map`):
+/// the car's lane centre, edges and checkpoints; the UAV's gates, racing line and cones.
+pub const TRACK_MARKERS: Topic = fixed("/track/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::Latched);
+/// Each frame's ground-truth waypoints as markers in the heading frame. Best effort: a viewer never slows the loop.
+pub const WAYPOINT_MARKERS: Topic = fixed("/waypoints/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::SensorData);
+/// The perception network's waypoints as markers, beside the ground truth's. Best effort.
+pub const PERCEPTION_MARKERS: Topic = fixed("/perception/waypoints/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::SensorData);
+/// Every node's health once a second (`diagnostic_msgs/DiagnosticArray`): rates, drops, loop time.
+pub const DIAGNOSTICS: Topic = fixed("/diagnostics", diagnostic_msgs::DiagnosticArray::SCHEMA, QosClass::Commands);
+
 /// Every topic of the graph, in the order the recorder lists them; the
 /// teachers' `/teacher_K/cmd` come from [`teacher_cmd`].
 pub const GRAPH: &[Topic] = &[
@@ -127,6 +137,10 @@ pub const GRAPH: &[Topic] = &[
     PERCEPTION_WAYPOINTS,
     TF,
     TF_STATIC,
+    WAYPOINT_MARKERS,
+    PERCEPTION_MARKERS,
+    TRACK_MARKERS,
+    DIAGNOSTICS,
 ];
 
 /// The command topic of teacher `k` (1-5) as `oil launch` names it: the

@@ -22,6 +22,9 @@
             <topic>/sim/control_result</topic>
             <topic>/tf</topic>
             <topic>/tf_static</topic>
+            <topic>/track/markers</topic>
+            <topic>/waypoints/markers</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -48,6 +51,7 @@
         <profile ns="/" node="teacher_1">
           <topics publish="ALLOW">
             <topic>/teacher_1/cmd</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -76,6 +80,7 @@
         <profile ns="/" node="teacher_2">
           <topics publish="ALLOW">
             <topic>/teacher_2/cmd</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -104,6 +109,7 @@
         <profile ns="/" node="teacher_3">
           <topics publish="ALLOW">
             <topic>/teacher_3/cmd</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -132,6 +138,7 @@
         <profile ns="/" node="teacher_4">
           <topics publish="ALLOW">
             <topic>/teacher_4/cmd</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -160,6 +167,7 @@
         <profile ns="/" node="teacher_5">
           <topics publish="ALLOW">
             <topic>/teacher_5/cmd</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -190,6 +198,7 @@
             <topic>/control/cmd</topic>
             <topic>/cmd</topic>
             <topic>/control/model_status</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -218,6 +227,8 @@
         <profile ns="/" node="perception">
           <topics publish="ALLOW">
             <topic>/perception/waypoints</topic>
+            <topic>/perception/waypoints/markers</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -247,6 +258,7 @@
             <topic>/control_model</topic>
             <topic>/sim/control</topic>
             <topic>/oil/status</topic>
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -281,6 +293,7 @@
       <profiles>
         <profile ns="/" node="recorder">
           <topics publish="ALLOW">
+            <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
           </topics>
@@ -301,6 +314,10 @@
             <topic>/perception/waypoints</topic>
             <topic>/tf</topic>
             <topic>/tf_static</topic>
+            <topic>/track/markers</topic>
+            <topic>/waypoints/markers</topic>
+            <topic>/perception/waypoints/markers</topic>
+            <topic>/diagnostics</topic>
             <topic>/teacher_1/cmd</topic>
             <topic>/teacher_2/cmd</topic>
             <topic>/teacher_3/cmd</topic>

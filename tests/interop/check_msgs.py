@@ -1,6 +1,9 @@
 """Decodes our CDR messages with two independent ROS 2 readers, using only
 the definition texts we ship (no built-in message types), and compares every
-field with the values we encoded.
+field with the values we encoded. Every standard type (all but oil_msgs) in
+our texts, dependencies included, must also have exactly the fields and
+constants ROS 2 Humble defines (rosbags' built-in Humble store), so its CDR
+is what a ROS 2 node sends and expects.
 
 Usage: check_msgs.py DIR   (DIR/index.json lists {"type", "stem"}; each stem has
 .cdr (CDR with encapsulation header), .msg (full definition text), .json (values)).
@@ -44,6 +47,28 @@ def same(a, b, path):
         assert a == b, f"{path}: {a!r} != {b!r}"
 
 
+HUMBLE = get_typestore(Stores.ROS2_HUMBLE)
+
+
+def fields(defs):
+    """A type's constants and fields, comparable across stores."""
+    consts, fieldlist = defs
+    return sorted((c[0], c[1], c[2]) for c in consts), [(n, repr(t)) for n, t in fieldlist]
+
+
+def same_as_humble(text, name):
+    ours = get_types_from_msg(text, name)
+    checked = 0
+    for typename, defs in ours.items():
+        if typename.startswith("oil_msgs/"):
+            continue
+        assert typename in HUMBLE.fielddefs, f"{typename} is not a ROS 2 Humble type"
+        want = HUMBLE.fielddefs[typename]
+        assert fields(defs) == fields(want), f"{typename} differs from ROS 2 Humble:\n ours   {fields(defs)}\n humble {fields(want)}"
+        checked += 1
+    return checked
+
+
 def main(folder):
     d = pathlib.Path(folder)
     index = json.loads((d / "index.json").read_text())
@@ -61,6 +86,7 @@ def main(folder):
         decoder = generate_dynamic(name, text)[name]
         got = as_plain(decoder(raw))
         same(got, want, f"mcap_ros2 {name}")
+        same_as_humble(text, name)
         print(f"ok {name}")
 
 

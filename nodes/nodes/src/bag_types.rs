@@ -67,6 +67,8 @@ macro_rules! with_known_types {
         use oil_msgs::rosgraph_msgs::Clock;
         use oil_msgs::sensor_msgs::{CameraInfo, Image};
         use oil_msgs::tf2_msgs::TFMessage;
+        use oil_msgs::visualization_msgs::MarkerArray;
+        use oil_msgs::diagnostic_msgs::DiagnosticArray;
         match $name {
             n if n == Odometry::SCHEMA.name => $f::<Odometry>($($arg),*),
             n if n == Path::SCHEMA.name => $f::<Path>($($arg),*),
@@ -83,6 +85,8 @@ macro_rules! with_known_types {
             n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
             n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
             n if n == TFMessage::SCHEMA.name => $f::<TFMessage>($($arg),*),
+            n if n == MarkerArray::SCHEMA.name => $f::<MarkerArray>($($arg),*),
+            n if n == DiagnosticArray::SCHEMA.name => $f::<DiagnosticArray>($($arg),*),
             other => Err(NodeError::Config(format!("no message type `{other}` here: oil knows {}", KNOWN_TYPES.join(", ")))),
         }
     }};
@@ -105,6 +109,8 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/SimStep",
     "oil_msgs/msg/ModelStatus",
     "tf2_msgs/msg/TFMessage",
+    "visualization_msgs/msg/MarkerArray",
+    "diagnostic_msgs/msg/DiagnosticArray",
 ];
 
 /// The QoS our nodes offer on `topic` of `type_name`: that of the catalogue
@@ -173,5 +179,8 @@ mod tests {
         // A remapped topic gets its type's QoS: /tf_static's latching does not leak onto /tf.
         assert_eq!(offered_qos("/robot/tf", "tf2_msgs/msg/TFMessage"), QosDescription::of(topics::TF.qos));
         assert!(offered_qos("/tf_static", "tf2_msgs/msg/TFMessage").transient_local);
+        // ... nor the track markers' onto a remapped per-frame marker topic.
+        assert!(!offered_qos("/robot/waypoints/markers", "visualization_msgs/msg/MarkerArray").reliable);
+        assert!(offered_qos("/track/markers", "visualization_msgs/msg/MarkerArray").transient_local);
     }
 }

@@ -22,7 +22,7 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::{ControlModel, ModelStatus};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
-use oil_ros::executor::{drain, print_summary};
+use oil_ros::executor::drain;
 use oil_ros::{convert, Executor, ObservationSync, RosArgs, RosNode, Throttle, Wake};
 use serde::{Deserialize, Serialize};
 use std::sync::mpsc;
@@ -152,6 +152,17 @@ impl ControlNode {
         Some((cmd, stamp))
     }
 
+    /// Its counts in the node's `/diagnostics`: safe commands (no model, or
+    /// one that answered NaN) and refused models are problems; the model version.
+    pub fn report(&self, h: &mut oil_ros::Health) {
+        h.total("commands", self.sent);
+        h.total("repeated_answers", self.answers.repeats());
+        h.problem_total("safe_commands", self.safe);
+        h.total("models_loaded", self.loaded);
+        h.problem_total("models_refused", self.refused);
+        h.set("model_version", self.version.map_or("none".to_string(), |v| v.to_string()));
+    }
+
     /// What the node prints on exit.
     pub fn summary(&self, name: &str) -> serde_json::Value {
         serde_json::json!({ "node": name, "commands": self.sent, "repeated": self.answers.repeats(), "safe_commands": self.safe, "models_loaded": self.loaded, "models_refused": self.refused, "model_version": self.version })
@@ -168,6 +179,7 @@ pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Res
     exec.watch(&mut models)?;
     let out = CommandPub::new(&mut node, vehicle, topics::CONTROL_CMD.name)?;
     let model_status = node.publish_on::<ModelStatus>(&topics::CONTROL_MODEL_STATUS)?;
+    exec.report_health(&mut node, vehicle.as_str())?;
     // Models load on a worker thread, which wakes the executor when one is done.
     let (to_loader, loader_in) = mpsc::channel::<ControlModel>();
     let (loaded_tx, loaded) = mpsc::channel::<(u32, Result<OnnxPolicy, String>)>();
@@ -204,11 +216,12 @@ pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Res
         }
         inputs.drain_into(&mut logic, &mut exec);
         if let Some((cmd, stamp)) = logic.command() {
-            out.send(&cmd, stamp);
+            out.send(&cmd, stamp, exec.health());
         }
+        logic.report(exec.health());
     }
     let summary = logic.summary(node.name());
-    print_summary(&summary);
+    exec.finish(&summary);
     Ok(summary)
 }
 

@@ -170,6 +170,7 @@ impl GraphWorld {
     /// Moves everything waiting into the inbox.
     fn pump(&mut self) {
         let (t, inbox, bad) = (&self.topics, &mut self.inbox, &mut self.unreadable);
+        let health = self.exec.health();
         let floor = inbox.floor;
         drain(
             || t.paths.take(),
@@ -199,7 +200,7 @@ impl GraphWorld {
             bad,
         );
         for (k, sub) in t.teachers.iter().chain(std::iter::once(&t.learner)).enumerate() {
-            for (c, stamp) in sub.drain(bad) {
+            for (c, stamp) in sub.drain(bad, health) {
                 if stamp >= floor {
                     inbox.commands[k].insert(stamp, c);
                 }
@@ -341,7 +342,7 @@ impl GraphWorld {
                 Err(WorldError::Failed(_)) => return Err(WorldError::Failed(self.missing(stamp, by, label_with, timeout))),
                 other => other?,
             };
-            self.topics.drive.send(&cmd, stamp);
+            self.topics.drive.send(&cmd, stamp, self.exec.health());
             if let Some(a) = label {
                 let obs: Observation =
                     convert::observation(&path, &odom).map_err(|e| WorldError::Failed(format!("the simulator's own waypoints: {e}")))?;

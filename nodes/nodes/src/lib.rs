@@ -10,7 +10,8 @@
 //! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`];
 //! with the `supervisor` feature (it trains: burn and oil-train come with
 //! it) the OIL `supervisor` and the `graph_world` it rolls out in over the
-//! graph. The committed [`tracks`] are compiled in.
+//! graph. The committed [`tracks`] are compiled in; [`markers`] draws the
+//! track and the waypoints for a 3D view.
 //!
 //! # Example
 //!
@@ -31,6 +32,7 @@ pub mod config;
 pub mod control;
 #[cfg(feature = "supervisor")]
 pub mod graph_world;
+pub mod markers;
 pub mod observation_inputs;
 pub mod out_path;
 pub mod params;

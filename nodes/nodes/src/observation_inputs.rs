@@ -1,7 +1,8 @@
 //! The two inputs of every node that drives from an observation: the
 //! waypoints on `/waypoints` (nav_msgs/Path) and the odometry on `/odom`
 //! (nav_msgs/Odometry), paired by stamp in the node's logic; and the answer
-//! sent for the last frame, sent again when that frame comes again.
+//! sent for the last frame, sent again when that frame comes again. What
+//! arrives is counted in the node's `/diagnostics`.
 
 use crate::NodeError;
 use oil_core::Command;
@@ -32,6 +33,8 @@ pub trait Observes {
 pub struct ObservationInputs {
     paths: Subscription<Path>,
     odoms: Subscription<Odometry>,
+    /// Their resolved names.
+    topics: [String; 2],
     unreadable: u64,
 }
 
@@ -42,14 +45,21 @@ impl ObservationInputs {
         let mut odoms = node.subscribe_to::<Odometry>(&topics::ODOM)?;
         exec.watch(&mut paths)?;
         exec.watch(&mut odoms)?;
-        Ok(ObservationInputs { paths, odoms, unreadable: 0 })
+        let topics = [node.resolve(topics::WAYPOINTS.name), node.resolve(topics::ODOM.name)];
+        Ok(ObservationInputs { paths, odoms, topics, unreadable: 0 })
     }
 
     /// Hands everything waiting to `logic`; restarts `exec`'s idle timeout when anything came.
     pub fn drain_into(&mut self, logic: &mut impl Observes, exec: &mut Executor) {
-        let got = drain(|| self.paths.take(), |(p, _)| logic.on_path(p), &mut self.unreadable)
-            + drain(|| self.odoms.take(), |(o, _)| logic.on_odometry(o), &mut self.unreadable);
-        if got > 0 {
+        let paths = drain(|| self.paths.take(), |(p, _)| logic.on_path(p), &mut self.unreadable);
+        let odoms = drain(|| self.odoms.take(), |(o, _)| logic.on_odometry(o), &mut self.unreadable);
+        let now = std::time::Instant::now();
+        let health = exec.health();
+        health.received(&self.topics[0], paths, now);
+        health.received(&self.topics[1], odoms, now);
+        health.problem_total("unreadable_samples", self.unreadable);
+        health.total("skipped_frames", logic.sync().skipped());
+        if paths + odoms > 0 {
             exec.input_arrived();
         }
     }

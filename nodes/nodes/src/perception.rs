@@ -2,7 +2,8 @@
 //! `/camera/image_raw` (sensor_msgs/Image, rgb8 of the model's size); output:
 //! the predicted waypoints as nav_msgs/Path on `/perception/waypoints` with
 //! the image's stamp, in the same heading frame as the simulator's ground
-//! truth on `/waypoints` — so a teacher or the control node drives from
+//! truth on `/waypoints`, and as markers on `/perception/waypoints/markers`
+//! (magenta, beside the simulator's green ground truth) — so a teacher or the control node drives from
 //! perception with `-r /waypoints:=/perception/waypoints`, and a real camera
 //! swaps in with `-r /camera/image_raw:=/front/image`. An image of the wrong
 //! size or encoding is dropped with a warning (at most one a second) and the
@@ -16,7 +17,7 @@ use oil_msgs::nav_msgs::Path;
 use oil_msgs::sensor_msgs::Image;
 use oil_msgs::topics;
 use oil_perception::PerceptionModel;
-use oil_ros::executor::{drain, print_summary};
+use oil_ros::executor::drain;
 use oil_ros::{convert, Executor, RosArgs, RosNode, Throttle, Wake};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -69,13 +70,23 @@ pub struct PerceptionNode {
     published: u64,
     dropped: u64,
     latency_ms: Vec<f64>,
+    /// Latencies already in a `/diagnostics` report.
+    reported_latencies: usize,
     warnings: Throttle,
 }
 
 impl PerceptionNode {
     /// Runs `model`; `fit_frames` as the parameter says.
     pub fn new(model: PerceptionModel, fit_frames: bool) -> PerceptionNode {
-        PerceptionNode { model, fit_frames, published: 0, dropped: 0, latency_ms: Vec::new(), warnings: Throttle::per_second() }
+        PerceptionNode {
+            model,
+            fit_frames,
+            published: 0,
+            dropped: 0,
+            latency_ms: Vec::new(),
+            reported_latencies: 0,
+            warnings: Throttle::per_second(),
+        }
     }
 
     /// Input: an image. Output: the waypoints it shows, stamped like it, or
@@ -99,6 +110,19 @@ impl PerceptionNode {
         }
     }
 
+    /// Its counts in the node's `/diagnostics`: dropped images are a problem;
+    /// the inference time of the images answered since the last report.
+    pub fn report(&mut self, h: &mut oil_ros::Health) {
+        h.total("waypoints_published", self.published);
+        h.problem_total("dropped_images", self.dropped);
+        if self.latency_ms.len() > self.reported_latencies {
+            let mut recent = self.latency_ms[self.reported_latencies..].to_vec();
+            recent.sort_by(|a, b| a.total_cmp(b));
+            h.set("inference p99 [ms]", format!("{:.2}", recent[(recent.len() - 1) * 99 / 100]));
+            self.reported_latencies = self.latency_ms.len();
+        }
+    }
+
     /// What the node prints on exit.
     pub fn summary(&self, name: &str) -> serde_json::Value {
         let mut latency = self.latency_ms.clone();
@@ -115,6 +139,9 @@ pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) 
     let mut images = node.subscribe_to::<Image>(&topics::CAMERA_IMAGE)?;
     exec.watch(&mut images)?;
     let out = node.publish_on::<Path>(&topics::PERCEPTION_WAYPOINTS)?;
+    let markers = node.publish_on(&topics::PERCEPTION_MARKERS)?;
+    exec.report_health(&mut node, logic.model.vehicle().as_str())?;
+    let (image_topic, out_topic) = (node.resolve(topics::CAMERA_IMAGE.name), node.resolve(topics::PERCEPTION_WAYPOINTS.name));
     let model = &logic.model;
     tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames = logic.fit_frames, kernels = ?params.kernels, on_our_kernels = %model.direct_layers().join(","), "perception running");
     let mut unreadable = 0;
@@ -133,16 +160,23 @@ pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) 
         if !waiting.is_empty() {
             exec.input_arrived();
         }
+        exec.health().received(&image_topic, waiting.len(), Instant::now());
         for img in waiting {
             if let Some(path) = logic.on_image(&img) {
-                if let Err(e) = out.publish(path) {
-                    tracing::warn!(error = %e, "waypoints not published");
+                if let Err(e) = markers.publish(crate::markers::waypoint_markers(&path, "perception", crate::markers::PREDICTED)) {
+                    tracing::warn!(error = %e, "waypoint markers not published");
+                }
+                match out.publish(path) {
+                    Ok(()) => exec.health().sent(&out_topic),
+                    Err(e) => tracing::warn!(error = %e, "waypoints not published"),
                 }
             }
         }
+        logic.report(exec.health());
+        exec.health().problem_total("unreadable_samples", unreadable);
     }
     let summary = logic.summary(node.name());
-    print_summary(&summary);
+    exec.finish(&summary);
     Ok(summary)
 }
 

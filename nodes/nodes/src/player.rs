@@ -12,7 +12,6 @@ use oil_bag::{BagMessage, BagReader, ChannelSpec, Playback, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::topics;
-use oil_ros::executor::print_summary;
 use oil_ros::{Executor, RosArgs, RosNode, Wake};
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -113,6 +112,9 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("player", ros)?;
     let pubs = advertise_all(&mut node, &a, &specs)?;
+    // A bag may hold either vehicle (or none): the player's health names the bag instead.
+    exec.report_health(&mut node, "")?;
+    exec.health().set("bag", a.file.display());
     let clock = if a.clock { Some(node.publish_on::<Clock>(&topics::CLOCK)?) } else { None };
     std::thread::sleep(Duration::from_secs_f64(a.delay.max(0.0)));
     let start = Instant::now();
@@ -139,9 +141,13 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
             }
             if let Some(p) = pubs.get(&(m.topic.clone(), m.type_name.clone())) {
                 match p.publish_cdr(&m.data) {
-                    Ok(()) => published += 1,
+                    Ok(()) => {
+                        published += 1;
+                        exec.health().sent(&m.topic);
+                    }
                     Err(e) => {
                         failed += 1;
+                        exec.health().problem_total("failed", failed);
                         tracing::warn!(topic = %m.topic, error = %e, "message not played");
                     }
                 }
@@ -154,7 +160,7 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
     }
     // Reliable samples still in flight go out while the node lives.
     std::thread::sleep(Duration::from_millis(300));
-    print_summary(
+    exec.finish(
         &serde_json::json!({ "node": node.name(), "file": a.file.display().to_string(), "published": published, "failed": failed }),
     );
     Ok(())

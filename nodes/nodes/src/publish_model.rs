@@ -13,7 +13,6 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::ControlModel;
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
-use oil_ros::executor::print_summary;
 use oil_ros::{Executor, NodeClock, RosArgs, RosNode, Wake};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -68,11 +67,14 @@ pub fn spin(release: &ModelRelease, params: &PublishModelParams, use_sim_time: b
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("model_publisher", ros)?;
     let publisher = node.publish_on::<ControlModel>(&topics::CONTROL_MODEL)?;
+    exec.report_health(&mut node, release.vehicle.as_str())?;
     let mut clock = NodeClock::new(&mut node, use_sim_time)?;
     let now = clock.wait_now(Duration::from_secs(10))?;
     let msg = release.message(params.version, now);
     let size = msg.data.len();
     publisher.publish(msg).map_err(|e| NodeError::Publish(format!("the model: {e}")))?;
+    exec.health().sent(&node.resolve(topics::CONTROL_MODEL.name));
+    exec.health().set("model_version", params.version);
     tracing::info!(
         version = params.version,
         bytes = size,
@@ -83,7 +85,7 @@ pub fn spin(release: &ModelRelease, params: &PublishModelParams, use_sim_time: b
     let end = Instant::now() + Duration::from_secs_f64(params.hold_s.max(0.0));
     while !matches!(exec.wait(Some(end))?, Wake::Stop | Wake::Deadline) {}
     let summary = serde_json::json!({ "node": node.name(), "version": params.version, "bytes": size, "stamp_s": now.as_secs_f64() });
-    print_summary(&summary);
+    exec.finish(&summary);
     Ok(summary)
 }
 

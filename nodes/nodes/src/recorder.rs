@@ -111,6 +111,7 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
         if a.topics.is_empty() { graph.clone() } else { a.topics.iter().map(|t| parse_topic(t, &graph)).collect::<Result<_, _>>()? };
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("recorder", ros)?;
+    exec.report_health(&mut node, a.vehicle.as_str())?;
     let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
     let policy = SplitPolicy { max_bytes: a.max_bag_size, max_duration_ns: a.max_bag_duration.map(|s| (s.max(0.0) * 1e9) as u64) };
     crate::out_path::create_parent(&a.output)?;
@@ -150,6 +151,7 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
         for (sub, spec, channel) in &mut taps {
             batch.clear();
             sub.take_all(&mut batch);
+            exec.health().received(&spec.topic, batch.len(), Instant::now());
             for (data, sent) in batch.drain(..) {
                 let ch = match *channel {
                     Some(c) => c,
@@ -160,11 +162,12 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
             }
         }
         bag.flush_if_due()?;
+        exec.health().total("messages_written", bag.messages());
         done = a.max_messages.is_some_and(|m| bag.messages() >= m);
     }
     let messages = bag.messages();
     let files = bag.finish()?;
     let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    oil_ros::executor::print_summary(&serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
+    exec.finish(&serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
     Ok(())
 }

@@ -1,7 +1,10 @@
 //! `simulator`: the vehicle simulator as a ROS 2 node on the committed
 //! tracks (`oil node simulator`). Publishes
 //! `/track` (oil_msgs/TrackInfo, latched), `/odom` (nav_msgs/Odometry),
-//! `/waypoints` (nav_msgs/Path, ground truth in the heading frame), `/clock`
+//! `/waypoints` (nav_msgs/Path, ground truth in the heading frame), `/tf`
+//! and latched `/tf_static` (tf2_msgs/TFMessage), latched `/track/markers`
+//! and per frame `/waypoints/markers` (visualization_msgs/MarkerArray, what
+//! a 3D view draws: [`crate::markers`]), `/clock`
 //! (rosgraph_msgs/Clock), `/sim/step` (oil_msgs/SimStep: what each step did,
 //! for scoring over the graph) and, with `-p camera:=true`,
 //! `/camera/image_raw` (rgb8) and `/camera/camera_info`; subscribes to
@@ -36,7 +39,8 @@ use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::tf2_msgs::TFMessage;
 use oil_msgs::topics;
-use oil_ros::executor::{drain, print_summary};
+use oil_msgs::visualization_msgs::MarkerArray;
+use oil_ros::executor::drain;
 use oil_ros::{convert, Executor, RosArgs, RosNode, Wake};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
@@ -49,6 +53,7 @@ struct Outputs {
     path: Publisher<Path>,
     clock: Publisher<Clock>,
     tf: Publisher<TFMessage>,
+    markers: Publisher<MarkerArray>,
     camera: Option<(Publisher<Image>, Publisher<CameraInfo>, SceneRenderer)>,
 }
 
@@ -82,7 +87,11 @@ impl Outputs {
     /// The frame's waypoints and odometry, the two inputs a controller answers; again after `publish`.
     fn observation(&self, sim: &Simulator, stamp: Time, failures: &mut Vec<String>) {
         let obs = sim.observe();
-        if let Err(e) = self.path.publish(convert::path(&obs.waypoints, sim.vehicle(), stamp)) {
+        let path = convert::path(&obs.waypoints, sim.vehicle(), stamp);
+        if let Err(e) = self.markers.publish(crate::markers::waypoint_markers(&path, "waypoints", crate::markers::GROUND_TRUTH)) {
+            failures.push(format!("waypoint markers: {e}"));
+        }
+        if let Err(e) = self.path.publish(path) {
             failures.push(format!("waypoints: {e}"));
         }
         let odom = convert::odometry(&obs.state, sim.position(), stamp);
@@ -439,6 +448,24 @@ impl SimulatorNode {
         self.counts.steps
     }
 
+    /// Its counts in the node's `/diagnostics`: safe, stale and rejected
+    /// commands and watchdog stops are problems; steps, resets, resent
+    /// frames and control requests are counts; the mode and track values.
+    pub fn report(&self, h: &mut oil_ros::Health, mode: SimMode) {
+        let c = &self.counts;
+        h.total("steps", c.steps);
+        h.total("resets", c.resets);
+        h.total("resent_frames", c.resent);
+        h.total("control_requests", self.world.requests);
+        // Before the first command the safe command holds the vehicle: waiting, not a fault.
+        h.problem_total("safe_commands", c.safe.saturating_sub(c.waiting));
+        h.problem_total("stale_commands", c.stale);
+        h.problem_total("rejected_commands", c.rejected);
+        h.problem_total("watchdog_stops", c.watchdog_stops);
+        h.set("mode", mode.as_str());
+        h.set("track", self.world.track.name());
+    }
+
     /// What the node prints on exit: the counts; `lap_time_s`, `lap_mean_error_m`
     /// and `lap_resets`, the protocol's car score of the first lap from the
     /// start (null until a lap is driven; resets are the simulator's, no
@@ -483,6 +510,7 @@ struct Io {
     steps: Publisher<SimStep>,
     track: Publisher<TrackInfo>,
     tf_static: Publisher<TFMessage>,
+    track_markers: Publisher<MarkerArray>,
     unreadable: u64,
 }
 
@@ -507,6 +535,7 @@ impl Io {
             path: node.publish_on(&topics::WAYPOINTS)?,
             clock: node.publish_on(&topics::CLOCK)?,
             tf: node.publish_on(&topics::TF)?,
+            markers: node.publish_on(&topics::WAYPOINT_MARKERS)?,
             camera,
         };
         let mut commands = CommandSub::new(node, vehicle, topics::CMD.name)?;
@@ -517,16 +546,20 @@ impl Io {
         // Latched, so that a recorder started later still learns what the run was driven on.
         let track = node.publish_on(&topics::TRACK)?;
         let tf_static = node.publish_on(&topics::TF_STATIC)?;
-        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, tf_static, unreadable: 0 })
+        let track_markers = node.publish_on(&topics::TRACK_MARKERS)?;
+        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, tf_static, track_markers, unreadable: 0 })
     }
 
-    /// The latched `/track` and `/tf_static` of the episode.
+    /// The latched `/track`, `/tf_static` and `/track/markers` of the episode.
     fn publish_track(&self, logic: &SimulatorNode) {
         if let Err(e) = self.track.publish(track_info(logic.track(), logic.stamp())) {
             tracing::warn!(error = %e, "could not publish /track");
         }
         if let Err(e) = self.tf_static.publish(static_frames(logic.sim(), logic.stamp())) {
             tracing::warn!(error = %e, "could not publish /tf_static");
+        }
+        if let Err(e) = self.track_markers.publish(crate::markers::track_markers(logic.track(), logic.stamp())) {
+            tracing::warn!(error = %e, "could not publish /track/markers");
         }
     }
 
@@ -537,7 +570,8 @@ impl Io {
             if self.control.serve(logic, &mut self.unreadable) {
                 return Ok(Frame::NewEpisode);
             }
-            if let Some((c, _)) = self.commands.drain(&mut self.unreadable).into_iter().rev().find(|(_, t)| *t == stamp) {
+            let waiting = self.commands.drain(&mut self.unreadable, exec.health());
+            if let Some((c, _)) = waiting.into_iter().rev().find(|(_, t)| *t == stamp) {
                 return Ok(Frame::Step(c));
             }
             match exec.wait(Some(sent + resend))? {
@@ -576,7 +610,7 @@ impl Io {
                 return Ok(Frame::Stop);
             }
             let now = Instant::now();
-            for (c, t) in self.commands.drain(&mut self.unreadable) {
+            for (c, t) in self.commands.drain(&mut self.unreadable, exec.health()) {
                 answered |= t == stamp;
                 logic.on_command(c, t, now);
             }
@@ -611,6 +645,12 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
     let mut node = RosNode::new("simulator", ros)?;
     let renderer = |logic: &SimulatorNode| SceneRenderer::for_simulator(logic.sim(), logic.cfg.camera.clone());
     let mut io = Io::connect(&mut node, &mut exec, logic.sim().vehicle(), params.camera.then(|| renderer(&logic)))?;
+    exec.report_health(&mut node, logic.sim().vehicle().as_str())?;
+    let published: Vec<String> = [&topics::ODOM, &topics::WAYPOINTS, &topics::CLOCK, &topics::TF, &topics::WAYPOINT_MARKERS]
+        .into_iter()
+        .chain(params.camera.then_some([&topics::CAMERA_IMAGE, &topics::CAMERA_INFO]).into_iter().flatten())
+        .map(|t| node.resolve(t.name))
+        .collect();
     io.publish_track(&logic);
     tracing::info!(track = logic.track().name(), mode = params.mode.as_str(), "simulator running");
     let dt = Duration::from_secs_f64(logic.sim().dt() as f64);
@@ -625,6 +665,10 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
         }
         let stamp = logic.stamp();
         io.out.publish(logic.sim(), stamp);
+        let health = exec.health();
+        published.iter().for_each(|t| health.sent(t));
+        logic.report(health, params.mode);
+        health.problem_total("unreadable_samples", io.unreadable);
         let frame = match params.mode {
             SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, lockstep_resend)?,
             SimMode::Realtime => {
@@ -643,8 +687,9 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
         }
     }
     tracing::info!(steps = logic.steps(), "simulator stopped");
+    logic.report(exec.health(), params.mode);
     let summary = logic.summary(node.name(), params.mode);
-    print_summary(&summary);
+    exec.finish(&summary);
     Ok(summary)
 }
 

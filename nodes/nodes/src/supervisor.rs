@@ -299,9 +299,11 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let numbers = resolve_teachers(&params.teachers, &all, &config.sim, &cfg, &tracks)?;
     let teachers: Vec<BoxedPolicy> = numbers.iter().map(|k| config.teacher(*k)).collect::<Result<_, _>>()?;
     let names: Vec<String> = teachers.iter().map(|t| t.name().to_string()).collect();
-    let exec = Executor::new(None)?;
+    let mut exec = Executor::new(None)?;
     let stop = exec.stop_flag();
     let mut node = RosNode::new("supervisor", config.ros_for("supervisor")?)?;
+    // Over the graph it reports while it waits for the other nodes; in process, between rounds.
+    exec.report_health(&mut node, vehicle.as_str())?;
     let status = node.publish_on::<OilStatus>(&topics::OIL_STATUS)?;
     let clock = NodeClock::new(&mut node, config.get("use_sim_time", false)?)?;
     let history = Rc::new(RefCell::new(match &params.bag {
@@ -320,7 +322,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     } else {
         let run = OilRun::new(vehicle, cfg, config.sim.clone(), tracks, teachers);
         let logic = InProcessSupervisor::new(run, vehicle, params.publish_every, shell.names.clone());
-        in_process(&mut shell, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
+        in_process(&mut shell, exec, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
     };
     // The bag is finished whether the run succeeded or not: what it holds stays readable.
     if let Some(h) = shell.history.borrow_mut().take() {
@@ -383,7 +385,12 @@ fn over_graph(
 
 /// OIL on the supervisor's own simulator copies (`logic`); at the end it
 /// waits up to `hold` for a control node to answer the last network.
-fn in_process(shell: &mut Shell, mut logic: InProcessSupervisor, hold: Duration) -> Result<serde_json::Value, NodeError> {
+fn in_process(
+    shell: &mut Shell,
+    mut exec: Executor,
+    mut logic: InProcessSupervisor,
+    hold: Duration,
+) -> Result<serde_json::Value, NodeError> {
     let models = shell.node.publish_on::<ControlModel>(&topics::CONTROL_MODEL)?;
     // Control nodes answer every model they receive; the last one is waited for (see below).
     let answers = shell.node.subscribe_to::<ModelStatus>(&topics::CONTROL_MODEL_STATUS)?;
@@ -401,6 +408,8 @@ fn in_process(shell: &mut Shell, mut logic: InProcessSupervisor, hold: Duration)
         if let Some(status) = status {
             shell.publish_status(status);
         }
+        exec.health().total("models_published", logic.version() as u64);
+        exec.report_if_due();
     }
     let version = logic.version();
     let last_model_taken = version > 0 && last_model_answered(&answers, version, hold, &shell.stop);

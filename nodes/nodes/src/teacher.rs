@@ -13,7 +13,6 @@ use crate::NodeError;
 use oil_core::{BoxedPolicy, Command, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::topics;
-use oil_ros::executor::print_summary;
 use oil_ros::{convert, Executor, ObservationSync, RosArgs, RosNode, Throttle, Wake};
 use serde::{Deserialize, Serialize};
 
@@ -105,6 +104,13 @@ impl TeacherNode {
     pub fn summary(&self, name: &str) -> serde_json::Value {
         serde_json::json!({ "node": name, "commands": self.sent, "repeated": self.answers.repeats(), "dropped": self.dropped })
     }
+
+    /// Its counts in the node's `/diagnostics`: dropped waypoints are a problem.
+    pub fn report(&self, h: &mut oil_ros::Health) {
+        h.total("commands", self.sent);
+        h.total("repeated_answers", self.answers.repeats());
+        h.problem_total("dropped_waypoints", self.dropped);
+    }
 }
 
 /// Runs teacher `params.teacher_id` of `vehicle` over DDS until stopped; returns its summary.
@@ -114,6 +120,8 @@ pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams
     let mut node = RosNode::new(&format!("teacher_{id}"), ros)?;
     let mut inputs = ObservationInputs::new(&mut node, &mut exec)?;
     let out = CommandPub::new(&mut node, vehicle, &topics::teacher_cmd(id))?;
+    exec.report_health(&mut node, vehicle.as_str())?;
+    exec.health().set("teacher_id", id);
     loop {
         match exec.wait(None)? {
             Wake::Stop => break,
@@ -125,11 +133,12 @@ pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams
         }
         inputs.drain_into(&mut logic, &mut exec);
         if let Some((cmd, stamp)) = logic.command() {
-            out.send(&cmd, stamp);
+            out.send(&cmd, stamp, exec.health());
         }
+        logic.report(exec.health());
     }
     let summary = logic.summary(node.name());
-    print_summary(&summary);
+    exec.finish(&summary);
     Ok(summary)
 }
 

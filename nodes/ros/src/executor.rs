@@ -2,13 +2,21 @@
 //! node's subscriptions (mio, as rustdds and ros2-client expose them), of a
 //! [`Waker`] that worker threads ring, and of an optional deadline — so an
 //! idle node sleeps in the kernel instead of polling. It owns the stop
-//! signal (SIGINT / SIGTERM), the idle timeout (`max_idle_s`), and the JSON
-//! line each node prints when it exits; [`Throttle`] rate-limits warnings.
+//! signal (SIGINT / SIGTERM), the idle timeout (`max_idle_s`), the node's
+//! `/diagnostics` (it measures each handler, from a wake to the next wait,
+//! and publishes the node's [`Health`] once a second while it waits, and a
+//! last time as it stops: [`Executor::report_health`], [`Executor::finish`]),
+//! and the JSON line each node prints when it exits; [`Throttle`]
+//! rate-limits warnings.
 //!
 //! Readiness is edge-triggered: after a wake the node takes every sample
 //! waiting on each of its inputs (see [`drain`]) before it waits again.
 
-use crate::RosError;
+use crate::diagnostics::{Health, PERIOD};
+use crate::{RosError, RosNode};
+use oil_msgs::diagnostic_msgs::DiagnosticArray;
+use oil_msgs::topics;
+use ros2_client::Publisher;
 use rustdds::mio1::{event::Source, Events, Interest, Poll, Token, Waker};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -46,6 +54,13 @@ pub struct Executor {
     last_input: Instant,
     first: bool,
     wakes: u64,
+    health: Health,
+    /// Where the health goes, once [`Executor::report_health`] gave it a topic.
+    diagnostics: Option<Publisher<DiagnosticArray>>,
+    next_report: Instant,
+    /// When the last wait returned: the handler running since.
+    handling_since: Option<Instant>,
+    report_failures: Throttle,
 }
 
 fn io(what: &str, e: std::io::Error) -> RosError {
@@ -76,7 +91,64 @@ impl Executor {
             last_input: Instant::now(),
             first: true,
             wakes: 0,
+            health: Health::new("", "", Instant::now()),
+            diagnostics: None,
+            next_report: Instant::now() + PERIOD,
+            handling_since: None,
+            report_failures: Throttle::per_second(),
         })
+    }
+
+    /// Publishes the node's [`Health`] on `/diagnostics` once a second from
+    /// now on (as `node`, for `hardware_id`: the vehicle), and a last time
+    /// at [`Executor::finish`].
+    pub fn report_health(&mut self, node: &mut RosNode, hardware_id: &str) -> Result<(), RosError> {
+        self.diagnostics = Some(node.publish_on(&topics::DIAGNOSTICS)?);
+        let now = Instant::now();
+        self.health = Health::new(node.name(), hardware_id, now);
+        self.next_report = now + PERIOD;
+        Ok(())
+    }
+
+    /// What the node counts for its `/diagnostics`.
+    pub fn health(&mut self) -> &mut Health {
+        &mut self.health
+    }
+
+    /// Publishes the health now (the window since the last report).
+    fn publish_health(&mut self, now: Instant) {
+        self.next_report = now + PERIOD;
+        let Some(out) = &self.diagnostics else { return };
+        let stamp = oil_msgs::builtin_interfaces::Time::from_nanos(
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos().min(i64::MAX as u128) as i64),
+        );
+        if let Err(e) = out.publish(self.health.array(now, stamp)) {
+            if self.report_failures.ready() {
+                tracing::warn!(error = %e, "could not publish /diagnostics");
+            }
+        }
+    }
+
+    /// Publishes the health if a report is due: for a node that works
+    /// between waits for longer than a report period (training).
+    pub fn report_if_due(&mut self) {
+        if let Some(t) = self.handling_since.take() {
+            self.health.handled(t.elapsed());
+            self.handling_since = Some(Instant::now());
+        }
+        let now = Instant::now();
+        if now >= self.next_report {
+            self.publish_health(now);
+        }
+    }
+
+    /// The node is done: its last `/diagnostics` report, then its summary line on stdout.
+    pub fn finish(&mut self, summary: &serde_json::Value) {
+        if let Some(t) = self.handling_since.take() {
+            self.health.handled(t.elapsed());
+        }
+        self.publish_health(Instant::now());
+        print_summary(summary);
     }
 
     /// `max_idle_s` as a node parameter gives it: 0 (or less, or not finite) = never.
@@ -119,7 +191,19 @@ impl Executor {
     /// Blocks until an input is readable, `deadline` passes, a stop is
     /// requested or the idle timeout runs out. The first call returns
     /// [`Wake::Ready`] at once, for samples that arrived before `watch`.
+    /// The time since the last wait returned counts as one handler's.
     pub fn wait(&mut self, deadline: Option<Instant>) -> Result<Wake, RosError> {
+        if let Some(t) = self.handling_since.take() {
+            self.health.handled(t.elapsed());
+        }
+        let wake = self.wait_for(deadline)?;
+        if matches!(wake, Wake::Ready | Wake::Deadline) {
+            self.handling_since = Some(Instant::now());
+        }
+        Ok(wake)
+    }
+
+    fn wait_for(&mut self, deadline: Option<Instant>) -> Result<Wake, RosError> {
         if self.first {
             self.first = false;
             self.wakes += 1;
@@ -137,7 +221,11 @@ impl Executor {
             if idle_end.is_some_and(|e| now >= e) {
                 return Ok(Wake::Idle);
             }
-            let until = [deadline, idle_end].into_iter().flatten().min();
+            if self.diagnostics.is_some() && now >= self.next_report {
+                self.publish_health(now);
+            }
+            let report = self.diagnostics.is_some().then_some(self.next_report);
+            let until = [deadline, idle_end, report].into_iter().flatten().min();
             let timeout = until.map_or(STOP_CHECK, |u| u.saturating_duration_since(now).min(STOP_CHECK));
             match self.poll.poll(&mut self.events, Some(timeout)) {
                 Ok(()) => {}

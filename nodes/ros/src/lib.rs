@@ -4,7 +4,7 @@
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
-//! `/rosout` ([`rosout`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
+//! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
 //! polling; the stop signal, idle timeouts, rate-limited warnings). The nodes
 //! themselves are types in `oil-nodes`.
@@ -25,6 +25,7 @@
 pub mod args;
 pub mod clock;
 pub mod convert;
+pub mod diagnostics;
 pub mod env;
 pub mod executor;
 pub mod node;
@@ -36,6 +37,7 @@ pub mod sync;
 
 pub use args::RosArgs;
 pub use clock::NodeClock;
+pub use diagnostics::Health;
 pub use env::DdsEnv;
 pub use executor::{Executor, Throttle, Wake};
 pub use node::RosNode;

@@ -27,6 +27,7 @@ pub struct ObservationSync {
     last: Option<Time>,
     restarted: bool,
     repeated: bool,
+    skipped: u64,
 }
 
 impl ObservationSync {
@@ -67,6 +68,12 @@ impl ObservationSync {
         std::mem::take(&mut self.restarted)
     }
 
+    /// Complete frames never handed out because a newer one was ready first
+    /// (the node was busy): stale inputs, for its `/diagnostics`.
+    pub fn skipped(&self) -> u64 {
+        self.skipped
+    }
+
     /// The stamp handed out last.
     pub fn last(&self) -> Option<Time> {
         self.last
@@ -88,6 +95,8 @@ impl ObservationSync {
         let stamp = self.paths.keys().rev().find(|t| complete(self, t) && last.is_none_or(|l| **t > l)).copied()?;
         let path = self.paths.remove(&stamp)?;
         let odom = self.odoms.remove(&stamp)?;
+        let (paths, odoms) = (&self.paths, &self.odoms);
+        self.skipped += paths.keys().filter(|t| **t < stamp && odoms.contains_key(t)).count() as u64;
         self.paths.retain(|t, _| *t > stamp);
         self.odoms.retain(|t, _| *t > stamp);
         if last.is_some_and(|l| stamp.as_secs_f64() - l.as_secs_f64() > SKIP_AHEAD_S) {
@@ -129,8 +138,9 @@ mod tests {
         s.push_odometry(odom(2));
         s.push_odometry(odom(1));
         assert_eq!(s.take_ready().map(|(t, ..)| t), Some(stamp(2)));
-        // Frame 1 is older than 2: dropped, never handed out.
+        // Frame 1 is older than 2: dropped, never handed out, and counted as skipped.
         assert!(s.take_ready().is_none());
+        assert_eq!(s.skipped(), 1);
         s.push_odometry(odom(1));
         s.push_path(path(1));
         assert!(s.take_ready().is_none());

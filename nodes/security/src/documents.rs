@@ -8,9 +8,10 @@
 
 use crate::policy::{Access, EnclavePolicy, Verdict};
 
-/// Topics whose samples exceed one RTPS fragment (camera images): protected
-/// submessage by submessage rather than payload by payload (see the governance).
-pub const LARGE_SAMPLE_TOPICS: &str = "rt/*image_raw";
+/// Topics whose samples exceed one RTPS fragment (camera images, the track's
+/// markers): protected submessage by submessage rather than payload by
+/// payload (see the governance).
+pub const LARGE_SAMPLE_TOPICS: &[&str] = &["rt/*image_raw", "rt/*markers"];
 
 /// The domains the documents cover: every ROS 2 domain ID.
 const DOMAINS: &str = "<id_range><min>0</min><max>232</max></id_range>";
@@ -33,7 +34,7 @@ pub fn governance_xml() -> String {
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
       <rtps_protection_kind>SIGN</rtps_protection_kind>
       <topic_access_rules>
-        <!-- Camera images are larger than one RTPS fragment. rustdds 0.15 decrypts a fragmented
+        <!-- Camera images and the track's markers are larger than one RTPS fragment. rustdds 0.15 decrypts a fragmented
              sample fragment by fragment, so payload encryption (data_protection_kind) loses every
              image; their submessages are encrypted instead (metadata_protection_kind ENCRYPT):
              AES-GCM over each DATA_FRAG, with the same access control as every topic. -->{large}{rest}
@@ -42,7 +43,7 @@ pub fn governance_xml() -> String {
   </domain_access_rules>
 </dds>
 "#,
-        large = topic_rule(LARGE_SAMPLE_TOPICS, "NONE"),
+        large = LARGE_SAMPLE_TOPICS.iter().map(|t| topic_rule(t, "NONE")).collect::<String>(),
         rest = topic_rule("*", "ENCRYPT"),
     )
 }
@@ -170,8 +171,10 @@ mod tests {
         assert_eq!(field(rules[0], "data_protection_kind"), "NONE");
         assert_eq!(field(rules[0], "metadata_protection_kind"), "ENCRYPT");
         assert_eq!(field(rules[0], "enable_read_access_control"), "true");
-        assert_eq!(field(rules[1], "topic_expression"), "*");
-        assert_eq!(field(rules[1], "data_protection_kind"), "ENCRYPT");
+        assert_eq!(field(rules[1], "topic_expression"), "rt/*markers", "the track's markers too");
+        assert_eq!(field(rules[1], "data_protection_kind"), "NONE");
+        assert_eq!(field(rules[2], "topic_expression"), "*");
+        assert_eq!(field(rules[2], "data_protection_kind"), "ENCRYPT");
         let unauthenticated = doc.descendants().find(|n| n.has_tag_name("allow_unauthenticated_participants")).unwrap();
         assert_eq!(unauthenticated.text(), Some("false"));
     }

@@ -89,8 +89,11 @@ mod tests {
         assert_eq!(publishers("rt/camera/image_raw"), ["/oil/simulator"]);
         assert_eq!(publishers("rt/tf"), ["/oil/simulator"]);
         assert_eq!(publishers("rt/tf_static"), ["/oil/simulator"]);
+        assert_eq!(publishers("rt/track/markers"), ["/oil/simulator"]);
+        assert_eq!(publishers("rt/perception/waypoints/markers"), ["/oil/perception"]);
         for e in &p.enclaves {
             assert!(e.topics(Verdict::Allow, Access::Publish).contains(&"rt/rosout"), "{} logs", e.path);
+            assert!(e.topics(Verdict::Allow, Access::Publish).contains(&"rt/diagnostics"), "{} reports its health", e.path);
         }
     }
 }
