@@ -5,8 +5,9 @@
 //! fields; a Cyclone camera drives our perception node through a remap and
 //! the waypoints that come back equal our own inference (also from a
 //! camera's larger bgr8 frames, fitted to the model); every node's
-//! `/diagnostics` reaches a Cyclone peer with its rates; bad arguments are
-//! clear errors. The Python peer comes from
+//! `/diagnostics` reaches a Cyclone peer with its rates; a Cyclone client
+//! calls the nodes' parameter services (both service mappings), retunes a
+//! teacher and is refused what cannot change; bad arguments are clear errors. The Python peer comes from
 //! `OIL_PYTHON` (default `.venv/bin/python`, made by tests/setup.sh); without
 //! it the test fails, it is never skipped.
 
@@ -591,6 +592,88 @@ fn every_node_reports_its_rates_and_loop_time_on_diagnostics_to_a_cyclone_peer()
     // The last report, as the simulator stops, has its totals.
     let last = sim.last().unwrap();
     assert_eq!(last["values"]["steps"].as_str(), Some(summary["steps"].to_string().as_str()), "{last}");
+}
+
+/// `cyclone_params.py`: a Cyclone client calls `node`'s parameter services with `mapping`.
+fn call_parameters(domain: u16, node: &str, mapping: &str, calls: Value) -> Value {
+    let peer = cyclone_peer("cyclone_params.py", &[domain.to_string(), node.to_string(), mapping.to_string(), calls.to_string()]);
+    finish(peer, Duration::from_secs(60), "cyclone parameter client")
+}
+
+#[test]
+fn ros2_param_services_answer_a_cyclone_client_refuse_what_cannot_change_and_retune_a_teacher_at_once() {
+    let domain = 98u16;
+    let teacher = oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=3", "-p", "max_idle_s:=25"]).spawn().unwrap();
+    let calls = serde_json::json!([
+        ["list"],
+        ["get", "steer_kp", "teacher_id", "vehicle", "nothing"],
+        ["describe", "steer_kp", "teacher_id"],
+        ["set", "steer_kp", 3.5],
+        ["get", "steer_kp"],
+        ["set", "teacher_id", 2],
+        ["set", "steer_kp", "fast"],
+        ["set", "min_speed", -4.0],
+        ["set", "nothing", 1.0],
+        ["get", "steer_kp", "min_speed"],
+    ]);
+    let seen = call_parameters(domain, "/teacher_3", "enhanced", calls);
+    let r = &seen["results"];
+    let names: Vec<&str> = r[0]["names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    for n in ["steer_kp", "steer_ki", "cruise_speed", "teacher_id", "max_idle_s", "vehicle", "use_sim_time", "name"] {
+        assert!(names.contains(&n), "`ros2 param list /teacher_3` lacks {n}: {names:?}");
+    }
+    let car = common::params(VehicleKind::Car);
+    let kp = car.params_for("/teacher_3").get("steer_kp").unwrap().as_f64().unwrap();
+    assert_eq!(r[1]["values"][0], serde_json::json!({"type": 3, "value": kp}), "{seen}");
+    assert_eq!(r[1]["values"][1], serde_json::json!({"type": 2, "value": 3}));
+    assert_eq!(r[1]["values"][2], serde_json::json!({"type": 4, "value": "car"}));
+    assert_eq!(r[1]["values"][3]["type"], 0, "an unknown name is NOT_SET");
+    let (gain, id) = (&r[2]["descriptors"][0], &r[2]["descriptors"][1]);
+    assert!(gain["read_only"] == false && id["read_only"] == true, "{seen}");
+    assert!(gain["description"].as_str().unwrap().contains("params/car.yaml"), "where the value came from: {gain}");
+    let ok = |k: usize| r[k]["results"][0]["successful"].as_bool().unwrap();
+    let reason = |k: usize| r[k]["results"][0]["reason"].as_str().unwrap().to_string();
+    assert!(ok(3), "a gain changes at once: {seen}");
+    assert_eq!(r[4]["values"][0]["value"], 3.5);
+    assert!(!ok(5) && reason(5).contains("restart it with -p teacher_id:="), "{seen}");
+    assert!(!ok(6) && reason(6).contains("is a double, not a string"), "{seen}");
+    assert!(!ok(7) && reason(7).contains("min_speed"), "the teacher's own check refuses it: {seen}");
+    assert!(!ok(8) && reason(8).contains("no parameter `nothing`"), "{seen}");
+    assert_eq!(r[9]["values"][0]["value"], 3.5, "a refused set changes nothing");
+    let latency: Vec<f64> = seen["latency_ms"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    eprintln!("parameter service round trips (ms; the client polls every 2 ms): {latency:?}");
+    // The node kept running through the bad requests, and its log says what changed.
+    std::thread::sleep(Duration::from_millis(200));
+    common::interrupt(&teacher);
+    finish(teacher, Duration::from_secs(30), "teacher");
+}
+
+#[test]
+fn parameter_services_speak_rmw_cyclonedds_request_headers_when_rmw_implementation_says_so() {
+    let domain = 99u16;
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=900"])
+        .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
+        .spawn()
+        .unwrap();
+    let calls = serde_json::json!([
+        ["get", "watchdog_s", "mode"],
+        ["set", "watchdog_s", 0.2],
+        ["set", "watchdog_s", 0.0],
+        ["set", "mode", "lockstep"],
+        ["get", "watchdog_s"]
+    ]);
+    let seen = call_parameters(domain, "/simulator", "cyclone", calls);
+    let r = &seen["results"];
+    assert_eq!(r[0]["values"][0]["value"], 0.08, "{seen}");
+    assert_eq!(r[0]["values"][1]["value"], "realtime");
+    assert_eq!(r[1]["results"][0]["successful"], true, "the watchdog changes while it runs: {seen}");
+    let refused = r[2]["results"][0]["reason"].as_str().unwrap();
+    assert!(refused.contains("watchdog_s:=`0`"), "checked as the parameter file is: {refused}");
+    assert!(r[3]["results"][0]["reason"].as_str().unwrap().contains("restart it with -p mode:="), "{seen}");
+    assert_eq!(r[4]["values"][0]["value"], 0.2);
+    common::interrupt(&sim);
+    let summary = finish(sim, Duration::from_secs(30), "simulator");
+    assert_eq!(summary["mode"], "realtime");
 }
 
 #[test]

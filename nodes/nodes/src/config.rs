@@ -12,7 +12,8 @@ use crate::params::NodeParams;
 use crate::NodeError;
 use oil_core::{BoxedPolicy, VehicleKind};
 use oil_params::{ParamFile, Params};
-use oil_ros::{QosOverrides, RosArgs};
+use oil_ros::parameters::value_of_json;
+use oil_ros::{ParameterTable, QosOverrides, RosArgs};
 use oil_sim::SimConfig;
 use oil_teacher::{CarTeacher, CarTeacherConfig, UavTeacher, UavTeacherConfig};
 use std::collections::BTreeMap;
@@ -81,12 +82,23 @@ pub fn teacher(file: &ParamFile, overrides: &[String], vehicle: VehicleKind, k: 
         return Err(NodeError::Config(format!("teacher {k} does not exist: teachers are 1 to {NUM_TEACHERS}")));
     }
     // The section also holds the teacher node's own parameters (max_idle_s, ...): not gains.
-    let node_own = crate::teacher::TeacherParams::names();
-    let params = node_params(file, overrides, &format!("teacher_{k}"))?.retain(|name| configures_a_library(name, &node_own));
+    let params = teacher_gains(file, overrides, k)?;
     if params.names().next().is_none() {
         return Err(NodeError::Config(format!("{}: no `teacher_{k}` section", file.origin())));
     }
-    let refused = |e: String| NodeError::Config(format!("{}: teacher_{k}: {e}", file.origin()));
+    teacher_from(&params, vehicle, &format!("{}: teacher_{k}", file.origin()))
+}
+
+/// Teacher `k`'s section of `file`: its gains, speeds, name and character
+/// (not the node's own parameters, not QoS overrides).
+pub fn teacher_gains(file: &ParamFile, overrides: &[String], k: usize) -> Result<Params, NodeError> {
+    let node_own = crate::teacher::TeacherParams::names();
+    Ok(node_params(file, overrides, &format!("teacher_{k}"))?.retain(|name| configures_a_library(name, &node_own)))
+}
+
+/// A teacher of `vehicle` from its section's `params`, checked; errors start with `origin`.
+pub fn teacher_from(params: &Params, vehicle: VehicleKind, origin: &str) -> Result<BoxedPolicy, NodeError> {
+    let refused = |e: String| NodeError::Config(format!("{origin}: {e}"));
     Ok(match vehicle {
         VehicleKind::Car => {
             let cfg = params.deserialize::<CarTeacherConfig>()?;
@@ -202,6 +214,42 @@ impl NodeConfig {
     /// Teacher `k` of this node's vehicle.
     pub fn teacher(&self, k: usize) -> Result<BoxedPolicy, NodeError> {
         teacher(&self.file, &self.overrides, self.vehicle, k)
+    }
+
+    /// What node `node` answers on ROS 2's parameter services: its own
+    /// parameters `own` as it runs with them (defaults included), every other
+    /// entry of its section of the parameter file (a teacher's gains, the
+    /// simulator's configuration, QoS overrides), `vehicle` and
+    /// `use_sim_time`; each described by where its value came from. `live`
+    /// names those that take effect at once; the rest are read only.
+    pub fn parameter_table<P: NodeParams>(&self, node: &str, own: &P, live: &dyn Fn(&str) -> bool) -> Result<ParameterTable, NodeError> {
+        let mut section = self.file.params_for(&self.fqn(node));
+        if node == "simulator" {
+            // The simulator's configuration as `-p` changed it (other nodes' `-p` configure the simulator too, not them).
+            section.merge(
+                &node_params(&self.file, &self.overrides, node)?
+                    .retain(|n| self.overrides.iter().any(|o| o.starts_with(&format!("simulator.{n}:=")))),
+            );
+        }
+        let mut values: BTreeMap<String, serde_json::Value> =
+            section.entries().map(|(name, value, _)| (name.to_string(), value.clone())).collect();
+        if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(own) {
+            values.extend(fields);
+        }
+        values.insert("vehicle".into(), self.vehicle.as_str().into());
+        values.insert("use_sim_time".into(), self.own.get("use_sim_time").is_some_and(|v| v == "true").into());
+        let mut table = ParameterTable::new();
+        for (name, value) in &values {
+            let source = if self.own.contains_key(name) {
+                "set by -p".to_string()
+            } else {
+                section.entries().find(|(n, _, _)| n == name).map_or("the node's default".to_string(), |(_, _, s)| format!("set in {s}"))
+            };
+            if let Some(v) = value_of_json(value) {
+                table.declare(name, v, live(name), &format!("{name}: {source}"));
+            }
+        }
+        Ok(table)
     }
 }
 

@@ -23,7 +23,8 @@ use oil_msgs::oil_msgs::{ControlModel, ModelStatus};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
 use oil_ros::executor::drain;
-use oil_ros::{convert, Executor, ObservationSync, RosArgs, RosNode, Throttle, Wake};
+use oil_ros::{convert, Executor, ObservationSync, ParameterServices, ParameterTable, RosArgs, RosNode, Throttle, Wake};
+use ros2_client::parameters::ParameterValue;
 use serde::{Deserialize, Serialize};
 use std::sync::mpsc;
 
@@ -113,6 +114,26 @@ impl ControlNode {
         ModelStatus { header: Header::new(now, ""), version, active: message.is_empty(), message }
     }
 
+    /// A set of parameter `model` (`ros2 param set /control model DIR`): the
+    /// model directory is loaded and drives from the next frame; one that
+    /// does not load (missing, another vehicle's, not ONNX) is refused with
+    /// the reason and the running model stays.
+    pub fn on_model_parameter(&mut self, changes: &[oil_ros::parameters::Change]) -> Result<(), String> {
+        for (name, value) in changes {
+            let ParameterValue::String(dir) = value else { return Err(format!("`{name}` is a model directory")) };
+            if dir.is_empty() {
+                return Err("model:=``: a model directory from `oil train`".into());
+            }
+            let policy =
+                oil_learn::model_dir::load_policy(std::path::Path::new(dir), self.vehicle).map_err(|e| format!("model:={dir}: {e}"))?;
+            self.policy = Some(policy);
+            self.version = None;
+            self.loaded += 1;
+            tracing::info!(model = %dir, "control model swapped in from its parameter");
+        }
+        Ok(())
+    }
+
     /// The version of the network driving, if one came over `/control_model`.
     pub fn version(&self) -> Option<u32> {
         self.version
@@ -170,7 +191,12 @@ impl ControlNode {
 }
 
 /// Runs the controller over DDS until stopped; returns its summary.
-pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+pub fn spin(
+    mut logic: ControlNode,
+    params: &ControlParams,
+    ros: RosArgs,
+    mut table: ParameterTable,
+) -> Result<serde_json::Value, NodeError> {
     let vehicle = logic.vehicle;
     let mut exec = Executor::new(Executor::idle_timeout_s(params.max_idle_s))?;
     let mut node = RosNode::new("control", ros)?;
@@ -180,6 +206,7 @@ pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Res
     let out = CommandPub::new(&mut node, vehicle, topics::CONTROL_CMD.name)?;
     let model_status = node.publish_on::<ModelStatus>(&topics::CONTROL_MODEL_STATUS)?;
     exec.report_health(&mut node, vehicle.as_str())?;
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
     // Models load on a worker thread, which wakes the executor when one is done.
     let (to_loader, loader_in) = mpsc::channel::<ControlModel>();
     let (loaded_tx, loaded) = mpsc::channel::<(u32, Result<OnnxPolicy, String>)>();
@@ -214,6 +241,7 @@ pub fn spin(mut logic: ControlNode, params: &ControlParams, ros: RosArgs) -> Res
                 tracing::warn!(error = %e, "model status not published");
             }
         }
+        services.serve(&mut table, &mut |changes| logic.on_model_parameter(changes));
         inputs.drain_into(&mut logic, &mut exec);
         if let Some((cmd, stamp)) = logic.command() {
             out.send(&cmd, stamp, exec.health());
@@ -232,7 +260,11 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let params: ControlParams = config.params("control")?;
     let vehicle = config.vehicle;
     let policy = params.model.as_deref().map(|dir| oil_learn::model_dir::load_policy(std::path::Path::new(dir), vehicle)).transpose()?;
-    spin(ControlNode::new(vehicle, policy, config.sim.dt()), &params, config.ros_for("control")?)?;
+    let mut table = config.parameter_table("control", &params, &|name| name == "model")?;
+    if table.get("model").is_none() {
+        table.declare("model", ParameterValue::String(String::new()), true, "model: none yet (the safe command until one comes)");
+    }
+    spin(ControlNode::new(vehicle, policy, config.sim.dt()), &params, config.ros_for("control")?, table)?;
     Ok(())
 }
 

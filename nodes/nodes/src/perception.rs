@@ -18,7 +18,7 @@ use oil_msgs::sensor_msgs::Image;
 use oil_msgs::topics;
 use oil_perception::PerceptionModel;
 use oil_ros::executor::drain;
-use oil_ros::{convert, Executor, RosArgs, RosNode, Throttle, Wake};
+use oil_ros::{convert, Executor, ParameterServices, ParameterTable, RosArgs, RosNode, Throttle, Wake};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -133,7 +133,13 @@ impl PerceptionNode {
 }
 
 /// Runs perception over DDS until stopped; returns its summary.
-pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+/// Its parameters (`table`) are served read only: the model and the frame handling are set when it starts.
+pub fn spin(
+    mut logic: PerceptionNode,
+    params: &PerceptionParams,
+    ros: RosArgs,
+    mut table: ParameterTable,
+) -> Result<serde_json::Value, NodeError> {
     let mut exec = Executor::new(Executor::idle_timeout_s(params.max_idle_s))?;
     let mut node = RosNode::new("perception", ros)?;
     let mut images = node.subscribe_to::<Image>(&topics::CAMERA_IMAGE)?;
@@ -141,6 +147,7 @@ pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) 
     let out = node.publish_on::<Path>(&topics::PERCEPTION_WAYPOINTS)?;
     let markers = node.publish_on(&topics::PERCEPTION_MARKERS)?;
     exec.report_health(&mut node, logic.model.vehicle().as_str())?;
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
     let (image_topic, out_topic) = (node.resolve(topics::CAMERA_IMAGE.name), node.resolve(topics::PERCEPTION_WAYPOINTS.name));
     let model = &logic.model;
     tracing::info!(input = %model.input(), vehicle = %model.vehicle(), fit_frames = logic.fit_frames, kernels = ?params.kernels, on_our_kernels = %model.direct_layers().join(","), "perception running");
@@ -154,6 +161,7 @@ pub fn spin(mut logic: PerceptionNode, params: &PerceptionParams, ros: RosArgs) 
             }
             Wake::Ready | Wake::Deadline => {}
         }
+        services.serve(&mut table, &mut |_| Err("perception's parameters are read only".into()));
         // Every image is answered, oldest first: a controller pairs each with its odometry.
         let mut waiting = Vec::new();
         drain(|| images.take(), |(img, _)| waiting.push(img), &mut unreadable);
@@ -197,7 +205,8 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
             config.vehicle
         )));
     }
-    spin(PerceptionNode::new(model, params.fit_frames), &params, config.ros_for("perception")?)?;
+    let table = config.parameter_table("perception", &params, &|_| false)?;
+    spin(PerceptionNode::new(model, params.fit_frames), &params, config.ros_for("perception")?, table)?;
     Ok(())
 }
 

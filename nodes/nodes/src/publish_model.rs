@@ -13,7 +13,7 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::ControlModel;
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
-use oil_ros::{Executor, NodeClock, RosArgs, RosNode, Wake};
+use oil_ros::{Executor, NodeClock, ParameterServices, ParameterTable, RosArgs, RosNode, Wake};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -63,11 +63,19 @@ impl ModelRelease {
 }
 
 /// Publishes `release`, holds, returns the summary.
-pub fn spin(release: &ModelRelease, params: &PublishModelParams, use_sim_time: bool, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+/// Its parameters (`table`) are served read only.
+pub fn spin(
+    release: &ModelRelease,
+    params: &PublishModelParams,
+    use_sim_time: bool,
+    ros: RosArgs,
+    mut table: ParameterTable,
+) -> Result<serde_json::Value, NodeError> {
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("model_publisher", ros)?;
     let publisher = node.publish_on::<ControlModel>(&topics::CONTROL_MODEL)?;
     exec.report_health(&mut node, release.vehicle.as_str())?;
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
     let mut clock = NodeClock::new(&mut node, use_sim_time)?;
     let now = clock.wait_now(Duration::from_secs(10))?;
     let msg = release.message(params.version, now);
@@ -83,7 +91,9 @@ pub fn spin(release: &ModelRelease, params: &PublishModelParams, use_sim_time: b
         "control model published"
     );
     let end = Instant::now() + Duration::from_secs_f64(params.hold_s.max(0.0));
-    while !matches!(exec.wait(Some(end))?, Wake::Stop | Wake::Deadline) {}
+    while !matches!(exec.wait(Some(end))?, Wake::Stop | Wake::Deadline) {
+        services.serve(&mut table, &mut |_| Err("the model publisher's parameters are read only".into()));
+    }
     let summary = serde_json::json!({ "node": node.name(), "version": params.version, "bytes": size, "stamp_s": now.as_secs_f64() });
     exec.finish(&summary);
     Ok(summary)
@@ -100,7 +110,8 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let path = dir.join("model.onnx");
     let onnx = std::fs::read(&path).map_err(|source| NodeError::Io { what: "reading", path: path.clone(), source })?;
     let release = ModelRelease { vehicle: info.vehicle, feature_version: info.feature_version, onnx };
-    spin(&release, &params, config.get("use_sim_time", false)?, config.ros_for("model_publisher")?)?;
+    let table = config.parameter_table("model_publisher", &params, &|_| false)?;
+    spin(&release, &params, config.get("use_sim_time", false)?, config.ros_for("model_publisher")?, table)?;
     Ok(())
 }
 

@@ -41,7 +41,7 @@ use oil_msgs::tf2_msgs::TFMessage;
 use oil_msgs::topics;
 use oil_msgs::visualization_msgs::MarkerArray;
 use oil_ros::executor::drain;
-use oil_ros::{convert, Executor, RosArgs, RosNode, Wake};
+use oil_ros::{convert, Executor, ParameterServices, ParameterTable, RosArgs, RosNode, Wake};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
 use ros2_client::{Publisher, Subscription};
@@ -78,18 +78,22 @@ impl Outputs {
                 failures.push(format!("camera_info: {e}"));
             }
         }
-        self.observation(sim, stamp, &mut failures);
+        self.observation(sim, stamp, true, &mut failures);
         if !failures.is_empty() {
             tracing::warn!(?failures, "publishing failed");
         }
     }
 
-    /// The frame's waypoints and odometry, the two inputs a controller answers; again after `publish`.
-    fn observation(&self, sim: &Simulator, stamp: Time, failures: &mut Vec<String>) {
+    /// The frame's waypoints and odometry, the two inputs a controller
+    /// answers, with the waypoints' markers when `markers`; again (without
+    /// the markers, which a viewer needs once) after `publish`.
+    fn observation(&self, sim: &Simulator, stamp: Time, markers: bool, failures: &mut Vec<String>) {
         let obs = sim.observe();
         let path = convert::path(&obs.waypoints, sim.vehicle(), stamp);
-        if let Err(e) = self.markers.publish(crate::markers::waypoint_markers(&path, "waypoints", crate::markers::GROUND_TRUTH)) {
-            failures.push(format!("waypoint markers: {e}"));
+        if markers {
+            if let Err(e) = self.markers.publish(crate::markers::waypoint_markers(&path, "waypoints", crate::markers::GROUND_TRUTH)) {
+                failures.push(format!("waypoint markers: {e}"));
+            }
         }
         if let Err(e) = self.path.publish(path) {
             failures.push(format!("waypoints: {e}"));
@@ -106,7 +110,7 @@ impl Outputs {
     /// Realtime: the frame's waypoints and odometry once more, while its command has not come.
     fn resend(&self, sim: &Simulator, stamp: Time) {
         let mut failures = Vec::new();
-        self.observation(sim, stamp, &mut failures);
+        self.observation(sim, stamp, false, &mut failures);
         if !failures.is_empty() {
             tracing::warn!(?failures, "sending the frame again failed");
         }
@@ -512,6 +516,8 @@ struct Io {
     tf_static: Publisher<TFMessage>,
     track_markers: Publisher<MarkerArray>,
     unreadable: u64,
+    timing: Timing,
+    parameters: Option<Parameters>,
 }
 
 /// What a frame's wait ended with.
@@ -547,7 +553,9 @@ impl Io {
         let track = node.publish_on(&topics::TRACK)?;
         let tf_static = node.publish_on(&topics::TF_STATIC)?;
         let track_markers = node.publish_on(&topics::TRACK_MARKERS)?;
-        Ok(Io { out, commands, control, steps: node.publish_on(&topics::SIM_STEP)?, track, tf_static, track_markers, unreadable: 0 })
+        let steps = node.publish_on(&topics::SIM_STEP)?;
+        let timing = Timing::of(&SimulatorParams::default());
+        Ok(Io { out, commands, control, steps, track, tf_static, track_markers, unreadable: 0, timing, parameters: None })
     }
 
     /// The latched `/track`, `/tf_static` and `/track/markers` of the episode.
@@ -564,9 +572,10 @@ impl Io {
     }
 
     /// Lockstep: waits for the command answering the frame `stamp`, sending the frame again when it is slow.
-    fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time, resend: Duration) -> Result<Frame, NodeError> {
+    fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time) -> Result<Frame, NodeError> {
         let mut sent = Instant::now();
         loop {
+            self.serve_parameters();
             if self.control.serve(logic, &mut self.unreadable) {
                 return Ok(Frame::NewEpisode);
             }
@@ -574,7 +583,7 @@ impl Io {
             if let Some((c, _)) = waiting.into_iter().rev().find(|(_, t)| *t == stamp) {
                 return Ok(Frame::Step(c));
             }
-            match exec.wait(Some(sent + resend))? {
+            match exec.wait(Some(sent + self.timing.lockstep_resend))? {
                 Wake::Stop | Wake::Idle => return Ok(Frame::Stop),
                 Wake::Ready => {}
                 Wake::Deadline => {
@@ -587,19 +596,13 @@ impl Io {
     }
 
     /// Realtime: takes commands as they arrive until the tick, sending the
-    /// frame's observation again every `rt.resend` while its own command
+    /// frame's observation again every `resend_s` while its own command
     /// has not come; then steps with the newest command (the safe one when it
     /// is older than the watchdog).
-    fn realtime(
-        &mut self,
-        logic: &mut SimulatorNode,
-        exec: &mut Executor,
-        stamp: Time,
-        tick: Instant,
-        rt: &Realtime,
-    ) -> Result<Frame, NodeError> {
+    fn realtime(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time, tick: Instant) -> Result<Frame, NodeError> {
         let mut answered = false;
-        let mut resend_at = (rt.resend > Duration::ZERO).then(|| Instant::now() + rt.resend);
+        let resend = self.timing.resend;
+        let mut resend_at = (resend > Duration::ZERO).then(|| Instant::now() + resend);
         loop {
             let deadline = match resend_at {
                 Some(r) if !answered => r.min(tick),
@@ -609,6 +612,7 @@ impl Io {
             if exec.stopping() || matches!(wake, Wake::Stop) {
                 return Ok(Frame::Stop);
             }
+            self.serve_parameters();
             let now = Instant::now();
             for (c, t) in self.commands.drain(&mut self.unreadable, exec.health()) {
                 answered |= t == stamp;
@@ -620,31 +624,85 @@ impl Io {
             if resend_at.is_some_and(|r| !answered && now >= r) {
                 self.out.resend(logic.sim(), stamp);
                 logic.counts.resent += 1;
-                resend_at = Some(now + rt.resend);
+                resend_at = Some(now + resend);
             }
         }
         if self.control.serve(logic, &mut self.unreadable) {
             return Ok(Frame::NewEpisode);
         }
-        Ok(Frame::Step(logic.realtime_command(stamp, Instant::now(), rt.watchdog)))
+        Ok(Frame::Step(logic.realtime_command(stamp, Instant::now(), self.timing.watchdog)))
+    }
+
+    /// Answers `ros2 param` requests; the timings change at once.
+    fn serve_parameters(&mut self) {
+        let Some(p) = &mut self.parameters else { return };
+        let (params, timing) = (&mut p.params, &mut self.timing);
+        p.services.serve(&mut p.table, &mut |changes| {
+            retime(params, changes)?;
+            *timing = Timing::of(params);
+            Ok(())
+        });
     }
 }
 
-/// Realtime: the watchdog and the resend period.
-struct Realtime {
+/// The simulator's parameters that take effect while it runs: its timings.
+pub const LIVE_PARAMETERS: &[&str] = &["watchdog_s", "resend_s", "lockstep_resend_s"];
+
+/// Applies `changes` to `params`, checked as a parameter file's are.
+pub fn retime(params: &mut SimulatorParams, changes: &[oil_ros::parameters::Change]) -> Result<(), String> {
+    let mut v = serde_json::to_value(&*params).map_err(|e| e.to_string())?;
+    for (name, value) in changes {
+        v[name.as_str()] = oil_ros::parameters::json_of_value(value);
+    }
+    let changed: SimulatorParams = serde_json::from_value(v).map_err(|e| e.to_string())?;
+    changed.check().map_err(|e| e.to_string())?;
+    *params = changed;
+    Ok(())
+}
+
+/// The watchdog and the resend periods, as the parameters say now.
+struct Timing {
     watchdog: Duration,
     resend: Duration,
+    lockstep_resend: Duration,
+}
+
+impl Timing {
+    fn of(p: &SimulatorParams) -> Timing {
+        Timing {
+            watchdog: Duration::from_secs_f64(p.watchdog_s),
+            resend: Duration::from_secs_f64(p.resend_s),
+            lockstep_resend: Duration::from_secs_f64(p.lockstep_resend_s),
+        }
+    }
+}
+
+/// The node's parameter services, its table and the parameters it runs with.
+struct Parameters {
+    services: ParameterServices,
+    table: ParameterTable,
+    params: SimulatorParams,
 }
 
 /// Runs the simulator over DDS until stopped or `max_steps`; returns its summary.
-pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+///
+/// With `table` it answers ROS 2's parameter services; [`LIVE_PARAMETERS`] change at once.
+pub fn spin(
+    mut logic: SimulatorNode,
+    params: &SimulatorParams,
+    ros: RosArgs,
+    table: Option<ParameterTable>,
+) -> Result<serde_json::Value, NodeError> {
     params.check()?;
-    let lockstep_resend = Duration::from_secs_f64(params.lockstep_resend_s);
-    let rt = Realtime { watchdog: Duration::from_secs_f64(params.watchdog_s), resend: Duration::from_secs_f64(params.resend_s) };
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("simulator", ros)?;
     let renderer = |logic: &SimulatorNode| SceneRenderer::for_simulator(logic.sim(), logic.cfg.camera.clone());
     let mut io = Io::connect(&mut node, &mut exec, logic.sim().vehicle(), params.camera.then(|| renderer(&logic)))?;
+    io.timing = Timing::of(params);
+    if let Some(table) = table {
+        let services = ParameterServices::new(&mut node, &mut exec)?;
+        io.parameters = Some(Parameters { services, table, params: params.clone() });
+    }
     exec.report_health(&mut node, logic.sim().vehicle().as_str())?;
     let published: Vec<String> = [&topics::ODOM, &topics::WAYPOINTS, &topics::CLOCK, &topics::TF, &topics::WAYPOINT_MARKERS]
         .into_iter()
@@ -670,10 +728,10 @@ pub fn spin(mut logic: SimulatorNode, params: &SimulatorParams, ros: RosArgs) ->
         logic.report(health, params.mode);
         health.problem_total("unreadable_samples", io.unreadable);
         let frame = match params.mode {
-            SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp, lockstep_resend)?,
+            SimMode::Lockstep => io.lockstep(&mut logic, &mut exec, stamp)?,
             SimMode::Realtime => {
                 next_tick += dt;
-                io.realtime(&mut logic, &mut exec, stamp, next_tick, &rt)?
+                io.realtime(&mut logic, &mut exec, stamp, next_tick)?
             }
         };
         match frame {
@@ -703,7 +761,8 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let params: SimulatorParams = config.params("simulator")?;
     let track = crate::tracks::find_track(config.vehicle, params.track.as_deref(), params.track_file.as_deref().map(std::path::Path::new))?;
     let logic = SimulatorNode::new(track, crate::tracks::committed_tracks(config.vehicle)?, config.sim.clone(), params.episode_gap_s)?;
-    spin(logic, &params, config.ros_for("simulator")?)?;
+    let table = config.parameter_table("simulator", &params, &|name| LIVE_PARAMETERS.contains(&name))?;
+    spin(logic, &params, config.ros_for("simulator")?, Some(table))?;
     Ok(())
 }
 
@@ -711,6 +770,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
 mod tests {
     use super::*;
     use oil_core::CarCommand;
+    use ros2_client::parameters::ParameterValue;
 
     fn world() -> (World, oil_sim::SimConfig) {
         let track = oil_sim::track::generate::track_set(VehicleKind::Car, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0);
@@ -848,6 +908,24 @@ mod tests {
         assert_eq!((s["answered"].as_u64(), s["stale_commands"].as_u64(), s["safe_commands"].as_u64()), (Some(1), Some(2), Some(3)));
         assert_eq!(s["watchdog_stops"], 1);
         assert!((s["watchdog_stop_ms"].as_f64().unwrap() - 97.0).abs() < 1e-6, "{s}");
+    }
+
+    #[test]
+    fn a_running_simulators_timings_change_checked_and_the_rest_only_at_start() {
+        let mut p = SimulatorParams::default();
+        retime(&mut p, &[("watchdog_s".into(), ParameterValue::Double(0.2))]).unwrap();
+        assert_eq!(Timing::of(&p).watchdog, Duration::from_millis(200));
+        let err = retime(&mut p, &[("resend_s".into(), ParameterValue::Double(-1.0))]).unwrap_err();
+        assert!(err.contains("resend_s"), "{err}");
+        assert_eq!(p.resend_s, SimulatorParams::default().resend_s, "refused: unchanged");
+        let args: Vec<String> = ["--ros-args", "-p", "mode:=realtime"].iter().map(|a| a.to_string()).collect();
+        let config = crate::config::NodeConfig::for_node::<SimulatorParams>(&args).unwrap();
+        let params: SimulatorParams = config.params("simulator").unwrap();
+        let table = config.parameter_table("simulator", &params, &|n| LIVE_PARAMETERS.contains(&n)).unwrap();
+        assert_eq!(table.get("mode"), Some(&ParameterValue::String("realtime".into())));
+        assert!(table.check("watchdog_s", &ParameterValue::Double(0.1)).is_ok());
+        assert!(table.check("mode", &ParameterValue::String("lockstep".into())).unwrap_err().contains("restart it"));
+        assert!(table.get("rate_hz").is_some(), "the simulation's configuration is listed too");
     }
 
     #[test]

@@ -13,7 +13,8 @@ use crate::NodeError;
 use oil_core::{BoxedPolicy, Command, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::topics;
-use oil_ros::{convert, Executor, ObservationSync, RosArgs, RosNode, Throttle, Wake};
+use oil_params::Params;
+use oil_ros::{convert, Executor, ObservationSync, ParameterServices, ParameterTable, RosArgs, RosNode, Throttle, Wake};
 use serde::{Deserialize, Serialize};
 
 /// The node's own parameters (the PID gains are the `teacher_K` section's).
@@ -66,6 +67,11 @@ impl TeacherNode {
         }
     }
 
+    /// Drives with `teacher` from the next frame on (a retuned one: its PID state starts over).
+    pub fn set_teacher(&mut self, teacher: BoxedPolicy) {
+        self.teacher = teacher;
+    }
+
     /// Output: the command for the newest stamp with both inputs in, if any;
     /// else the last command again when its frame came again.
     pub fn command(&mut self) -> Option<(Command, Time)> {
@@ -113,8 +119,62 @@ impl TeacherNode {
     }
 }
 
-/// Runs teacher `params.teacher_id` of `vehicle` over DDS until stopped; returns its summary.
-pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams, ros: RosArgs) -> Result<serde_json::Value, NodeError> {
+/// What a running teacher may change (`ros2 param set /teacher_K steer_kp 2.0`):
+/// the numbers of its section — gains, speeds, limits — checked as the
+/// parameter file's are and in effect from the next frame (the PID's state
+/// starts over); its name, character and the node's own parameters only
+/// when it starts.
+pub struct TeacherTuning {
+    /// What the node answers on its parameter services.
+    pub table: ParameterTable,
+    /// Its section as it drives with it now.
+    pub gains: Gains,
+}
+
+/// A teacher's section as it drives with it now.
+pub struct Gains {
+    /// The section's parameters.
+    pub params: Params,
+    /// Where the section came from, for errors.
+    pub origin: String,
+}
+
+impl TeacherTuning {
+    /// The tuning of teacher `k` as `config` starts it.
+    pub fn of(config: &NodeConfig, params: &TeacherParams) -> Result<TeacherTuning, NodeError> {
+        let k = params.teacher_id;
+        let gains = crate::config::teacher_gains(&config.file, &config.overrides, k)?;
+        let numbers: Vec<String> = gains.entries().filter(|(_, v, _)| v.is_number()).map(|(n, _, _)| n.to_string()).collect();
+        let table = config.parameter_table(&format!("teacher_{k}"), params, &|name| numbers.iter().any(|n| n == name))?;
+        Ok(TeacherTuning { table, gains: Gains { params: gains, origin: format!("{}: teacher_{k}", config.file.origin()) } })
+    }
+}
+
+impl Gains {
+    /// Builds the teacher `changes` make and drives with it; a teacher that
+    /// does not build (a negative limit, ...) is refused with the reason.
+    pub fn retune(&mut self, logic: &mut TeacherNode, vehicle: VehicleKind, changes: &[oil_ros::parameters::Change]) -> Result<(), String> {
+        let mut gains = self.params.clone();
+        for (name, value) in changes {
+            gains.insert(name.clone(), oil_ros::parameters::json_of_value(value), "ros2 param set");
+        }
+        let teacher = crate::config::teacher_from(&gains, vehicle, &self.origin).map_err(|e| e.to_string())?;
+        logic.set_teacher(teacher);
+        self.params = gains;
+        Ok(())
+    }
+}
+
+/// Runs teacher `params.teacher_id` of `vehicle` over DDS until stopped, its
+/// gains changeable through `tuning`; returns its summary.
+pub fn spin(
+    mut logic: TeacherNode,
+    vehicle: VehicleKind,
+    params: &TeacherParams,
+    ros: RosArgs,
+    tuning: TeacherTuning,
+) -> Result<serde_json::Value, NodeError> {
+    let TeacherTuning { mut table, mut gains } = tuning;
     let id = params.teacher_id;
     let mut exec = Executor::new(Executor::idle_timeout_s(params.max_idle_s))?;
     let mut node = RosNode::new(&format!("teacher_{id}"), ros)?;
@@ -122,6 +182,7 @@ pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams
     let out = CommandPub::new(&mut node, vehicle, &topics::teacher_cmd(id))?;
     exec.report_health(&mut node, vehicle.as_str())?;
     exec.health().set("teacher_id", id);
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
     loop {
         match exec.wait(None)? {
             Wake::Stop => break,
@@ -131,6 +192,7 @@ pub fn spin(mut logic: TeacherNode, vehicle: VehicleKind, params: &TeacherParams
             }
             Wake::Ready | Wake::Deadline => {}
         }
+        services.serve(&mut table, &mut |changes| gains.retune(&mut logic, vehicle, changes));
         inputs.drain_into(&mut logic, &mut exec);
         if let Some((cmd, stamp)) = logic.command() {
             out.send(&cmd, stamp, exec.health());
@@ -149,7 +211,8 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let id = config.params::<TeacherParams>("teacher_pid")?.teacher_id;
     let params: TeacherParams = config.params(&format!("teacher_{id}"))?;
     let logic = TeacherNode::new(config.teacher(params.teacher_id)?, config.sim.dt());
-    spin(logic, config.vehicle, &params, config.ros_for(&format!("teacher_{id}"))?)?;
+    let tuning = TeacherTuning::of(&config, &params)?;
+    spin(logic, config.vehicle, &params, config.ros_for(&format!("teacher_{id}"))?, tuning)?;
     Ok(())
 }
 
@@ -157,6 +220,39 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
 mod tests {
     use super::*;
     use crate::testing::{frame, ConstantPolicy};
+    use ros2_client::parameters::ParameterValue;
+
+    #[test]
+    fn a_retuned_teacher_drives_with_its_new_speed_and_a_bad_value_keeps_the_old_teacher() {
+        let args: Vec<String> = ["--ros-args", "-p", "teacher_id:=1"].iter().map(|a| a.to_string()).collect();
+        let config = NodeConfig::for_node::<TeacherParams>(&args).unwrap();
+        let params: TeacherParams = config.params("teacher_1").unwrap();
+        let TeacherTuning { table, mut gains } = TeacherTuning::of(&config, &params).unwrap();
+        let mut node = TeacherNode::new(config.teacher(1).unwrap(), 1.0 / 60.0);
+        let throttle = |node: &mut TeacherNode, t: f64| {
+            let (p, o) = frame(t);
+            node.on_path(p);
+            node.on_odometry(o);
+            match node.command().unwrap().0 {
+                Command::Car(c) => c.throttle,
+                other => panic!("{other:?}"),
+            }
+        };
+        let before = throttle(&mut node, 1.0);
+        // Teacher 1 cruises at 12 m/s: at 10 m/s it asks for full throttle; told to cruise at 4 m/s it brakes.
+        let mut table = table;
+        table.set(&[("cruise_speed".into(), ParameterValue::Double(4.0))], &mut |c| gains.retune(&mut node, VehicleKind::Car, c)).unwrap();
+        let after = throttle(&mut node, 1.1);
+        assert!(after < before, "cruise_speed 4 m/s: throttle {after} < {before}");
+        assert_eq!(gains.params.get("cruise_speed"), Some(&serde_json::json!(4.0)));
+        let err = table
+            .set(&[("min_speed".into(), ParameterValue::Double(-1.0))], &mut |c| gains.retune(&mut node, VehicleKind::Car, c))
+            .unwrap_err();
+        assert!(err.contains("min_speed") && err.contains("teacher_1"), "{err}");
+        assert_eq!(throttle(&mut node, 1.2), after, "the retuned teacher still drives");
+        assert!(!table.check("teacher_id", &ParameterValue::Integer(2)).unwrap_err().is_empty(), "read only");
+        assert!(table.check("name", &ParameterValue::String("x".into())).is_err(), "its name only at start");
+    }
 
     #[test]
     fn a_teacher_answers_each_stamp_once_when_both_inputs_are_in() {

@@ -4,7 +4,8 @@
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
-//! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
+//! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), ROS 2's
+//! parameter services ([`parameters`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
 //! polling; the stop signal, idle timeouts, rate-limited warnings). The nodes
 //! themselves are types in `oil-nodes`.
@@ -29,6 +30,7 @@ pub mod diagnostics;
 pub mod env;
 pub mod executor;
 pub mod node;
+pub mod parameters;
 pub mod qos;
 pub mod qos_overrides;
 pub mod rosout;
@@ -41,6 +43,7 @@ pub use diagnostics::Health;
 pub use env::DdsEnv;
 pub use executor::{Executor, Throttle, Wake};
 pub use node::RosNode;
+pub use parameters::{ParameterServices, ParameterTable};
 pub use qos_overrides::QosOverrides;
 pub use sync::ObservationSync;
 

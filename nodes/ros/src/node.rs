@@ -12,7 +12,9 @@ use crate::security::SecurityEnv;
 use crate::RosError;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::{
+    Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription,
+};
 use rustdds::DomainParticipantBuilder;
 use serde::Serialize;
 use std::net::Ipv4Addr;
@@ -64,7 +66,9 @@ impl RosNode {
         let context = Context::from_domain_participant(participant).map_err(|e| dds("creating the ROS context", e))?;
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let node_name = NodeName::new(args.namespace_or_root(), &name).map_err(|e| RosError::Args(format!("node name `{name}`: {e}")))?;
-        let node = context.new_node(node_name, NodeOptions::new().enable_rosout(true)).map_err(|e| dds("creating the node", e))?;
+        // The parameter services are ours (`crate::parameters`, served in the node's executor), not ros2-client's spinner's.
+        let options = NodeOptions::new().enable_rosout(true).start_parameter_services(false);
+        let node = context.new_node(node_name, options).map_err(|e| dds("creating the node", e))?;
         crate::rosout::attach(node.logging_handle(), &name);
         let secured = enclave.as_ref().map_or("off".to_string(), |e| e.name.clone());
         tracing::info!(node = %name, namespace = args.namespace_or_root(), domain = env.domain_id, localhost_only = env.localhost_only, security = %secured, "ROS 2 node up");
@@ -100,6 +104,32 @@ impl RosNode {
     fn type_name<M: Message>() -> MessageTypeName {
         let (package, name) = M::SCHEMA.package_and_name();
         MessageTypeName::new(package, name)
+    }
+
+    /// The node's fully qualified name (`/namespace/name`).
+    pub fn fully_qualified_name(&self) -> String {
+        self.node.fully_qualified_name()
+    }
+
+    /// A server of rcl_interfaces service `type_name` on `~/service` (the
+    /// node's private namespace, as ROS 2 names parameter services), reliable,
+    /// keep last 10, with the request/reply `mapping` of the peers' middleware.
+    pub fn parameter_server<Req, Resp>(
+        &mut self,
+        mapping: ServiceMapping,
+        service: &str,
+        type_name: &str,
+    ) -> Result<Server<Req, Resp>, RosError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
+        let fqn = self.fully_qualified_name();
+        let name = Name::new(&fqn, service).map_err(|e| RosError::Args(format!("service `{fqn}/{service}`: {e}")))?;
+        let qos = crate::qos::of(oil_msgs::topics::QosClass::Commands);
+        self.node
+            .create_server(mapping, &name, &ServiceTypeName::new("rcl_interfaces", type_name), qos.clone(), qos)
+            .map_err(|e| dds(&format!("service {fqn}/{service}"), e))
     }
 
     /// A publisher of `M` on topic `name` (resolved).
