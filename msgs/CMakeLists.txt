@@ -4,6 +4,8 @@ project(oil_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CarControl.msg"
@@ -15,7 +17,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimControlResult.msg"
   "msg/SimStep.msg"
   "msg/ModelStatus.msg"
-  DEPENDENCIES std_msgs
+  "msg/SimEvent.msg"
+  "srv/ResetVehicle.srv"
+  "srv/StepFrames.srv"
+  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -677,6 +677,63 @@ fn parameter_services_speak_rmw_cyclonedds_request_headers_when_rmw_implementati
 }
 
 #[test]
+fn the_simulators_services_pause_step_and_reset_it_refuse_bad_requests_and_its_events_say_what_happened() {
+    let domain = 100u16;
+    let track = common::tracks(VehicleKind::Car, "test").remove(0);
+    let oil_sim::Track::Car(car) = &track else { unreachable!() };
+    let at = car.centerline().point_at(200.0);
+    let yaw = car.centerline().heading_at(200.0) as f64;
+    let pose = serde_json::json!({"at_pose": true, "position": {"x": at.x, "y": at.y, "z": 0.0},
+        "orientation": {"x": 0.0, "y": 0.0, "z": (yaw / 2.0).sin(), "w": (yaw / 2.0).cos()}});
+    let calls = serde_json::json!([
+        ["wait", 1.5],
+        ["pause", true],
+        ["wait", 0.5],
+        ["step", 30],
+        ["wait", 0.5],
+        ["step", 0],
+        ["reset", {"track": "nowhere"}],
+        ["reset", {"progress_m": 100.0, "lateral_m": 1.0}],
+        ["reset", {"progress_m": 100.0, "lateral_m": 50.0}],
+        ["reset", pose],
+        ["pause", false],
+        ["step", 5],
+        ["wait", 1.0],
+    ]);
+    let client = cyclone_peer("cyclone_sim.py", &[domain.to_string(), calls.to_string()]);
+    let teacher =
+        oil_node(domain, &["teacher_pid", "--ros-args", "-p", "teacher_id:=1", "-p", "max_idle_s:=20", "-r", "/teacher_1/cmd:=/cmd"])
+            .spawn()
+            .unwrap();
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime"]).spawn().unwrap();
+    let seen = finish(client, Duration::from_secs(90), "cyclone simulator client");
+    common::interrupt(&sim);
+    let summary = finish(sim, Duration::from_secs(30), "simulator");
+    common::interrupt(&teacher);
+    finish(teacher, Duration::from_secs(30), "teacher");
+    let r = &seen["results"];
+    let steps = |k: usize| r[k]["steps"].as_i64().unwrap();
+    assert!(steps(0) > 30, "it ran before the pause: {seen}");
+    assert!(r[1]["success"] == true && steps(2) - steps(1) <= 1, "paused, it does not step: {seen}");
+    assert_eq!((r[3]["success"].as_bool(), r[3]["stepped"].as_u64()), (Some(true), Some(30)), "{seen}");
+    assert!((29..=31).contains(&(steps(3) - steps(2))), "30 frames stepped: {seen}");
+    assert!(steps(4) - steps(3) <= 1, "and paused again: {seen}");
+    assert!(r[5]["success"] == false && r[5]["message"].as_str().unwrap().contains("frames 0"), "{seen}");
+    assert!(r[6]["success"] == false && r[6]["message"].as_str().unwrap().contains("no car track `nowhere`"), "{seen}");
+    assert!(r[7]["success"] == true && (r[7]["progress_m"].as_f64().unwrap() - 100.0).abs() < 0.5, "{seen}");
+    assert!(r[8]["success"] == false && r[8]["message"].as_str().unwrap().contains("off the"), "{seen}");
+    assert!(r[9]["success"] == true && (r[9]["progress_m"].as_f64().unwrap() - 200.0).abs() < 1.0, "placed at the pose: {seen}");
+    assert!(r[10]["success"] == true && r[11]["success"] == false, "a running simulation is not stepped: {seen}");
+    assert!(steps(12) - steps(10) > 20, "it runs again: {seen}");
+    let kinds: Vec<&str> = seen["events"].as_array().unwrap().iter().map(|e| e["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds.iter().filter(|k| **k == "reset").count(), 2, "{kinds:?}");
+    assert!(kinds.contains(&"paused") && kinds.contains(&"resumed"), "{kinds:?}");
+    assert!(summary["steps"].as_u64().unwrap() > 60, "{summary}");
+    let ms: Vec<f64> = [1, 6, 7, 10].iter().map(|k| r[*k]["ms"].as_f64().unwrap()).collect();
+    eprintln!("service round trips (ms; pause, reset refused, reset, resume; the client polls every 2 ms): {ms:?}");
+}
+
+#[test]
 fn a_cyclone_car_with_a_camera_drives_our_perception_and_control_nodes() {
     use oil_core::{Observation, Policy};
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};

@@ -12,6 +12,8 @@
 //!   [`tf2_msgs`], [`visualization_msgs`], [`diagnostic_msgs`] and
 //!   our own [`oil_msgs`], whose `.msg` files live in `msgs/msg/` with a
 //!   package.xml and CMakeLists.txt so a ROS install can `colcon build` them.
+//! * [`services`]: the service types (the simulator's reset and step,
+//!   std_srvs/SetBool).
 //! * [`topics`]: the graph's topics in one catalogue (name, type, QoS class).
 //!
 //! # Example
@@ -38,6 +40,7 @@ pub mod oil_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
+pub mod services;
 pub mod std_msgs;
 pub mod tf2_msgs;
 pub mod topics;

@@ -2,6 +2,7 @@
 //! `.msg` files in `msgs/msg/`, compiled in, so the Rust types, the MCAP
 //! schemas and a ROS install's generated code all read the same file.
 
+use crate::geometry_msgs::{Point, POINT};
 use crate::schema::message;
 use crate::std_msgs::{Header, HEADER};
 use serde::{Deserialize, Serialize};
@@ -168,6 +169,22 @@ pub struct ModelStatus {
     pub message: String,
 }
 
+/// Something that happened in the simulation (`oil_msgs/msg/SimEvent`, topic `/sim/events`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimEvent {
+    /// Stamp: the frame it happened at; frame `map`.
+    pub header: Header,
+    /// `terminal`, `lap`, `reset`, `paused` or `resumed`.
+    pub kind: String,
+    /// For `terminal`: `Collision`, `OffRoad`, `MissedGate`, ...; for `reset`: what asked.
+    pub reason: String,
+    /// Arc length travelled since the lap's start, metres.
+    pub progress_m: f64,
+    /// Where the vehicle is (`map`).
+    pub position: Point,
+}
+
+message!(SimEvent, SIM_EVENT, "oil_msgs/msg/SimEvent", include_str!("../msg/SimEvent.msg"), [HEADER, POINT]);
 message!(SimControl, SIM_CONTROL, "oil_msgs/msg/SimControl", include_str!("../msg/SimControl.msg"), [HEADER]);
 message!(SimControlResult, SIM_CONTROL_RESULT, "oil_msgs/msg/SimControlResult", include_str!("../msg/SimControlResult.msg"), [HEADER]);
 message!(SimStep, SIM_STEP, "oil_msgs/msg/SimStep", include_str!("../msg/SimStep.msg"), [HEADER]);

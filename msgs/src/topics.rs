@@ -107,6 +107,9 @@ pub const TF: Topic = fixed("/tf", tf2_msgs::TFMessage::SCHEMA, QosClass::Comman
 /// The fixed frames (`map` -> `odom`, `base_link` -> `camera_link` -> `camera_optical_frame`), latched.
 pub const TF_STATIC: Topic = fixed("/tf_static", tf2_msgs::TFMessage::SCHEMA, QosClass::Latched);
 
+/// What happened in the simulation (`oil_msgs/SimEvent`): crashes and leaving the road, laps, resets, pauses.
+pub const SIM_EVENTS: Topic = fixed("/sim/events", oil_msgs::SimEvent::SCHEMA, QosClass::Commands);
+
 /// What the track looks like in a 3D view (`visualization_msgs/MarkerArray`, latched, in `map`):
 /// the car's lane centre, edges and checkpoints; the UAV's gates, racing line and cones.
 pub const TRACK_MARKERS: Topic = fixed("/track/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::Latched);
@@ -141,6 +144,7 @@ pub const GRAPH: &[Topic] = &[
     PERCEPTION_MARKERS,
     TRACK_MARKERS,
     DIAGNOSTICS,
+    SIM_EVENTS,
 ];
 
 /// The command topic of teacher `k` (1-5) as `oil launch` names it: the

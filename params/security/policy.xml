@@ -20,6 +20,7 @@
             <topic>/track</topic>
             <topic>/sim/step</topic>
             <topic>/sim/control_result</topic>
+            <topic>/sim/events</topic>
             <topic>/tf</topic>
             <topic>/tf_static</topic>
             <topic>/track/markers</topic>
@@ -35,6 +36,9 @@
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
+            <service>/sim/reset</service>
+            <service>/sim/pause</service>
+            <service>/sim/step_frames</service>
             <service>~/describe_parameters</service>
             <service>~/get_parameter_types</service>
             <service>~/get_parameters</service>
@@ -318,6 +322,7 @@
             <topic>/waypoints/markers</topic>
             <topic>/perception/waypoints/markers</topic>
             <topic>/diagnostics</topic>
+            <topic>/sim/events</topic>
             <topic>/teacher_1/cmd</topic>
             <topic>/teacher_2/cmd</topic>
             <topic>/teacher_3/cmd</topic>

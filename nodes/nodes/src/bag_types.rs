@@ -63,7 +63,7 @@ impl<M: Message + serde::Serialize + 'static> RawPublisher for TypedPublisher<M>
 macro_rules! with_known_types {
     ($name:expr, $f:ident, $($arg:expr),*) => {{
         use oil_msgs::nav_msgs::{Odometry, Path};
-        use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl};
+        use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimEvent, SimStep, TrackInfo, UavControl};
         use oil_msgs::rosgraph_msgs::Clock;
         use oil_msgs::sensor_msgs::{CameraInfo, Image};
         use oil_msgs::tf2_msgs::TFMessage;
@@ -83,6 +83,7 @@ macro_rules! with_known_types {
             n if n == SimControl::SCHEMA.name => $f::<SimControl>($($arg),*),
             n if n == SimControlResult::SCHEMA.name => $f::<SimControlResult>($($arg),*),
             n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
+            n if n == SimEvent::SCHEMA.name => $f::<SimEvent>($($arg),*),
             n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
             n if n == TFMessage::SCHEMA.name => $f::<TFMessage>($($arg),*),
             n if n == MarkerArray::SCHEMA.name => $f::<MarkerArray>($($arg),*),
@@ -107,6 +108,7 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/SimControl",
     "oil_msgs/msg/SimControlResult",
     "oil_msgs/msg/SimStep",
+    "oil_msgs/msg/SimEvent",
     "oil_msgs/msg/ModelStatus",
     "tf2_msgs/msg/TFMessage",
     "visualization_msgs/msg/MarkerArray",

@@ -40,6 +40,7 @@ pub mod perception;
 pub mod player;
 pub mod publish_model;
 pub mod recorder;
+pub mod sim_services;
 pub mod simulator;
 pub mod simulator_params;
 #[cfg(feature = "supervisor")]

@@ -11,6 +11,10 @@
 //! `/cmd` (oil_msgs/CarControl or UavControl) and `/sim/control`
 //! (oil_msgs/SimControl: snapshot, restore, reset, forget — what OIL's
 //! supervisor rolls its drivers out with), answered on `/sim/control_result`.
+//! A ROS user's services beside it ([`crate::sim_services`]): `/sim/reset`
+//! (to a track position or a pose), `/sim/pause`, `/sim/step_frames` (a
+//! paused simulation steps N frames), and `/sim/events` (crashes, leaving
+//! the road, laps, resets, pauses).
 //!
 //! Time: the published stamps never repeat. After a restore or a reset the
 //! clock skips ahead by `episode_gap_s` (the simulated state's own time, which
@@ -28,6 +32,7 @@
 //! control requests, and steps per second from the first step to the last.
 
 use crate::command_topics::CommandSub;
+use crate::sim_services::SimServices;
 use crate::simulator_params::{SimMode, SimulatorParams};
 use crate::NodeError;
 use oil_core::{Command, VehicleKind};
@@ -36,6 +41,7 @@ use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::oil_msgs::{SimControl, SimControlResult, SimStep, TrackInfo};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
+use oil_msgs::services::{ResetVehicleRequest, ResetVehicleResponse};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::tf2_msgs::TFMessage;
 use oil_msgs::topics;
@@ -367,6 +373,68 @@ impl SimulatorNode {
         self.world.answer(req, &self.cfg)
     }
 
+    /// Input: a `/sim/reset` request. Output: its answer, and whether a new
+    /// episode starts. A request that cannot be done (an unknown track, a
+    /// place off the road, numbers that are not finite) changes nothing.
+    pub fn on_reset(&mut self, req: &ResetVehicleRequest) -> (ResetVehicleResponse, bool) {
+        let refuse = |message: String, w: &World| {
+            let track = w.track.name().to_string();
+            (
+                ResetVehicleResponse {
+                    success: false,
+                    message,
+                    track,
+                    progress_m: w.sim.track_position().progress,
+                    lap_length_m: w.sim.lap_length() as f64,
+                },
+                false,
+            )
+        };
+        let p = &req.pose;
+        let numbers = [req.progress_m, req.lateral_m, req.heading_offset_rad, p.position.x, p.position.y, p.position.z, p.orientation.w];
+        if numbers.iter().any(|v| !v.is_finite()) {
+            return refuse("progress_m, lateral_m, heading_offset_rad and the pose must be finite numbers".into(), &self.world);
+        }
+        let before = (self.world.sim.clone(), self.world.track.clone(), self.world.clock_offset);
+        let as_control = SimControl { op: "reset".into(), track: req.track.clone(), ..SimControl::default() };
+        let (result, changed) = self.world.handle(&as_control, &self.cfg);
+        if !result.ok {
+            return refuse(result.message, &self.world);
+        }
+        let sim = &self.world.sim;
+        let (progress, lateral, heading) = if req.at_pose {
+            let at = nalgebra::Vector3::new(p.position.x as f32, p.position.y as f32, p.position.z as f32);
+            let on = sim.path().project(&at, None);
+            let (_, _, yaw) = p.orientation.to_euler();
+            (on.s as f64, on.lateral, oil_sim::geometry::wrap_angle(yaw as f32 - sim.path().heading_at(on.s)))
+        } else {
+            (req.progress_m, req.lateral_m as f32, req.heading_offset_rad as f32)
+        };
+        let road = match &self.world.track {
+            Track::Car(t) => Some(t.width_m),
+            Track::Uav(_) => None,
+        };
+        if let Some(width) = road.filter(|w| lateral.abs() > w * 0.5) {
+            (self.world.sim, self.world.track, self.world.clock_offset) = before;
+            return refuse(format!("{lateral:.2} m from the centre is off the {width} m road"), &self.world);
+        }
+        let sim = &mut self.world.sim;
+        sim.place(progress, lateral, heading);
+        let response = ResetVehicleResponse {
+            success: true,
+            message: String::new(),
+            track: self.world.track.name().to_string(),
+            progress_m: sim.track_position().progress,
+            lap_length_m: sim.lap_length() as f64,
+        };
+        (response, changed)
+    }
+
+    /// Laps driven since the node started (progress over the lap length, whole laps).
+    pub fn laps(&self) -> u64 {
+        (self.counts.progress_m / self.world.sim.lap_length().max(1.0) as f64).floor().max(0.0) as u64
+    }
+
     /// Input: the command for the frame stamped `stamp`. Output: what the step did.
     pub fn step(&mut self, cmd: Command, stamp: Time) -> SimStep {
         let c = &mut self.counts;
@@ -518,6 +586,7 @@ struct Io {
     unreadable: u64,
     timing: Timing,
     parameters: Option<Parameters>,
+    services: SimServices,
 }
 
 /// What a frame's wait ended with.
@@ -526,6 +595,8 @@ enum Frame {
     Step(Command),
     /// A control request changed the state: publish the new frame.
     NewEpisode,
+    /// The simulation was paused and may step again: publish the frame.
+    Resumed,
     /// Stop.
     Stop,
 }
@@ -555,7 +626,8 @@ impl Io {
         let track_markers = node.publish_on(&topics::TRACK_MARKERS)?;
         let steps = node.publish_on(&topics::SIM_STEP)?;
         let timing = Timing::of(&SimulatorParams::default());
-        Ok(Io { out, commands, control, steps, track, tf_static, track_markers, unreadable: 0, timing, parameters: None })
+        let services = SimServices::new(node, exec)?;
+        Ok(Io { out, commands, control, steps, track, tf_static, track_markers, unreadable: 0, timing, parameters: None, services })
     }
 
     /// The latched `/track`, `/tf_static` and `/track/markers` of the episode.
@@ -575,8 +647,7 @@ impl Io {
     fn lockstep(&mut self, logic: &mut SimulatorNode, exec: &mut Executor, stamp: Time) -> Result<Frame, NodeError> {
         let mut sent = Instant::now();
         loop {
-            self.serve_parameters();
-            if self.control.serve(logic, &mut self.unreadable) {
+            if self.serve_requests(logic) {
                 return Ok(Frame::NewEpisode);
             }
             let waiting = self.commands.drain(&mut self.unreadable, exec.health());
@@ -613,6 +684,9 @@ impl Io {
                 return Ok(Frame::Stop);
             }
             self.serve_parameters();
+            if self.services.serve(logic) {
+                return Ok(Frame::NewEpisode);
+            }
             let now = Instant::now();
             for (c, t) in self.commands.drain(&mut self.unreadable, exec.health()) {
                 answered |= t == stamp;
@@ -628,9 +702,38 @@ impl Io {
             }
         }
         if self.control.serve(logic, &mut self.unreadable) {
+            self.services.event(logic, "reset", "/sim/control");
             return Ok(Frame::NewEpisode);
         }
         Ok(Frame::Step(logic.realtime_command(stamp, Instant::now(), self.timing.watchdog)))
+    }
+
+    /// Answers parameter, service and `/sim/control` requests; true when a new episode starts.
+    fn serve_requests(&mut self, logic: &mut SimulatorNode) -> bool {
+        self.serve_parameters();
+        let reset = self.services.serve(logic);
+        let controlled = self.control.serve(logic, &mut self.unreadable);
+        if controlled {
+            self.services.event(logic, "reset", "/sim/control");
+        }
+        reset || controlled
+    }
+
+    /// Paused: waits, answering requests, until the simulation may step again
+    /// (resumed, or asked to step) or a reset starts a new episode.
+    fn hold(&mut self, logic: &mut SimulatorNode, exec: &mut Executor) -> Result<Frame, NodeError> {
+        loop {
+            if self.serve_requests(logic) {
+                return Ok(Frame::NewEpisode);
+            }
+            if self.services.may_step() {
+                return Ok(Frame::Resumed);
+            }
+            match exec.wait(None)? {
+                Wake::Stop | Wake::Idle => return Ok(Frame::Stop),
+                Wake::Ready | Wake::Deadline => {}
+            }
+        }
     }
 
     /// Answers `ros2 param` requests; the timings change at once.
@@ -721,6 +824,16 @@ pub fn spin(
                 *r = renderer(&logic);
             }
         }
+        if !io.services.may_step() {
+            match io.hold(&mut logic, &mut exec)? {
+                Frame::Stop => break,
+                _ => {
+                    // Time did not pass while paused: the next tick is a frame from now.
+                    next_tick = Instant::now();
+                    continue;
+                }
+            }
+        }
         let stamp = logic.stamp();
         io.out.publish(logic.sim(), stamp);
         let health = exec.health();
@@ -736,11 +849,20 @@ pub fn spin(
         };
         match frame {
             Frame::Step(cmd) => {
-                if let Err(e) = io.steps.publish(logic.step(cmd, stamp)) {
+                let laps = logic.laps();
+                let step = logic.step(cmd, stamp);
+                if step.terminal {
+                    io.services.event_at(&logic, stamp, "terminal", &step.reason);
+                }
+                if logic.laps() > laps {
+                    io.services.event(&logic, "lap", &format!("lap {}", logic.laps()));
+                }
+                if let Err(e) = io.steps.publish(step) {
                     tracing::warn!(error = %e, "could not publish /sim/step");
                 }
+                io.services.stepped(&logic);
             }
-            Frame::NewEpisode => {}
+            Frame::NewEpisode | Frame::Resumed => {}
             Frame::Stop => break,
         }
     }
@@ -926,6 +1048,41 @@ mod tests {
         assert!(table.check("watchdog_s", &ParameterValue::Double(0.1)).is_ok());
         assert!(table.check("mode", &ParameterValue::String("lockstep".into())).unwrap_err().contains("restart it"));
         assert!(table.get("rate_hz").is_some(), "the simulation's configuration is listed too");
+    }
+
+    #[test]
+    fn a_reset_places_the_car_where_asked_and_a_bad_one_changes_nothing() {
+        let track = oil_sim::track::generate::track_set(VehicleKind::Car, oil_sim::track::generate::UNSEEN_SET, 1).unwrap().remove(0);
+        let mut node = SimulatorNode::new(track.clone(), Vec::new(), SimConfig::for_vehicle(VehicleKind::Car), 1.0).unwrap();
+        for _ in 0..30 {
+            let stamp = node.stamp();
+            node.step(Command::Car(CarCommand { throttle: 0.5, steering: 0.0 }), stamp);
+        }
+        let (state, stamp) = (node.sim().observe(), node.stamp());
+        let bad = [
+            ResetVehicleRequest { progress_m: f64::NAN, ..ResetVehicleRequest::default() },
+            ResetVehicleRequest { track: "nowhere".into(), ..ResetVehicleRequest::default() },
+            ResetVehicleRequest { progress_m: 50.0, lateral_m: 40.0, ..ResetVehicleRequest::default() },
+        ];
+        for (req, needle) in bad.iter().zip(["finite", "no car track `nowhere`", "off the"]) {
+            let (r, changed) = node.on_reset(req);
+            assert!(!r.success && !changed && r.message.contains(needle), "{r:?}");
+            assert_eq!((node.sim().observe(), node.stamp()), (state, stamp), "nothing changed");
+        }
+        let (r, changed) = node.on_reset(&ResetVehicleRequest { progress_m: 120.0, lateral_m: 1.5, ..ResetVehicleRequest::default() });
+        assert!(r.success && changed && (r.progress_m - 120.0).abs() < 1e-3, "{r:?}");
+        assert!((node.sim().track_position().lateral - 1.5).abs() < 0.05, "{:?}", node.sim().track_position());
+        assert!(node.stamp() > stamp, "a new episode, a later stamp");
+        // At a pose: the nearest track point, the pose's heading.
+        let Track::Car(car) = &track else { unreachable!() };
+        let (p, yaw) = (car.centerline().point_at(300.0), car.centerline().heading_at(300.0) as f64 + 0.2);
+        let pose = oil_msgs::geometry_msgs::Pose {
+            position: oil_msgs::geometry_msgs::Point { x: p.x as f64, y: p.y as f64, z: 0.0 },
+            orientation: oil_msgs::geometry_msgs::Quaternion::from_euler(0.0, 0.0, yaw),
+        };
+        let (r, _) = node.on_reset(&ResetVehicleRequest { at_pose: true, pose, ..ResetVehicleRequest::default() });
+        assert!(r.success && (r.progress_m - 300.0).abs() < 0.5, "{r:?}");
+        assert!((node.sim().observe().state.orientation.yaw as f64 - yaw).abs() < 1e-3);
     }
 
     #[test]

@@ -42,7 +42,7 @@ pub use clock::NodeClock;
 pub use diagnostics::Health;
 pub use env::DdsEnv;
 pub use executor::{Executor, Throttle, Wake};
-pub use node::RosNode;
+pub use node::{RosNode, Srv};
 pub use parameters::{ParameterServices, ParameterTable};
 pub use qos_overrides::QosOverrides;
 pub use sync::ObservationSync;

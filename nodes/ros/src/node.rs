@@ -10,14 +10,35 @@ use crate::env::DdsEnv;
 use crate::qos_overrides::Endpoint;
 use crate::security::SecurityEnv;
 use crate::RosError;
+use oil_msgs::services::ServiceType;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
 use ros2_client::{
     Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription,
 };
 use rustdds::DomainParticipantBuilder;
-use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::net::Ipv4Addr;
+
+/// The request/reply mapping of services: rmw_fastrtps' "enhanced" RPC over
+/// DDS mapping (ROS 2's default middleware; the request's identity in the
+/// inline QoS) unless `RMW_IMPLEMENTATION` names rmw_cyclonedds, whose
+/// mapping carries it in a header before the payload.
+pub fn service_mapping() -> ServiceMapping {
+    match std::env::var("RMW_IMPLEMENTATION") {
+        Ok(rmw) if rmw.contains("cyclonedds") => ServiceMapping::Cyclone,
+        _ => ServiceMapping::Enhanced,
+    }
+}
+
+/// A request or response of one of our service types, as ros2-client serves
+/// it: the serde type itself on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Srv<T>(pub T);
+
+impl<T: Serialize + DeserializeOwned> ros2_client::Message for Srv<T> {}
 
 /// A running node.
 pub struct RosNode {
@@ -112,24 +133,36 @@ impl RosNode {
     }
 
     /// A server of rcl_interfaces service `type_name` on `~/service` (the
-    /// node's private namespace, as ROS 2 names parameter services), reliable,
-    /// keep last 10, with the request/reply `mapping` of the peers' middleware.
-    pub fn parameter_server<Req, Resp>(
-        &mut self,
-        mapping: ServiceMapping,
-        service: &str,
-        type_name: &str,
-    ) -> Result<Server<Req, Resp>, RosError>
+    /// node's private namespace, as ROS 2 names parameter services).
+    pub fn parameter_server<Req, Resp>(&mut self, service: &str, type_name: &str) -> Result<Server<Req, Resp>, RosError>
     where
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
         let fqn = self.fully_qualified_name();
         let name = Name::new(&fqn, service).map_err(|e| RosError::Args(format!("service `{fqn}/{service}`: {e}")))?;
+        self.server_on(&name, &ServiceTypeName::new("rcl_interfaces", type_name))
+    }
+
+    /// A server of our service type `srv` on `name` (resolved: namespace and remaps, as topics are).
+    pub fn service<Req, Resp>(&mut self, name: &str, srv: &ServiceType) -> Result<Server<Srv<Req>, Srv<Resp>>, RosError>
+    where
+        Req: Serialize + DeserializeOwned + Clone + 'static,
+        Resp: Serialize + DeserializeOwned + 'static,
+    {
+        let (parsed, _) = self.topic(name)?;
+        self.server_on(&parsed, &ServiceTypeName::new(srv.package, srv.name))
+    }
+
+    /// A server on `name`: reliable, keep last 10 (ROS 2's service QoS), with
+    /// the request/reply mapping of the peers' middleware ([`service_mapping`]).
+    fn server_on<Req, Resp>(&mut self, name: &Name, type_name: &ServiceTypeName) -> Result<Server<Req, Resp>, RosError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
         let qos = crate::qos::of(oil_msgs::topics::QosClass::Commands);
-        self.node
-            .create_server(mapping, &name, &ServiceTypeName::new("rcl_interfaces", type_name), qos.clone(), qos)
-            .map_err(|e| dds(&format!("service {fqn}/{service}"), e))
+        self.node.create_server(service_mapping(), name, type_name, qos.clone(), qos).map_err(|e| dds(&format!("service {name:?}"), e))
     }
 
     /// A publisher of `M` on topic `name` (resolved).

@@ -13,16 +13,13 @@
 //! at once, or refuses it with its reason. An atomic set applies all or none.
 //!
 //! Requests and replies use the service mapping of the ROS 2 middleware the
-//! peers use: the RPC-over-DDS "enhanced" mapping of rmw_fastrtps (ROS 2's
-//! default; the request identity in the inline QoS) unless
-//! `RMW_IMPLEMENTATION` names rmw_cyclonedds, whose mapping carries the
-//! identity in a header before the payload.
+//! peers use ([`crate::node::service_mapping`]).
 
 use crate::{Executor, RosError, RosNode};
 use ros2_client::parameters::raw;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::rcl_interfaces::*;
-use ros2_client::{Message, Server, ServiceMapping};
+use ros2_client::{Message, Server};
 use std::collections::BTreeMap;
 
 /// A parameter's name and its new value.
@@ -213,13 +210,6 @@ impl ParameterTable {
     }
 }
 
-fn service_mapping() -> ServiceMapping {
-    match std::env::var("RMW_IMPLEMENTATION") {
-        Ok(rmw) if rmw.contains("cyclonedds") => ServiceMapping::Cyclone,
-        _ => ServiceMapping::Enhanced,
-    }
-}
-
 /// The six services; see the module doc.
 pub struct ParameterServices {
     list: Server<ListParametersRequest, ListParametersResponse>,
@@ -256,14 +246,13 @@ fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(
 impl ParameterServices {
     /// Offers the services of `node`, woken by `exec`.
     pub fn new(node: &mut RosNode, exec: &mut Executor) -> Result<ParameterServices, RosError> {
-        let mapping = service_mapping();
         let mut s = ParameterServices {
-            list: node.parameter_server(mapping, "list_parameters", "ListParameters")?,
-            get: node.parameter_server(mapping, "get_parameters", "GetParameters")?,
-            types: node.parameter_server(mapping, "get_parameter_types", "GetParameterTypes")?,
-            describe: node.parameter_server(mapping, "describe_parameters", "DescribeParameters")?,
-            set: node.parameter_server(mapping, "set_parameters", "SetParameters")?,
-            set_atomically: node.parameter_server(mapping, "set_parameters_atomically", "SetParametersAtomically")?,
+            list: node.parameter_server("list_parameters", "ListParameters")?,
+            get: node.parameter_server("get_parameters", "GetParameters")?,
+            types: node.parameter_server("get_parameter_types", "GetParameterTypes")?,
+            describe: node.parameter_server("describe_parameters", "DescribeParameters")?,
+            set: node.parameter_server("set_parameters", "SetParameters")?,
+            set_atomically: node.parameter_server("set_parameters_atomically", "SetParametersAtomically")?,
             answered: 0,
             refused: 0,
         };
