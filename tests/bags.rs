@@ -360,7 +360,9 @@ fn launch_records_the_whole_graph_from_its_first_frame() {
     assert!(count(topics::TF.name) >= 299 && count(topics::TF_STATIC.name) == 1, "{:?}", info.topics);
     // What a 3D view draws: the track once (latched), the waypoints per frame (best effort, so nearly every frame).
     assert!(count(topics::TRACK_MARKERS.name) == 1 && count(topics::WAYPOINT_MARKERS.name) > 200, "{:?}", info.topics);
-    // The nodes' health as they stop (a run this short ends before their first 1 s report).
+    // The nodes' health as they stop (a run this short ends before their first 1 s report): at least
+    // the simulator's, which the recorder hears before launch stops it. Regression: none was recorded
+    // when the simulator exited right after publishing its last report.
     assert!(count(topics::DIAGNOSTICS.name) >= 1, "{:?}", info.topics);
     let msgs = BagReader::open(&bag).unwrap().read_all().unwrap();
     let drawn: oil_msgs::visualization_msgs::MarkerArray =

@@ -27,6 +27,11 @@ use std::time::{Duration, Instant};
 /// notices SIGINT (ten wake-ups a second cost nothing measurable).
 const STOP_CHECK: Duration = Duration::from_millis(100);
 
+/// How long a finishing node lingers after its last `/diagnostics` report, so
+/// that it goes out before the process exits (CI once recorded none of a short
+/// run's final reports).
+const FINAL_REPORT_LINGER: Duration = Duration::from_millis(150);
+
 /// The token of the executor's own [`Waker`].
 const WAKER: Token = Token(0);
 
@@ -148,6 +153,11 @@ impl Executor {
             self.health.handled(t.elapsed());
         }
         self.publish_health(Instant::now());
+        if self.diagnostics.is_some() {
+            // A reliable sample still in the writer is lost when the process exits
+            // (ros2-client offers no wait for acknowledgements): the last report gets a moment.
+            std::thread::sleep(FINAL_REPORT_LINGER);
+        }
         print_summary(summary);
     }
 
