@@ -520,7 +520,8 @@ fn the_vehicle_binary_depends_on_neither_burn_nor_plotters() {
     for name in ["oil-nodes", "oil-ros", "tract-onnx", "rustdds"] {
         assert!(tree.lines().any(|l| l.starts_with(&format!("{name} "))), "oil-vehicle should link {name}:\n{tree}");
     }
-    for name in ["burn", "plotters", "oil-train", "indicatif"] {
+    // Nor the Foxglove SDK (and its tokio server): the live view is the `oil` binary's bridge.
+    for name in ["burn", "plotters", "oil-train", "indicatif", "foxglove"] {
         let found: Vec<&str> = tree.lines().filter(|l| l.starts_with(&format!("{name} ")) || l.starts_with(&format!("{name}-"))).collect();
         assert!(found.is_empty(), "oil-vehicle links {found:?}");
     }

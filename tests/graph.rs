@@ -734,6 +734,51 @@ fn the_simulators_services_pause_step_and_reset_it_refuse_bad_requests_and_its_e
 }
 
 #[test]
+fn a_foxglove_websocket_client_subscribes_to_the_live_graph_and_decodes_odometry_and_camera_frames() {
+    let domain = 101u16;
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let bridge = oil_node(domain, &["foxglove_bridge", "--ros-args", "-p", &format!("port:={port}")]).spawn().unwrap();
+    let py = common::python();
+    let client = Command::new(&py)
+        .arg(common::root().join("tests/interop/foxglove_client.py"))
+        .args([format!("ws://127.0.0.1:{port}"), "20".into(), "40".into(), "/odom".into(), "/camera/image_raw".into()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "camera:=true", "-p", "max_steps:=600"])
+        .spawn()
+        .unwrap();
+    let seen = finish(client, Duration::from_secs(60), "foxglove client");
+    common::interrupt(&sim);
+    finish(sim, Duration::from_secs(30), "simulator");
+    common::interrupt(&bridge);
+    let summary = finish(bridge, Duration::from_secs(30), "foxglove bridge");
+    assert_eq!(seen["subprotocol"], "foxglove.sdk.v1", "{seen}");
+    let channels = seen["channels"].as_array().unwrap();
+    let odom = channels.iter().find(|c| c["topic"] == "/odom").unwrap_or_else(|| panic!("/odom not advertised: {seen}"));
+    assert_eq!((odom["encoding"].as_str(), odom["schemaEncoding"].as_str()), (Some("cdr"), Some("ros2msg")));
+    assert_eq!(odom["schemaName"], "nav_msgs/msg/Odometry");
+    assert!(channels.iter().any(|c| c["topic"] == "/track/markers"), "the whole catalogue: {seen}");
+    let got = &seen["got"];
+    let odoms = got["/odom"].as_array().unwrap();
+    assert_eq!(odoms.len(), 20, "{seen}");
+    assert!(odoms.iter().all(|o| o["frame_id"] == "odom" && o["child_frame_id"] == "base_link"), "{seen}");
+    // In order (a realtime frame is sent again while its command is missing: the same stamp twice).
+    assert!(odoms.windows(2).all(|w| w[1]["stamp"].as_f64() >= w[0]["stamp"].as_f64()), "in order: {seen}");
+    assert!(odoms.last().unwrap()["stamp"].as_f64() > odoms[0]["stamp"].as_f64(), "live: {seen}");
+    let images = got["/camera/image_raw"].as_array().unwrap();
+    assert!(!images.is_empty(), "camera frames: {seen}");
+    let (w, h) = (images[0]["width"].as_u64().unwrap(), images[0]["height"].as_u64().unwrap());
+    assert_eq!((images[0]["encoding"].as_str(), images[0]["frame_id"].as_str()), (Some("rgb8"), Some("camera_optical_frame")));
+    assert_eq!(images[0]["bytes"].as_u64(), Some(w * h * 3));
+    assert!(summary["forwarded"].as_u64().unwrap() >= 20, "{summary}");
+    let refused = common::oil(&["launch", "--foxglove", "--secure", "/nonexistent"]);
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("not with --secure"), "{}", String::from_utf8_lossy(&refused.stderr));
+}
+
+#[test]
 fn a_cyclone_car_with_a_camera_drives_our_perception_and_control_nodes() {
     use oil_core::{Observation, Policy};
     use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};

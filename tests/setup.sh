@@ -17,7 +17,7 @@ fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-if ! .venv/bin/python -c "import onnxruntime, onnx, numpy, rosbags, mcap, mcap_ros2, cyclonedds.domain" 2>/dev/null; then
+if ! .venv/bin/python -c "import onnxruntime, onnx, numpy, rosbags, mcap, mcap_ros2, cyclonedds.domain, websockets" 2>/dev/null; then
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/interop/requirements.txt
 fi
 .venv/bin/python -c "import onnxruntime, onnx, importlib.metadata as m; print('interop peers: onnxruntime', onnxruntime.__version__, '/ onnx', onnx.__version__, '/ rosbags', m.version('rosbags'), '/ mcap-ros2-support', m.version('mcap-ros2-support'))"

@@ -10,7 +10,8 @@
 //! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`];
 //! with the `supervisor` feature (it trains: burn and oil-train come with
 //! it) the OIL `supervisor` and the `graph_world` it rolls out in over the
-//! graph. The committed [`tracks`] are compiled in; [`markers`] draws the
+//! graph; with the `foxglove` feature the `foxglove_bridge` (the graph live
+//! in the Foxglove app, over its WebSocket protocol). The committed [`tracks`] are compiled in; [`markers`] draws the
 //! track and the waypoints for a 3D view.
 //!
 //! # Example
@@ -30,6 +31,8 @@ pub mod bag_types;
 pub mod command_topics;
 pub mod config;
 pub mod control;
+#[cfg(feature = "foxglove")]
+pub mod foxglove_bridge;
 #[cfg(feature = "supervisor")]
 pub mod graph_world;
 pub mod markers;

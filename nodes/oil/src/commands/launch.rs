@@ -10,7 +10,8 @@
 //! `--steps` environment steps of OIL), or on Ctrl-C / SIGTERM, which is
 //! passed to every node so each finishes cleanly. `--record FILE` adds the
 //! bag recorder; `--history FILE` (with `--driver oil`) the supervisor's bag
-//! of models and status.
+//! of models and status; `--foxglove [PORT]` the Foxglove WebSocket bridge,
+//! so the Foxglove app shows the run live (ws://127.0.0.1:PORT).
 //!
 //! Each process's start is reported with its pid; a node that dies (killed,
 //! or failed) while the graph runs is reported by name with how it ended,
@@ -85,6 +86,10 @@ pub struct LaunchArgs {
     /// security generate-artifacts DIR`), under ROS_SECURITY_STRATEGY=Enforce.
     #[arg(long, value_name = "KEYSTORE")]
     pub secure: Option<PathBuf>,
+    /// Serve the graph live to the Foxglove app on ws://127.0.0.1:PORT (the
+    /// `foxglove_bridge` node; default port 8765).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, default_missing_value = "8765")]
+    pub foxglove: Option<u16>,
 }
 
 /// In a secured graph, how long the simulator runs before the other nodes
@@ -227,6 +232,12 @@ fn graph(a: &LaunchArgs) -> Result<Vec<Spec>> {
             extra.extend(p(format!("bag:={}", h.display())));
         }
         specs.push(ros("supervisor", &extra));
+    }
+    if let Some(port) = a.foxglove {
+        if a.secure.is_some() {
+            bail!("--foxglove serves the graph's topics unencrypted to any local client: not with --secure");
+        }
+        specs.push(ros("foxglove_bridge", &p(format!("port:={port}"))));
     }
     if a.secure.is_some() {
         for s in &mut specs {
