@@ -370,6 +370,22 @@ fn launch_records_the_whole_graph_from_its_first_frame() {
     let track = oil_nodes::tracks::committed_tracks(oil_core::VehicleKind::Car).unwrap().remove(0);
     assert_eq!(drawn, oil_nodes::markers::track_markers(&track, drawn.markers[0].header.stamp), "the track, as drawn");
     assert_eq!(python_reads(&bag, None), info.messages as usize, "both Python readers decode every message, /tf and the markers included");
+    // `oil bag markers` draws what a 3D view shows out of the bag's own markers.
+    let png_path = d.path().join("markers.png");
+    let drawn: serde_json::Value = serde_json::from_str(
+        common::oil_ok(&["bag", "markers", bag.to_str().unwrap(), "-o", png_path.to_str().unwrap()]).lines().last().unwrap(),
+    )
+    .unwrap();
+    assert!(drawn["track_markers"].as_u64().unwrap() >= 5 && drawn["frames"].as_u64().unwrap() >= 4, "{drawn}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png_path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let frame = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!((frame.width, frame.height), (1000, 1000));
+    // The road edges are drawn in white, the waypoints in green, on a dark background.
+    let rgb: Vec<&[u8]> = pixels[..frame.buffer_size()].chunks(3).collect();
+    assert!(rgb.iter().filter(|p| p[0] > 230 && p[1] > 230 && p[2] > 230).count() > 1500, "road edges");
+    assert!(rgb.iter().filter(|p| p[1] > 180 && p[0] < 80 && p[2] < 120).count() > 50, "green waypoints");
     let refused = common::oil(&["launch", "--in-process", "--record", bag.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&refused.stderr).contains("leave out --in-process"));
 }

@@ -646,6 +646,16 @@ fn ros2_param_services_answer_a_cyclone_client_refuse_what_cannot_change_and_ret
     std::thread::sleep(Duration::from_millis(200));
     common::interrupt(&teacher);
     finish(teacher, Duration::from_secs(30), "teacher");
+    // The bag recorder answers too, read only.
+    let bag = std::env::temp_dir().join(format!("oil-params-{}.mcap", std::process::id()));
+    let recorder = common::oil_on(domain).args(["bag", "record", "-o", bag.to_str().unwrap(), "--duration", "20"]).spawn().unwrap();
+    let seen = call_parameters(domain, "/recorder", "enhanced", serde_json::json!([["list"], ["set", "output", "elsewhere.mcap"]]));
+    let names = seen["results"][0]["names"].as_array().unwrap();
+    assert!(names.iter().any(|n| n == "output") && names.iter().any(|n| n == "topics"), "{seen}");
+    assert_eq!(seen["results"][1]["results"][0]["successful"], false, "{seen}");
+    common::interrupt(&recorder);
+    finish(recorder, Duration::from_secs(30), "recorder");
+    std::fs::remove_file(&bag).ok();
 }
 
 #[test]

@@ -30,7 +30,7 @@ use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
 use oil_ros::executor::drain;
 use oil_ros::{convert, RosNode};
-use oil_ros::{Executor, Wake};
+use oil_ros::{Executor, ParameterServices, ParameterTable, Wake};
 use oil_sim::StepInfo;
 use oil_train::{Drive, Driver, OilWorld, WorldError};
 use ros2_client::{Publisher, Subscription};
@@ -113,6 +113,8 @@ pub struct GraphWorld {
     unreadable: u64,
     on_model: Box<dyn FnMut(&ControlModel)>,
     counts: Rc<RefCell<GraphCounts>>,
+    /// The supervisor's parameter services, answered while it waits (read only).
+    parameters: Option<(ParameterServices, ParameterTable)>,
 }
 
 impl GraphWorld {
@@ -164,11 +166,21 @@ impl GraphWorld {
             unreadable: 0,
             on_model,
             counts,
+            parameters: None,
         })
+    }
+
+    /// Answers `services` (the supervisor's, read only) from `table` while it waits on the graph.
+    pub fn serving(mut self, services: ParameterServices, table: ParameterTable) -> GraphWorld {
+        self.parameters = Some((services, table));
+        self
     }
 
     /// Moves everything waiting into the inbox.
     fn pump(&mut self) {
+        if let Some((services, table)) = &mut self.parameters {
+            services.serve(table, &mut |_| Err("the supervisor's parameters take effect when it starts".into()));
+        }
         let (t, inbox, bad) = (&self.topics, &mut self.inbox, &mut self.unreadable);
         let health = self.exec.health();
         let floor = inbox.floor;

@@ -12,7 +12,8 @@ use oil_bag::{BagMessage, BagReader, ChannelSpec, Playback, QosDescription};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::topics;
-use oil_ros::{Executor, RosArgs, RosNode, Wake};
+use oil_ros::{Executor, ParameterServices, ParameterTable, RosArgs, RosNode, Wake};
+use ros2_client::parameters::ParameterValue;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -47,6 +48,19 @@ pub struct PlayArgs {
 
 /// The messages to play, in log-time order, and the channel of each (topic, type).
 type Loaded = (Vec<BagMessage>, HashMap<(String, String), ChannelSpec>);
+
+impl PlayArgs {
+    /// What `ros2 param list /player` shows: its settings, read only.
+    fn parameters(&self) -> ParameterTable {
+        let mut t = ParameterTable::new();
+        t.declare("file", ParameterValue::String(self.file.display().to_string()), false, "the bag played");
+        t.declare("rate", ParameterValue::Double(self.rate), false, "--rate");
+        t.declare("loop", ParameterValue::Boolean(self.repeat), false, "--loop");
+        t.declare("clock", ParameterValue::Boolean(self.clock), false, "--clock");
+        t.declare("topics", ParameterValue::StringArray(self.topics.clone()), false, "--topic (empty: all)");
+        t
+    }
+}
 
 /// Reads what `a` asks to play; a damaged bag plays up to the damage.
 fn load(a: &PlayArgs) -> Result<Loaded, NodeError> {
@@ -114,6 +128,8 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
     let pubs = advertise_all(&mut node, &a, &specs)?;
     // A bag may hold either vehicle (or none): the player's health names the bag instead.
     exec.report_health(&mut node, "")?;
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
+    let mut table = a.parameters();
     exec.health().set("bag", a.file.display());
     let clock = if a.clock { Some(node.publish_on::<Clock>(&topics::CLOCK)?) } else { None };
     std::thread::sleep(Duration::from_secs_f64(a.delay.max(0.0)));
@@ -129,6 +145,7 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
                 if matches!(exec.wait(Some(due))?, Wake::Stop) {
                     break 'passes;
                 }
+                services.serve(&mut table, &mut |_| Err("the player's settings take effect when it starts".into()));
             }
             if let Some(c) = &clock {
                 if last_clock.is_none_or(|t| t.elapsed() >= clock_period) {

@@ -11,8 +11,9 @@ use oil_core::VehicleKind;
 use oil_msgs::oil_msgs::{CarControl, UavControl};
 use oil_msgs::topics::{self, TopicType};
 use oil_msgs::Message;
-use oil_ros::{Executor, Wake};
+use oil_ros::{Executor, ParameterServices, ParameterTable, Wake};
 use oil_ros::{RosArgs, RosNode};
+use ros2_client::parameters::ParameterValue;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -97,6 +98,32 @@ fn quiet_wake_period(flush_every_s: f64) -> Duration {
 /// Subscription depth of the recorder: room for bursts while a chunk is compressed.
 const RECORD_DEPTH: u32 = 200;
 
+impl RecordArgs {
+    /// What `ros2 param list /recorder` shows: its settings, read only.
+    fn parameters(&self, topics: &[(String, String)]) -> ParameterTable {
+        let mut t = ParameterTable::new();
+        let names: Vec<String> = topics.iter().map(|(n, _)| n.clone()).collect();
+        t.declare("topics", ParameterValue::StringArray(names), false, "--topic: the topics recorded");
+        t.declare("output", ParameterValue::String(self.output.display().to_string()), false, "--output");
+        t.declare("vehicle", ParameterValue::String(self.vehicle.as_str().into()), false, "--vehicle");
+        t.declare("compression", ParameterValue::String(format!("{:?}", self.compression).to_lowercase()), false, "--compression");
+        t.declare("flush_every", ParameterValue::Double(self.flush_every), false, "--flush-every, seconds");
+        t.declare(
+            "max_bag_size",
+            ParameterValue::Integer(self.max_bag_size.map_or(0, |b| b.min(i64::MAX as u64) as i64)),
+            false,
+            "--max-bag-size, bytes (0: none)",
+        );
+        t.declare(
+            "max_bag_duration",
+            ParameterValue::Double(self.max_bag_duration.unwrap_or(0.0)),
+            false,
+            "--max-bag-duration, seconds (0: none)",
+        );
+        t
+    }
+}
+
 /// Records until stopped (SIGINT/SIGTERM, `--duration`, `--max-messages`); prints the summary.
 pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     let (ros, rest) = RosArgs::parse(&a.ros)?;
@@ -112,6 +139,8 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     let mut exec = Executor::new(None)?;
     let mut node = RosNode::new("recorder", ros)?;
     exec.report_health(&mut node, a.vehicle.as_str())?;
+    let mut services = ParameterServices::new(&mut node, &mut exec)?;
+    let mut table = a.parameters(&topics);
     let opts = BagOptions { compression: a.compression, flush_every: Duration::from_secs_f64(a.flush_every), ..BagOptions::default() };
     let policy = SplitPolicy { max_bytes: a.max_bag_size, max_duration_ns: a.max_bag_duration.map(|s| (s.max(0.0) * 1e9) as u64) };
     crate::out_path::create_parent(&a.output)?;
@@ -162,6 +191,7 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
             }
         }
         bag.flush_if_due()?;
+        services.serve(&mut table, &mut |_| Err("the recorder's settings take effect when it starts".into()));
         exec.health().total("messages_written", bag.messages());
         done = a.max_messages.is_some_and(|m| bag.messages() >= m);
     }

@@ -40,7 +40,7 @@ use oil_msgs::topics;
 use oil_params::ParamFile;
 use oil_ros::executor::print_summary;
 use oil_ros::Executor;
-use oil_ros::{NodeClock, RosNode};
+use oil_ros::{NodeClock, ParameterServices, ParameterTable, RosNode};
 use oil_sim::{SimConfig, Track};
 use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
@@ -310,6 +310,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
         Some(p) => Some(History::create(std::path::Path::new(p))?),
         None => None,
     }));
+    let parameters = (ParameterServices::new(&mut node, &mut exec)?, config.parameter_table("supervisor", &params, &|_| false)?);
     let mut shell = Shell { node, status, clock, history, stop, names };
     let summary = if params.rollouts == Rollouts::Graph {
         if vehicle == VehicleKind::Uav && cfg.oil.missed_gate_terminal {
@@ -318,11 +319,11 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
         }
         let timeout = Duration::from_secs_f64(params.timeout_s.max(0.1));
         let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
-        over_graph(&mut shell, exec, vehicle, cfg, plan)
+        over_graph(&mut shell, exec, vehicle, cfg, plan, parameters)
     } else {
         let run = OilRun::new(vehicle, cfg, config.sim.clone(), tracks, teachers);
         let logic = InProcessSupervisor::new(run, vehicle, params.publish_every, shell.names.clone());
-        in_process(&mut shell, exec, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
+        in_process(&mut shell, exec, parameters, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
     };
     // The bag is finished whether the run succeeded or not: what it holds stays readable.
     if let Some(h) = shell.history.borrow_mut().take() {
@@ -344,6 +345,7 @@ fn over_graph(
     vehicle: VehicleKind,
     cfg: RunConfig,
     plan: GraphPlan,
+    (services, table): (ParameterServices, ParameterTable),
 ) -> Result<serde_json::Value, NodeError> {
     let started = Instant::now();
     let counts = Rc::new(RefCell::new(GraphCounts::default()));
@@ -354,7 +356,7 @@ fn over_graph(
             tracing::warn!(error = %e, "model not recorded");
         }
     });
-    let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?;
+    let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?.serving(services, table);
     let mut run = OilRun::with_world(vehicle, cfg, Box::new(world));
     let mut advantages = Vec::new();
     let mut on_phase = |r: &PhaseReport| {
@@ -388,6 +390,7 @@ fn over_graph(
 fn in_process(
     shell: &mut Shell,
     mut exec: Executor,
+    (mut services, mut table): (ParameterServices, ParameterTable),
     mut logic: InProcessSupervisor,
     hold: Duration,
 ) -> Result<serde_json::Value, NodeError> {
@@ -410,6 +413,8 @@ fn in_process(
         }
         exec.health().total("models_published", logic.version() as u64);
         exec.report_if_due();
+        // Training blocks this thread: requests are answered between rounds.
+        services.serve(&mut table, &mut |_| Err("the supervisor's parameters take effect when it starts".into()));
     }
     let version = logic.version();
     let last_model_taken = version > 0 && last_model_answered(&answers, version, hold, &shell.stop);

@@ -76,6 +76,100 @@ pub fn plot_trajectory(track: &Track, result: &EpisodeResult, title: &str, path:
     Ok(())
 }
 
+/// A marker colour as a plotters colour (alpha kept).
+fn colour_of(c: &oil_msgs::std_msgs::ColorRGBA) -> RGBAColor {
+    let u = |v: f32| (v.clamp(0.0, 1.0) * 255.0) as u8;
+    RGBAColor(u(c.r), u(c.g), u(c.b), c.a.clamp(0.0, 1.0) as f64)
+}
+
+/// Draws `scene` (a bag's track markers, path and waypoints, see
+/// `commands::bag::markers`) from above into a PNG at `path`, on a dark
+/// background as a 3D view shows them.
+pub fn plot_markers(scene: &crate::commands::bag::markers::Scene, title: &str, path: &Path) -> Result<()> {
+    use oil_msgs::visualization_msgs::{marker_action, marker_type};
+    register_font();
+    let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let markers: Vec<_> = scene.track.markers.iter().filter(|m| m.action == marker_action::ADD).collect();
+    // Every marker's points (and position) in map, from above: its pose's position and yaw.
+    let place = |m: &oil_msgs::visualization_msgs::Marker, x: f64, y: f64| {
+        let (_, _, yaw) = m.pose.orientation.to_euler();
+        let (s, c) = yaw.sin_cos();
+        (m.pose.position.x + c * x - s * y, m.pose.position.y + s * x + c * y)
+    };
+    let mut extent: Vec<(f64, f64)> = markers.iter().flat_map(|m| m.points.iter().map(|p| place(m, p.x, p.y))).collect();
+    extent.extend(markers.iter().map(|m| (m.pose.position.x, m.pose.position.y)));
+    extent.extend(scene.path.iter().copied());
+    if extent.is_empty() {
+        return Err(anyhow!("nothing to draw: the markers have no points"));
+    }
+    let (xs, ys) = square_around(&extent, 10.0);
+    let root = BitMapBackend::new(path, (1000, 1000)).into_drawing_area();
+    root.fill(&RGBColor(38, 40, 46)).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20).into_font().color(&RGBColor(230, 230, 230)))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(xs, ys)
+        .map_err(|e| err(&e))?;
+    let axis = ("sans-serif", 13).into_font().color(&RGBColor(200, 200, 200));
+    chart
+        .configure_mesh()
+        .x_desc("x in map (m)")
+        .y_desc("y in map (m)")
+        .axis_desc_style(axis.clone())
+        .label_style(axis)
+        .bold_line_style(RGBColor(60, 62, 70))
+        .light_line_style(RGBColor(46, 48, 55))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for m in &markers {
+        let colour = colour_of(&m.color);
+        let pts: Vec<(f64, f64)> = m.points.iter().map(|p| place(m, p.x, p.y)).collect();
+        let width = ((m.scale.x * 8.0).round() as u32).clamp(1, 5);
+        match m.kind {
+            marker_type::LINE_STRIP => {
+                chart.draw_series(LineSeries::new(pts, colour.stroke_width(width))).map_err(|e| err(&e))?;
+            }
+            marker_type::LINE_LIST => {
+                for pair in pts.chunks_exact(2) {
+                    chart.draw_series(LineSeries::new(pair.to_vec(), colour.stroke_width(width))).map_err(|e| err(&e))?;
+                }
+            }
+            marker_type::CUBE => {
+                let (hx, hy) = (m.scale.x * 0.5, m.scale.y * 0.5);
+                let corners: Vec<(f64, f64)> = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].iter().map(|(x, y)| place(m, *x, *y)).collect();
+                chart.draw_series(std::iter::once(Polygon::new(corners, colour.filled()))).map_err(|e| err(&e))?;
+            }
+            marker_type::CYLINDER | marker_type::SPHERE => {
+                let at = (m.pose.position.x, m.pose.position.y);
+                chart.draw_series(std::iter::once(Circle::new(at, 3, colour.filled()))).map_err(|e| err(&e))?;
+            }
+            marker_type::SPHERE_LIST | marker_type::POINTS | marker_type::CUBE_LIST => {
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, colour.filled()))).map_err(|e| err(&e))?;
+            }
+            marker_type::TEXT_VIEW_FACING => {
+                let style = ("sans-serif", 15).into_font().color(&colour);
+                chart
+                    .draw_series(std::iter::once(Text::new(m.text.clone(), (m.pose.position.x, m.pose.position.y), style)))
+                    .map_err(|e| err(&e))?;
+            }
+            _ => {}
+        }
+    }
+    chart.draw_series(LineSeries::new(scene.path.clone(), RGBColor(120, 200, 255).mix(0.8).stroke_width(2))).map_err(|e| err(&e))?;
+    let truth = colour_of(&oil_nodes::markers::GROUND_TRUTH);
+    for frame in &scene.waypoints {
+        chart.draw_series(frame.iter().map(|p| Circle::new(*p, 3, truth.filled()))).map_err(|e| err(&e))?;
+    }
+    let predicted = colour_of(&oil_nodes::markers::PREDICTED);
+    for frame in &scene.predicted {
+        chart.draw_series(frame.iter().map(|p| Circle::new(*p, 3, predicted.stroke_width(2)))).map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
 /// The track's line from above (the car's centre line, the UAV's racing
 /// line) and the car's half road width (0 for the UAV).
 fn outline(track: &Track) -> (Vec<(f64, f64)>, f64) {

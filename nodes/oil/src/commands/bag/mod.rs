@@ -1,9 +1,11 @@
-//! `oil bag record|info|play|recover|eval`: ROS 2 MCAP bags of the graph.
-//! The bag format lives in the `oil-bag` library; these commands put it on
-//! DDS (record, play) or on the terminal (info, recover, eval).
+//! `oil bag record|info|play|recover|eval|markers`: ROS 2 MCAP bags of the
+//! graph. The bag format lives in the `oil-bag` library; these commands put
+//! it on DDS (record, play), on the terminal (info, recover, eval) or in a
+//! PNG (markers).
 
 pub mod eval;
 pub mod eval_perception;
+pub mod markers;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
@@ -22,6 +24,8 @@ pub enum BagCommand {
     Recover(RecoverArgs),
     /// The paper's metrics and the trajectory plot for the drive in a bag.
     Eval(eval::EvalArgs),
+    /// Draw what a 3D view shows of a bag (its track and waypoint markers, the path) into a PNG.
+    Markers(markers::MarkersArgs),
 }
 
 #[derive(Args)]
@@ -77,5 +81,6 @@ pub fn run(c: BagCommand) -> Result<()> {
         BagCommand::Play(a) => Ok(oil_nodes::player::run(a)?),
         BagCommand::Recover(a) => recover(a),
         BagCommand::Eval(a) => eval::run(a),
+        BagCommand::Markers(a) => markers::run(a),
     }
 }
