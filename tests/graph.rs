@@ -747,7 +747,9 @@ fn the_simulators_services_pause_step_and_reset_it_refuse_bad_requests_and_its_e
 fn a_foxglove_websocket_client_subscribes_to_the_live_graph_and_decodes_odometry_and_camera_frames() {
     let domain = 101u16;
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let bridge = oil_node(domain, &["foxglove_bridge", "--ros-args", "-p", &format!("port:={port}")]).spawn().unwrap();
+    // An idle limit, so that a bridge left behind by a failed test ends on its own.
+    let bridge =
+        oil_node(domain, &["foxglove_bridge", "--ros-args", "-p", &format!("port:={port}"), "-p", "max_idle_s:=30"]).spawn().unwrap();
     let py = common::python();
     let client = Command::new(&py)
         .arg(common::root().join("tests/interop/foxglove_client.py"))
