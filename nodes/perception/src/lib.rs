@@ -9,8 +9,9 @@
 //!
 //! The network is the paper's: five convolutions with {20, 24, 28, 30, 32}
 //! filters, three fully connected layers {1800, 800, 100} with dropout 0.5,
-//! L2 loss ([`architecture`], `net`), trained with burn on the CPU
-//! (`trainer`, its epoch loop `epochs`), exported to ONNX (`onnx`) and run with tract-onnx
+//! L2 loss ([`architecture`], `net`, its weights as plain arrays `weights`),
+//! trained on the CPU on training kernels of ours (`train_kernels`,
+//! `backprop`) or with burn (`trainer`, its epoch loop `epochs`), exported to ONNX (`onnx`) and run with tract-onnx
 //! ([`runtime`]; on CPUs with AVX-512 or AVX2 its convolutions and fully
 //! connected layers by kernels of ours inside tract's plan, [`direct_conv`],
 //! [`direct_dense`], [`direct_ops`]; elsewhere, on wide images, its first
@@ -33,6 +34,8 @@
 
 pub mod approach;
 pub mod architecture;
+#[cfg(feature = "train")]
+pub mod backprop;
 pub mod camera_frame;
 pub mod dataset;
 pub mod direct_conv;
@@ -49,7 +52,11 @@ pub mod net;
 pub mod onnx;
 pub mod runtime;
 #[cfg(feature = "train")]
+pub mod train_kernels;
+#[cfg(feature = "train")]
 pub mod trainer;
+#[cfg(feature = "train")]
+pub mod weights;
 
 pub use approach::{approach_errors, approach_summary, ApproachError, APPROACH_WINDOW_S};
 pub use architecture::InputSize;
@@ -58,7 +65,7 @@ pub use flights::{fly, fly_traced, Flight, KeepViews, TraceStep};
 pub use labels::LabelScale;
 pub use runtime::{Kernels, PerceptionModel};
 #[cfg(feature = "train")]
-pub use trainer::{PerceptionTrainConfig, PerceptionTrainer};
+pub use trainer::{PerceptionTrainConfig, PerceptionTrainer, TrainKernels};
 
 /// What can go wrong in this crate.
 #[derive(Debug, thiserror::Error)]

@@ -146,7 +146,7 @@ fn label_scale_of(proto: &pb::ModelProto, outputs: usize) -> Result<LabelScale, 
 }
 
 /// The layers of a file this module exported, read back for training on.
-pub type FileWeights = (Vec<(crate::net::LayerValues, crate::net::LayerValues)>, LabelScale);
+pub type FileWeights = (Vec<(crate::weights::LayerValues, crate::weights::LayerValues)>, LabelScale);
 
 /// The weights of a network this module exported, read back for training on:
 /// per layer (weight, bias), the output layer in the label scale's units, and
@@ -155,7 +155,7 @@ pub fn weights_of(bytes: &[u8]) -> Result<FileWeights, PerceptionError> {
     use prost::Message;
     let proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
     let graph = proto.graph.as_ref().ok_or_else(|| PerceptionError::Onnx("no graph".into()))?;
-    let find = |name: &str| -> Result<crate::net::LayerValues, PerceptionError> {
+    let find = |name: &str| -> Result<crate::weights::LayerValues, PerceptionError> {
         let t = graph
             .initializer
             .iter()

@@ -1,5 +1,6 @@
-//! Training the perception CNN with burn on the CPU (`flex` backend with
-//! autodiff): L2 loss on the waypoint labels in a [`LabelScale`]'s units
+//! Training the perception CNN on the CPU — on our kernels
+//! ([`crate::backprop`], the default) or with burn (`flex` backend with
+//! autodiff, the reference they are tested against): L2 loss on the waypoint labels in a [`LabelScale`]'s units
 //! (one scale for all, or each value standardised) — optionally plus a
 //! weighted L2 loss on the path's shape, its second differences in metres —
 //! Adam, dropout 0.5 in the fully connected layers, a constant or
@@ -8,8 +9,11 @@
 //! trainer's own seeded generator.
 
 use crate::architecture::{InputSize, FC};
+use crate::backprop::{infer, Workspace};
 use crate::labels::LabelScale;
 use crate::net::PerceptionNet;
+use crate::train_kernels::adam::Adam;
+use crate::weights::NetWeights;
 use crate::PerceptionError;
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
@@ -45,6 +49,21 @@ pub struct PerceptionTrainConfig {
     /// worst weigh as much as a whole batch of the views it already reads
     /// well.
     pub hard_share: f64,
+    /// The kernels the network trains on (the same numbers within float
+    /// rounding; ours are the faster).
+    pub kernels: TrainKernels,
+}
+
+/// The kernels a [`PerceptionTrainer`] runs its steps on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrainKernels {
+    /// Ours ([`crate::backprop`]: im2col and `gemm` products, a batch's
+    /// images on all cores, Adam in place).
+    #[default]
+    Ours,
+    /// burn's `flex` backend with autodiff (the reference).
+    Burn,
 }
 
 impl Default for PerceptionTrainConfig {
@@ -57,6 +76,7 @@ impl Default for PerceptionTrainConfig {
             cosine_updates: 0,
             shape_weight: 0.0,
             hard_share: 1.0,
+            kernels: TrainKernels::Ours,
         }
     }
 }
@@ -126,41 +146,102 @@ fn check_scale(scale: &LabelScale, outputs: usize) -> Result<(), PerceptionError
     Ok(())
 }
 
+/// The network and its optimiser on one kind of kernels.
+enum Engine {
+    /// Plain weights trained by our kernels.
+    Ours { weights: NetWeights, adam: Adam, work: Workspace },
+    /// A burn module and its optimiser (taken out during a step).
+    Burn { model: Option<PerceptionNet>, optim: Box<ModuleOptimizer>, device: Device },
+}
+
+impl Engine {
+    fn new(weights: NetWeights, kernels: TrainKernels) -> Engine {
+        match kernels {
+            TrainKernels::Ours => Engine::Ours { work: Workspace::new(&weights), weights, adam: Adam::default() },
+            TrainKernels::Burn => {
+                let device = Device::flex().autodiff();
+                Engine::Burn { model: Some(PerceptionNet::of(&weights, &device)), optim: Box::new(AdamConfig::new().init()), device }
+            }
+        }
+    }
+}
+
 /// A perception network being trained, with its optimizer state.
 pub struct PerceptionTrainer {
-    model: Option<PerceptionNet>,
-    optim: ModuleOptimizer,
+    engine: Engine,
     cfg: PerceptionTrainConfig,
     input: InputSize,
     outputs: usize,
-    device: Device,
     rng: ChaCha8Rng,
     updates: u64,
     scale: LabelScale,
 }
 
+/// The loss of a batch's outputs against its labels (both in the scale's
+/// units, `[n, outputs]`) as the trainer minimises it: each sample's mean
+/// squared error plus `shape_weight` times the mean squared error of its
+/// bends (`shape`, the [`shape_matrix`], when the weight is above 0), over
+/// the batch or the `k` hardest samples. Returns the loss's gradient with
+/// respect to the outputs.
+fn loss_gradient(out: &[f32], y: &[f32], n: usize, outputs: usize, shape: Option<(&[f32], f32)>, hard: Option<usize>) -> Vec<f32> {
+    let cols = 2 * (oil_core::NUM_WAYPOINTS - 1);
+    let diff: Vec<f32> = out.iter().zip(y).map(|(o, y)| o - y).collect();
+    // Each sample's bends' error, [n, cols].
+    let bend: Option<Vec<f32>> = shape.map(|(m, _)| {
+        diff.chunks_exact(outputs).flat_map(|d| (0..cols).map(move |c| (0..outputs).map(|k| d[k] * m[k * cols + c]).sum::<f32>())).collect()
+    });
+    let w = shape.map_or(0.0, |(_, w)| w);
+    // The weight of each sample's loss: 1/n each, or 1/k on the k hardest.
+    let weights: Vec<f32> = match hard {
+        None => vec![1.0 / n as f32; n],
+        Some(k) => {
+            let per_sample: Vec<f32> = (0..n)
+                .map(|i| {
+                    let sq = diff[i * outputs..(i + 1) * outputs].iter().map(|d| d * d).sum::<f32>() / outputs as f32;
+                    let b = bend.as_ref().map_or(0.0, |b| b[i * cols..(i + 1) * cols].iter().map(|v| v * v).sum::<f32>() / cols as f32);
+                    sq + b * w
+                })
+                .collect();
+            hardest_weights(&per_sample, k)
+        }
+    };
+    let mut grad = vec![0.0f32; n * outputs];
+    for i in 0..n {
+        let g = &mut grad[i * outputs..(i + 1) * outputs];
+        let d = &diff[i * outputs..(i + 1) * outputs];
+        for (g, d) in g.iter_mut().zip(d) {
+            *g = 2.0 * d / outputs as f32 * weights[i];
+        }
+        if let (Some(b), Some((m, _))) = (&bend, shape) {
+            let b = &b[i * cols..(i + 1) * cols];
+            for (k, g) in g.iter_mut().enumerate() {
+                let back: f32 = (0..cols).map(|c| b[c] * m[k * cols + c]).sum();
+                *g += w * 2.0 * back / cols as f32 * weights[i];
+            }
+        }
+    }
+    grad
+}
+
 impl PerceptionTrainer {
     /// A freshly initialised network for `input` images and `outputs` label values.
     pub fn new(input: InputSize, outputs: usize, cfg: PerceptionTrainConfig) -> Result<PerceptionTrainer, PerceptionError> {
-        let device = Device::flex().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
-        let model = PerceptionNet::new(input, outputs, &mut rng, &device)?;
-        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng, LabelScale::uniform(outputs))
+        let weights = NetWeights::new(input, outputs, &mut rng)?;
+        PerceptionTrainer::with_weights(weights, cfg, outputs, rng, LabelScale::uniform(outputs))
     }
 
-    /// A trainer around `model` learning labels in `scale`'s units, fresh optimiser state.
-    fn with_model(
-        model: PerceptionNet,
+    /// A trainer around `weights` learning labels in `scale`'s units, fresh optimiser state.
+    fn with_weights(
+        weights: NetWeights,
         cfg: PerceptionTrainConfig,
-        input: InputSize,
         outputs: usize,
-        device: Device,
         rng: ChaCha8Rng,
         scale: LabelScale,
     ) -> Result<PerceptionTrainer, PerceptionError> {
         check_scale(&scale, outputs)?;
-        let optim = AdamConfig::new().init();
-        Ok(PerceptionTrainer { model: Some(model), optim, cfg, input, outputs, device, rng, updates: 0, scale })
+        let input = weights.input;
+        Ok(PerceptionTrainer { engine: Engine::new(weights, cfg.kernels), cfg, input, outputs, rng, updates: 0, scale })
     }
 
     /// Learns the labels in `scale`'s units from now on (before the first
@@ -183,10 +264,9 @@ impl PerceptionTrainer {
         let info = crate::runtime::PerceptionModel::from_bytes(bytes)?;
         let (input, outputs) = (info.input(), crate::architecture::outputs(info.vehicle()));
         let (layers, scale) = crate::onnx::weights_of(bytes)?;
-        let device = Device::flex().autodiff();
-        let model = PerceptionNet::from_weights(input, outputs, &layers, &device)?;
+        let weights = NetWeights::from_layers(input, outputs, &layers)?;
         let rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xC0FF_EE5E_ED00);
-        PerceptionTrainer::with_model(model, cfg, input, outputs, device, rng, scale)
+        PerceptionTrainer::with_weights(weights, cfg, outputs, rng, scale)
     }
 
     /// Gradient updates made so far.
@@ -209,29 +289,25 @@ impl PerceptionTrainer {
         self.cfg.batch_size.max(1)
     }
 
+    /// The kernels the steps run on.
+    pub fn kernels(&self) -> TrainKernels {
+        self.cfg.kernels
+    }
+
     /// The generator for minibatch order (shared with dropout, so one seed fixes the run).
     pub fn rng(&mut self) -> &mut ChaCha8Rng {
         &mut self.rng
     }
 
-    fn images(&self, x: Vec<f32>, n: usize, device: &Device) -> Tensor<4> {
-        Tensor::from_data(TensorData::new(x, [n, 3, self.input.height, self.input.width]), device)
-    }
-
-    fn masks(&mut self, n: usize) -> Option<Vec<Tensor<2>>> {
+    /// The dropout masks of one step (`[n, units]` per hidden layer, scaled
+    /// by 1 / (1 - p)), drawn from the trainer's generator; none without dropout.
+    fn masks(&mut self, n: usize) -> Option<Vec<Vec<f32>>> {
         let p = self.cfg.dropout;
         if p <= 0.0 {
             return None;
         }
         let scale = (1.0 / (1.0 - p)) as f32;
-        let masks = FC
-            .iter()
-            .map(|units| {
-                let m: Vec<f32> = (0..n * units).map(|_| if self.rng.random_bool(1.0 - p) { scale } else { 0.0 }).collect();
-                Tensor::from_data(TensorData::new(m, [n, *units]), &self.device)
-            })
-            .collect();
-        Some(masks)
+        Some(FC.iter().map(|units| (0..n * units).map(|_| if self.rng.random_bool(1.0 - p) { scale } else { 0.0 }).collect()).collect())
     }
 
     /// One Adam step on a minibatch: `x` holds `n` images (3 x H x W each, see
@@ -248,65 +324,136 @@ impl PerceptionTrainer {
                 y.len()
             )));
         }
-        let x = self.images(x, n, &self.device.clone());
         let mut y = y;
         self.scale.normalise(&mut y);
-        let y = Tensor::from_data(TensorData::new(y, [n, self.outputs]), &self.device);
-        // The scale's squared spreads, [1, outputs]: the reported loss back in m^2.
-        let spread2: Vec<f32> = self.scale.std.iter().map(|s| s * s).collect();
-        let spread2: Tensor<2> = Tensor::from_data(TensorData::new(spread2, [1, self.outputs]), &self.device);
-        let keep = self.masks(n);
-        let Some(model) = self.model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
-        let diff = model.forward(x, keep.as_deref()) - y;
-        let squared = diff.clone() * diff.clone();
-        let value = (squared.clone().detach() * spread2).mean().into_scalar::<f32>();
-        // The squared bends, [n, 2 x (waypoints - 1)], when the shape loss is on.
-        let bend2 = (self.cfg.shape_weight > 0.0).then(|| {
-            let cols = 2 * (oil_core::NUM_WAYPOINTS - 1);
-            let m = shape_matrix(&self.scale, self.outputs);
-            let m: Tensor<2> = Tensor::from_data(TensorData::new(m, [self.outputs, cols]), &self.device);
-            let bend = diff.matmul(m);
-            bend.clone() * bend
-        });
-        let w = self.cfg.shape_weight;
-        let loss = match hard_count(self.cfg.hard_share, n) {
-            None => match bend2 {
-                None => squared.mean(),
-                Some(b) => squared.mean() + b.mean() * w,
-            },
-            Some(k) => {
-                // Each sample's loss, [n, 1]; the mean of the k largest.
-                let per_sample = match bend2 {
-                    None => squared.mean_dim(1),
-                    Some(b) => squared.mean_dim(1) + b.mean_dim(1) * w,
-                };
-                let values = per_sample.clone().detach().into_data().try_to_vec::<f32>().unwrap_or_default();
-                let weights = hardest_weights(&values, k);
-                let weights: Tensor<2> = Tensor::from_data(TensorData::new(weights, [n, 1]), &self.device);
-                (per_sample * weights).sum()
+        let masks = self.masks(n);
+        let lr = self.cfg.learning_rate_at(self.updates);
+        let value = match &mut self.engine {
+            Engine::Ours { weights, adam, work } => {
+                let out = work.forward(weights, &x, n, masks);
+                // The reported loss: the mean squared error back in m^2.
+                let value = out
+                    .chunks_exact(self.outputs)
+                    .zip(y.chunks_exact(self.outputs))
+                    .map(|(o, y)| o.iter().zip(y).zip(&self.scale.std).map(|((o, y), s)| (o - y) * (o - y) * (s * s)).sum::<f32>())
+                    .sum::<f32>()
+                    / (n * self.outputs) as f32;
+                let m = (self.cfg.shape_weight > 0.0).then(|| shape_matrix(&self.scale, self.outputs));
+                let shape = m.as_deref().map(|m| (m, self.cfg.shape_weight));
+                let dout = loss_gradient(out, &y, n, self.outputs, shape, hard_count(self.cfg.hard_share, n));
+                let grads = work.backward(weights, &dout);
+                let params: Vec<&mut [f32]> = weights.all_mut().flat_map(|l| [&mut l.weight[..], &mut l.bias[..]]).collect();
+                let grads: Vec<&[f32]> = grads.all().flat_map(|l| [&l.weight[..], &l.bias[..]]).collect();
+                adam.step(lr, params, grads);
+                value
+            }
+            Engine::Burn { model, optim, device } => {
+                let Some(net) = model.take() else { return Err(PerceptionError::Dataset("no model".into())) };
+                let (value, next) = burn_step(net, optim, device, &self.cfg, &self.scale, self.input, self.outputs, x, y, n, masks, lr);
+                *model = Some(next);
+                value
             }
         };
-        let grads = GradientsParams::from_grads(loss.backward(), &model);
-        self.model = Some(self.optim.step(self.cfg.learning_rate_at(self.updates), model, grads));
         self.updates += 1;
         Ok(value)
     }
 
     /// The network's outputs (metres) for `n` images, in inference mode (no dropout).
     pub fn predict(&self, x: Vec<f32>, n: usize) -> Vec<f32> {
-        let Some(model) = &self.model else { return Vec::new() };
-        let valid = model.valid();
-        let t = self.images(x, n, &Device::flex());
-        let mut out = valid.forward(t, None).into_data().try_to_vec::<f32>().unwrap_or_default();
+        if x.len() != n * self.input.pixels() {
+            return Vec::new();
+        }
+        let mut out = match &self.engine {
+            Engine::Ours { weights, .. } => infer(weights, &x, n),
+            Engine::Burn { model: Some(model), .. } => {
+                let t = Tensor::from_data(TensorData::new(x, [n, 3, self.input.height, self.input.width]), &Device::flex());
+                model.valid().forward(t, None).into_data().try_to_vec::<f32>().unwrap_or_default()
+            }
+            Engine::Burn { model: None, .. } => return Vec::new(),
+        };
         self.scale.denormalise(&mut out);
         out
     }
 
+    /// The network's weights as they are now.
+    pub fn weights(&self) -> Result<NetWeights, PerceptionError> {
+        match &self.engine {
+            Engine::Ours { weights, .. } => Ok(weights.clone()),
+            Engine::Burn { model: Some(model), .. } => model.weights(self.input),
+            Engine::Burn { model: None, .. } => Err(PerceptionError::Onnx("no model".into())),
+        }
+    }
+
     /// The trained network as an ONNX file (`doc` in its doc string).
     pub fn to_onnx(&self, vehicle: oil_core::VehicleKind, doc: &str) -> Result<Vec<u8>, PerceptionError> {
-        let Some(model) = &self.model else { return Err(PerceptionError::Onnx("no model".into())) };
-        crate::onnx::to_onnx(&model.valid(), &self.scale, self.input, vehicle, doc)
+        match &self.engine {
+            Engine::Ours { weights, .. } => {
+                if !weights.is_finite() {
+                    return Err(PerceptionError::Onnx("the network has non-finite weights".into()));
+                }
+                crate::onnx::to_onnx(&PerceptionNet::of(weights, &Device::flex()), &self.scale, self.input, vehicle, doc)
+            }
+            Engine::Burn { model: Some(model), .. } => crate::onnx::to_onnx(&model.valid(), &self.scale, self.input, vehicle, doc),
+            Engine::Burn { model: None, .. } => Err(PerceptionError::Onnx("no model".into())),
+        }
     }
+}
+
+/// One Adam step of the burn network `model` (see [`PerceptionTrainer::step`]):
+/// the reported loss and the updated network.
+#[allow(clippy::too_many_arguments)]
+fn burn_step(
+    model: PerceptionNet,
+    optim: &mut ModuleOptimizer,
+    device: &Device,
+    cfg: &PerceptionTrainConfig,
+    scale: &LabelScale,
+    input: InputSize,
+    outputs: usize,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    n: usize,
+    masks: Option<Vec<Vec<f32>>>,
+    lr: f64,
+) -> (f32, PerceptionNet) {
+    let x: Tensor<4> = Tensor::from_data(TensorData::new(x, [n, 3, input.height, input.width]), device);
+    let y: Tensor<2> = Tensor::from_data(TensorData::new(y, [n, outputs]), device);
+    let keep: Option<Vec<Tensor<2>>> =
+        masks.map(|m| m.into_iter().zip(FC).map(|(m, units)| Tensor::from_data(TensorData::new(m, [n, units]), device)).collect());
+    // The scale's squared spreads, [1, outputs]: the reported loss back in m^2.
+    let spread2: Vec<f32> = scale.std.iter().map(|s| s * s).collect();
+    let spread2: Tensor<2> = Tensor::from_data(TensorData::new(spread2, [1, outputs]), device);
+    let diff = model.forward(x, keep.as_deref()) - y;
+    let squared = diff.clone() * diff.clone();
+    let value = (squared.clone().detach() * spread2).mean().into_scalar::<f32>();
+    // The squared bends, [n, 2 x (waypoints - 1)], when the shape loss is on.
+    let bend2 = (cfg.shape_weight > 0.0).then(|| {
+        let cols = 2 * (oil_core::NUM_WAYPOINTS - 1);
+        let m = shape_matrix(scale, outputs);
+        let m: Tensor<2> = Tensor::from_data(TensorData::new(m, [outputs, cols]), device);
+        let bend = diff.matmul(m);
+        bend.clone() * bend
+    });
+    let w = cfg.shape_weight;
+    let loss = match hard_count(cfg.hard_share, n) {
+        None => match bend2 {
+            None => squared.mean(),
+            Some(b) => squared.mean() + b.mean() * w,
+        },
+        Some(k) => {
+            // Each sample's loss, [n, 1]; the mean of the k largest.
+            let per_sample = match bend2 {
+                None => squared.mean_dim(1),
+                Some(b) => squared.mean_dim(1) + b.mean_dim(1) * w,
+            };
+            let values = per_sample.clone().detach().into_data().try_to_vec::<f32>().unwrap_or_default();
+            let weights = hardest_weights(&values, k);
+            let weights: Tensor<2> = Tensor::from_data(TensorData::new(weights, [n, 1]), device);
+            (per_sample * weights).sum()
+        }
+    };
+    let grads = GradientsParams::from_grads(loss.backward(), &model);
+    (value, optim.step(lr, model, grads))
 }
 
 #[cfg(test)]
@@ -336,6 +483,52 @@ mod tests {
         (0..5).for_each(|i| left[i * 3 + 1] = 1.0 / scale.std[i * 3 + 1]);
         let got = bend(&left);
         assert!((got[1] + 1.0).abs() < 1e-5 && got[2..].iter().all(|b| b.abs() < 1e-5), "{got:?}");
+    }
+
+    #[test]
+    fn training_on_our_kernels_follows_the_burn_trainer_step_by_step() {
+        use rand::Rng;
+        let input = InputSize { height: 64, width: 96 };
+        let n = 4;
+        let mut data = ChaCha8Rng::seed_from_u64(11);
+        let x: Vec<f32> = (0..n * input.pixels()).map(|_| data.random()).collect();
+        let y: Vec<f32> = (0..n * 15).map(|_| data.random_range(-5.0..30.0)).collect();
+        let scale = LabelScale::fit(&y, 15).unwrap();
+        // The paper's loss with dropout; the shape loss and hard-example
+        // mining without; a cosine schedule.
+        for cfg in [
+            PerceptionTrainConfig { learning_rate: 3e-4, seed: 2, ..Default::default() },
+            PerceptionTrainConfig { dropout: 0.0, shape_weight: 0.5, hard_share: 0.5, cosine_updates: 4, seed: 3, ..Default::default() },
+        ] {
+            let trainer = |kernels| {
+                PerceptionTrainer::new(input, 15, PerceptionTrainConfig { kernels, ..cfg.clone() })
+                    .unwrap()
+                    .with_label_scale(scale.clone())
+                    .unwrap()
+            };
+            let (mut ours, mut burn) = (trainer(TrainKernels::Ours), trainer(TrainKernels::Burn));
+            assert_eq!(ours.weights().unwrap(), burn.weights().unwrap(), "one seed, one initial network");
+            for step in 0..4 {
+                let (a, b) = (ours.step(x.clone(), y.clone(), n).unwrap(), burn.step(x.clone(), y.clone(), n).unwrap());
+                assert!((a - b).abs() <= 1e-4 * b.abs(), "{cfg:?} step {step}: loss {a} on ours, {b} on burn");
+            }
+            for (a, b) in ours.predict(x.clone(), n).iter().zip(burn.predict(x.clone(), n)) {
+                assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "{cfg:?}: predicted {a} on ours, {b} on burn");
+            }
+            // Adam moves a weight by about the learning rate per step whatever
+            // its gradient's size, so a gradient near zero, where the two
+            // sums round apart, can take a visible share of a step: within 5%
+            // of the four steps' reach (the gradients themselves are compared
+            // within 1e-4 in `backprop`).
+            let reach = 4.0 * cfg.learning_rate as f32;
+            let (wa, wb) = (ours.weights().unwrap(), burn.weights().unwrap());
+            for (la, lb) in wa.all().zip(wb.all()) {
+                for (a, b) in la.weight.iter().chain(&la.bias).zip(lb.weight.iter().chain(&lb.bias)) {
+                    assert!((a - b).abs() <= 0.05 * reach, "{cfg:?}: weight {a} on ours, {b} on burn");
+                }
+            }
+            assert_eq!(ours.updates(), 4);
+        }
     }
 
     #[test]

@@ -1,5 +1,11 @@
 //! `oil bench perception`: the perception CNN's cost at the small preset and
-//! the paper's 180x320 — training images/s (burn, batch 16) and single-image
+//! the paper's 180x320 — training images/s (batch 16, Adam) on our kernels
+//! against burn's (the trainer before them) and against PyTorch training
+//! the same network on the same cores (`tests/bench/torch_train.py`, run by
+//! the bench's own Python: `OIL_TORCH_PYTHON`, default
+//! `.venv-bench/bin/python`, made by `tests/bench/setup.sh`; without it
+//! PyTorch is skipped and the bench says so), with the time of one epoch
+//! over 100,000 views from each; and single-image
 //! inference p50/p99 with tract-onnx against onnxruntime on the same ONNX
 //! file (one thread each), with their ratio and where each spends its time
 //! layer by layer (tract timed node by node, onnxruntime by its own
@@ -15,7 +21,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
-use oil_perception::{InputSize, Kernels, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+use oil_perception::{InputSize, Kernels, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, TrainKernels};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,7 +31,7 @@ pub struct PerceptionBenchArgs {
     /// Inference runs per size.
     #[arg(long, default_value_t = 100)]
     runs: usize,
-    /// Training steps (batch 16) per size.
+    /// Training steps (batch 16) per size (burn: half as many, it is slower).
     #[arg(long, default_value_t = 10)]
     steps: usize,
     /// Input sizes (small, paper or HxW).
@@ -39,6 +45,59 @@ pub struct PerceptionBenchArgs {
 
 /// The onnxruntime timing script (shipped in the binary, so the bench runs from any folder).
 const ORT_LATENCY: &str = include_str!("../../../../tests/interop/ort_latency.py");
+/// The PyTorch training script, the training baseline.
+const TORCH_TRAIN: &str = include_str!("../../../../tests/bench/torch_train.py");
+
+/// The bench's Python with PyTorch.
+fn torch_python() -> PathBuf {
+    std::env::var_os("OIL_TORCH_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".venv-bench/bin/python"))
+}
+
+/// PyTorch's training images/s and version for `input` (`steps` timed steps
+/// on `threads` threads), or why it was not measured.
+fn torch_training(input: InputSize, steps: usize, threads: usize) -> Result<(f64, String), String> {
+    let py = torch_python();
+    let script = std::env::temp_dir().join(format!("oil-torch-train-{}.py", std::process::id()));
+    std::fs::write(&script, TORCH_TRAIN).map_err(|e| e.to_string())?;
+    let ran = std::process::Command::new(&py)
+        .arg(&script)
+        .args([input.height, input.width, steps.max(1), threads].map(|v| v.to_string()))
+        .output();
+    std::fs::remove_file(&script).ok();
+    match ran {
+        Ok(out) if out.status.success() => {
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| format!("unreadable answer: {e}"))?;
+            let rate = v["images_per_s"].as_f64().ok_or("no images_per_s in its answer")?;
+            Ok((rate, v["version"].as_str().unwrap_or("?").to_string()))
+        }
+        Ok(out) => Err(format!("failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or(""))),
+        Err(e) => Err(format!("{} ({e}); run tests/bench/setup.sh or set OIL_TORCH_PYTHON", py.display())),
+    }
+}
+
+/// The instruction set of the trainer's matrix products (gemm picks its
+/// kernels at run time: FMA with AVX2, else portable ones).
+fn gemm_isa() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
+        return "AVX2+FMA";
+    }
+    "portable"
+}
+
+/// Training images/s of `steps` steps (after one warm-up) on `kernels`;
+/// also the trainer, for the inference part of the bench.
+fn training(input: InputSize, kernels: TrainKernels, steps: usize, x: &[f32], y: &[f32]) -> Result<(f64, PerceptionTrainer)> {
+    let cfg = PerceptionTrainConfig { seed: 1, kernels, ..PerceptionTrainConfig::default() };
+    let batch = cfg.batch_size;
+    let mut trainer = PerceptionTrainer::new(input, outputs(VehicleKind::Car), cfg)?;
+    trainer.step(x.to_vec(), y.to_vec(), batch)?; // warm-up
+    let start = Instant::now();
+    for _ in 0..steps {
+        trainer.step(x.to_vec(), y.to_vec(), batch)?;
+    }
+    Ok(((steps * batch) as f64 / start.elapsed().as_secs_f64(), trainer))
+}
 
 fn python() -> PathBuf {
     std::env::var_os("OIL_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".venv/bin/python"))
@@ -58,34 +117,41 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         }
         return Ok(());
     }
+    let threads = rayon::current_num_threads();
     println!(
-        "oil bench perception — car outputs, batch 16 training on {} rayon threads, inference on one thread",
-        rayon::current_num_threads()
+        "oil bench perception — car outputs, batch 16 training on {threads} threads (our kernels: gemm {}), inference on one thread",
+        gemm_isa()
     );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     for size in &a.sizes {
         let input = InputSize::parse(size)?;
-        let cfg = PerceptionTrainConfig { seed: 1, ..PerceptionTrainConfig::default() };
-        let mut trainer = PerceptionTrainer::new(input, outputs(VehicleKind::Car), cfg.clone())?;
-        let batch = cfg.batch_size;
+        let batch = PerceptionTrainConfig::default().batch_size;
         let x: Vec<f32> = (0..batch * input.pixels()).map(|_| rng.random::<f32>()).collect();
         let y: Vec<f32> = (0..batch * 10).map(|_| rng.random_range(-5.0..30.0)).collect();
-        trainer.step(x.clone(), y.clone(), batch)?; // warm-up
-        let start = Instant::now();
-        for _ in 0..a.steps {
-            trainer.step(x.clone(), y.clone(), batch)?;
+        let (ours, trainer) = training(input, TrainKernels::Ours, a.steps, &x, &y)?;
+        let (burn, _) = training(input, TrainKernels::Burn, a.steps.div_ceil(2).max(1), &x, &y)?;
+        let epoch = |rate: f64| format!("{:.0} min", 100_000.0 / rate / 60.0);
+        println!(
+            "{input} training: ours {ours:.1} images/s; burn {burn:.1} (ours / burn {:.2}x); one epoch of 100,000 views {} on ours, {} on burn",
+            ours / burn,
+            epoch(ours),
+            epoch(burn)
+        );
+        match torch_training(input, a.steps, threads) {
+            Ok((torch, version)) => {
+                println!(
+                    "  PyTorch {version} on {threads} threads: {torch:.1} images/s; ours / PyTorch {:.2}x (one epoch {})",
+                    ours / torch,
+                    epoch(torch)
+                )
+            }
+            Err(why) => println!("  PyTorch not measured: {why}"),
         }
-        let train_s = start.elapsed().as_secs_f64();
         let bytes = trainer.to_onnx(VehicleKind::Car, "bench")?;
         let file = std::env::temp_dir().join(format!("oil-bench-perception-{}-{input}.onnx", std::process::id()));
         std::fs::write(&file, &bytes)?;
         let model = PerceptionModel::from_bytes(&bytes)?;
-        let label = format!(
-            "{input}: {:.1} MB ONNX; training {:.1} images/s ({:.0} ms per step)",
-            bytes.len() as f64 / 1e6,
-            (a.steps * batch) as f64 / train_s,
-            1e3 * train_s / a.steps.max(1) as f64
-        );
+        let label = format!("{input}: {:.1} MB ONNX", bytes.len() as f64 / 1e6);
         let timed = time_inference(&label, &model, &bytes, &file, &x[..input.pixels()], a.runs);
         std::fs::remove_file(&file).ok();
         timed?;

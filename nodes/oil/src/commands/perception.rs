@@ -14,7 +14,7 @@ use oil_perception::epochs::EpochLoop;
 use oil_perception::labels::waypoint_errors;
 use oil_perception::{
     announced_samples, dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
-    PerceptionTrainConfig, PerceptionTrainer,
+    PerceptionTrainConfig, PerceptionTrainer, TrainKernels,
 };
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -218,6 +218,15 @@ pub enum LrSchedule {
     Cosine,
 }
 
+/// `--train-kernels`: what the network's training steps run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrainKernelsArg {
+    /// Ours: im2col and gemm products, a batch's images on all cores (faster).
+    Ours,
+    /// burn's CPU backend with autodiff (the reference; the same numbers within float rounding).
+    Burn,
+}
+
 /// `--label-scale`: the scale the network learns the waypoints in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum LabelScaleArg {
@@ -324,6 +333,9 @@ pub struct TrainPerceptionArgs {
     /// tight gate is lost on — count as much as the many it reads well.
     #[arg(long, default_value_t = 1.0)]
     hard_share: f64,
+    /// The kernels the training steps run on.
+    #[arg(long, value_enum, default_value_t = TrainKernelsArg::Ours)]
+    train_kernels: TrainKernelsArg,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Go on training this network (a perception.onnx written by
@@ -433,6 +445,10 @@ fn train_config(a: &TrainPerceptionArgs, samples: usize) -> Result<PerceptionTra
         cosine_updates,
         shape_weight: a.shape_weight,
         hard_share: a.hard_share,
+        kernels: match a.train_kernels {
+            TrainKernelsArg::Ours => TrainKernels::Ours,
+            TrainKernelsArg::Burn => TrainKernels::Burn,
+        },
     })
 }
 

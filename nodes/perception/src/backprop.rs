@@ -1,0 +1,310 @@
+//! The perception network's forward and backward pass on our kernels
+//! ([`crate::train_kernels`]): the five convolutions image by image, the
+//! images of a batch on all cores side by side; the fully connected layers
+//! on the whole batch, each product on all cores; the gradients of every
+//! weight into a [`NetWeights`] of the network's shapes. The buffers live in
+//! a [`Workspace`] kept from step to step, so a step allocates nothing.
+
+use crate::architecture::STRIDES;
+use crate::train_kernels::conv::{self, ConvShape};
+use crate::train_kernels::matmul::{matmul, Mat, Threads};
+use crate::weights::NetWeights;
+use rayon::prelude::*;
+
+/// The convolutions' shapes of `w`, first to last.
+pub fn conv_shapes(w: &NetWeights) -> Vec<ConvShape> {
+    let (mut c, mut h, mut width) = (3, w.input.height, w.input.width);
+    w.convs
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let sh = ConvShape { c, h, w: width, o: l.dims[0], k: l.dims[2], s: STRIDES[i] };
+            (c, h, width) = (sh.o, sh.out_h(), sh.out_w());
+            sh
+        })
+        .collect()
+}
+
+/// One image's buffers through the convolutions.
+struct ImageBuffers {
+    /// Per convolution, its patch matrix (then its gradient).
+    cols: Vec<Vec<f32>>,
+    /// Per convolution, its output maps after the ReLU.
+    acts: Vec<Vec<f32>>,
+    /// The gradient at the output of the layer being worked back through.
+    dy: Vec<f32>,
+    /// The gradient at its input.
+    dx: Vec<f32>,
+    /// This image's gradients of each convolution's weight and bias.
+    dweights: Vec<Vec<f32>>,
+    dbiases: Vec<Vec<f32>>,
+}
+
+impl ImageBuffers {
+    fn sized(shapes: &[ConvShape]) -> ImageBuffers {
+        let largest = shapes.iter().map(|s| s.output_len().max(s.input_len())).max().unwrap_or(0);
+        ImageBuffers {
+            cols: shapes.iter().map(|s| vec![0.0; s.cols_len()]).collect(),
+            acts: shapes.iter().map(|s| vec![0.0; s.output_len()]).collect(),
+            dy: vec![0.0; largest],
+            dx: vec![0.0; largest],
+            dweights: shapes.iter().map(|s| vec![0.0; s.o * s.patch()]).collect(),
+            dbiases: shapes.iter().map(|s| vec![0.0; s.o]).collect(),
+        }
+    }
+
+    /// The convolutions forward on the image `x`.
+    fn forward(&mut self, x: &[f32], shapes: &[ConvShape], w: &NetWeights) {
+        for (i, sh) in shapes.iter().enumerate() {
+            let (done, rest) = self.acts.split_at_mut(i);
+            let input = if i == 0 { x } else { &done[i - 1] };
+            conv::forward(input, sh, &w.convs[i].weight, &w.convs[i].bias, &mut self.cols[i], &mut rest[0]);
+        }
+    }
+
+    /// The convolutions backward, from the gradient at the last one's output in `dy`.
+    fn backward(&mut self, shapes: &[ConvShape], w: &NetWeights) {
+        for i in (0..shapes.len()).rev() {
+            let dx = (i > 0).then_some(&mut self.dx[..]);
+            conv::backward(
+                &shapes[i],
+                &w.convs[i].weight,
+                &self.acts[i],
+                &mut self.dy,
+                &mut self.cols[i],
+                &mut self.dweights[i],
+                &mut self.dbiases[i],
+                dx,
+            );
+            std::mem::swap(&mut self.dy, &mut self.dx);
+        }
+    }
+
+    fn last(&self) -> &[f32] {
+        self.acts.last().map(Vec::as_slice).unwrap_or(&[])
+    }
+}
+
+/// The fully connected layers forward on `n` rows: `h[0]` holds the
+/// flattened maps; `h[j + 1]` gets layer j's output after ReLU and its
+/// dropout mask, `out` the output layer's.
+fn dense_forward(w: &NetWeights, h: &mut [Vec<f32>], out: &mut Vec<f32>, masks: Option<&[Vec<f32>]>, n: usize) {
+    let last = w.dense.len() - 1;
+    for (j, l) in w.dense.iter().enumerate() {
+        let (ins, units) = (l.dims[0], l.dims[1]);
+        let (before, after) = h.split_at_mut(j + 1);
+        let z = if j < last { &mut after[0] } else { &mut *out };
+        z.resize(n * units, 0.0);
+        matmul(z, Mat::rows(&before[j], n, ins), Mat::rows(&l.weight, ins, units), false, Threads::All);
+        let mask = masks.and_then(|m| m.get(j)).filter(|_| j < last);
+        for (r, row) in z.chunks_exact_mut(units).enumerate() {
+            for (c, (v, b)) in row.iter_mut().zip(&l.bias).enumerate() {
+                let mut a = *v + b;
+                if j < last {
+                    a = if a <= 0.0 { 0.0 } else { a };
+                    if let Some(m) = mask {
+                        a *= m[r * units + c];
+                    }
+                }
+                *v = a;
+            }
+        }
+    }
+}
+
+/// Buffers and gradients of training steps, kept from one to the next.
+pub struct Workspace {
+    shapes: Vec<ConvShape>,
+    images: Vec<ImageBuffers>,
+    /// Inputs of the dense layers: the flattened maps, then each hidden layer's output.
+    h: Vec<Vec<f32>>,
+    out: Vec<f32>,
+    masks: Option<Vec<Vec<f32>>>,
+    dz: Vec<f32>,
+    dh: Vec<f32>,
+    grads: NetWeights,
+    n: usize,
+}
+
+impl Workspace {
+    /// Buffers for the network `w`.
+    pub fn new(w: &NetWeights) -> Workspace {
+        let mut grads = w.clone();
+        grads.all_mut().for_each(|l| {
+            l.weight.fill(0.0);
+            l.bias.fill(0.0);
+        });
+        Workspace {
+            shapes: conv_shapes(w),
+            images: Vec::new(),
+            h: vec![Vec::new(); w.dense.len()],
+            out: Vec::new(),
+            masks: None,
+            dz: Vec::new(),
+            dh: Vec::new(),
+            grads,
+            n: 0,
+        }
+    }
+
+    /// The network's outputs for `n` images `x` (3 x H x W each), with a
+    /// dropout mask per hidden dense layer (`[n, units]`, scaled), kept for
+    /// [`Workspace::backward`].
+    pub fn forward(&mut self, w: &NetWeights, x: &[f32], n: usize, masks: Option<Vec<Vec<f32>>>) -> &[f32] {
+        let pixels = w.input.pixels();
+        assert_eq!(x.len(), n * pixels, "{n} images of {pixels} values");
+        while self.images.len() < n {
+            self.images.push(ImageBuffers::sized(&self.shapes));
+        }
+        let shapes = &self.shapes;
+        self.images[..n].par_iter_mut().zip(x.par_chunks_exact(pixels)).for_each(|(im, x)| im.forward(x, shapes, w));
+        let flat = shapes.last().map(ConvShape::output_len).unwrap_or(0);
+        self.h[0].resize(n * flat, 0.0);
+        for (row, im) in self.h[0].chunks_exact_mut(flat).zip(&self.images) {
+            row.copy_from_slice(im.last());
+        }
+        self.masks = masks;
+        dense_forward(w, &mut self.h, &mut self.out, self.masks.as_deref(), n);
+        self.n = n;
+        &self.out
+    }
+
+    /// The gradients of every weight, given the loss's gradient `dout`
+    /// (`[n, outputs]`) at the outputs of the last [`Workspace::forward`].
+    pub fn backward(&mut self, w: &NetWeights, dout: &[f32]) -> &NetWeights {
+        let n = self.n;
+        let last = w.dense.len() - 1;
+        self.dz.clear();
+        self.dz.extend_from_slice(&dout[..n * w.outputs()]);
+        for j in (0..=last).rev() {
+            let l = &w.dense[j];
+            let (ins, units) = (l.dims[0], l.dims[1]);
+            let g = &mut self.grads.dense[j];
+            matmul(&mut g.weight, Mat::transposed(&self.h[j], ins, n), Mat::rows(&self.dz, n, units), false, Threads::All);
+            g.bias.fill(0.0);
+            for row in self.dz.chunks_exact(units) {
+                for (b, d) in g.bias.iter_mut().zip(row) {
+                    *b += d;
+                }
+            }
+            self.dh.resize(n * ins, 0.0);
+            matmul(&mut self.dh, Mat::rows(&self.dz, n, units), Mat::transposed(&l.weight, units, ins), false, Threads::All);
+            if j > 0 {
+                // Back through the ReLU and the dropout mask of layer j - 1.
+                let mask = self.masks.as_ref().and_then(|m| m.get(j - 1));
+                self.dz.resize(n * ins, 0.0);
+                for (i, (dz, (dh, h))) in self.dz.iter_mut().zip(self.dh.iter().zip(&self.h[j])).enumerate() {
+                    *dz = if *h > 0.0 { dh * mask.map_or(1.0, |m| m[i]) } else { 0.0 };
+                }
+            }
+        }
+        let flat = self.shapes.last().map(ConvShape::output_len).unwrap_or(0);
+        let shapes = &self.shapes;
+        self.images[..n].par_iter_mut().zip(self.dh.par_chunks_exact(flat)).for_each(|(im, d)| {
+            im.dy[..flat].copy_from_slice(d);
+            im.backward(shapes, w);
+        });
+        for (l, g) in self.grads.convs.iter_mut().enumerate() {
+            g.weight.fill(0.0);
+            g.bias.fill(0.0);
+            for im in &self.images[..n] {
+                g.weight.iter_mut().zip(&im.dweights[l]).for_each(|(a, b)| *a += b);
+                g.bias.iter_mut().zip(&im.dbiases[l]).for_each(|(a, b)| *a += b);
+            }
+        }
+        &self.grads
+    }
+}
+
+/// The network's outputs for `n` images `x`, in inference mode (no
+/// dropout), without a workspace: each thread keeps one image's buffers.
+pub fn infer(w: &NetWeights, x: &[f32], n: usize) -> Vec<f32> {
+    let pixels = w.input.pixels();
+    assert_eq!(x.len(), n * pixels, "{n} images of {pixels} values");
+    let shapes = conv_shapes(w);
+    let flat = shapes.last().map(ConvShape::output_len).unwrap_or(0);
+    let mut h = vec![Vec::new(); w.dense.len()];
+    h[0] = vec![0.0; n * flat];
+    h[0].par_chunks_exact_mut(flat).zip(x.par_chunks_exact(pixels)).for_each_init(
+        || ImageBuffers::sized(&shapes),
+        |im, (row, x)| {
+            im.forward(x, &shapes, w);
+            row.copy_from_slice(im.last());
+        },
+    );
+    let mut out = Vec::new();
+    dense_forward(w, &mut h, &mut out, None, n);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::architecture::{InputSize, FC};
+    use crate::net::PerceptionNet;
+    use burn::module::Param;
+    use burn::tensor::{Device, Tensor, TensorData};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Ours against burn's, within 1e-4 of the tensor's largest value.
+    fn close(ours: &[f32], burn: &[f32], what: &str) {
+        assert_eq!(ours.len(), burn.len(), "{what}: sizes");
+        let largest = burn.iter().fold(0f32, |m, v| m.max(v.abs()));
+        for (i, (a, b)) in ours.iter().zip(burn).enumerate() {
+            assert!((a - b).abs() <= 1e-4 * largest + 1e-8, "{what}[{i}]: ours {a}, burn {b} (largest {largest})");
+        }
+    }
+
+    fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+        t.into_data().try_to_vec::<f32>().expect("f32 values")
+    }
+
+    fn grad<const D: usize>(p: &Param<Tensor<D>>, g: &burn::tensor::Gradients) -> Vec<f32> {
+        values(p.val().grad(g).expect("a gradient"))
+    }
+
+    #[test]
+    fn forward_and_gradients_of_every_layer_equal_burns_autodiff() {
+        // The real layers (filters, kernels, strides, dense widths) on two
+        // small inputs, one of odd size; with and without dropout masks;
+        // the car's outputs and the UAV's.
+        for (input, outputs, dropout, n) in
+            [(InputSize { height: 64, width: 96 }, 10, true, 3), (InputSize { height: 67, width: 101 }, 15, false, 2)]
+        {
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            let mut w = NetWeights::new(input, outputs, &mut rng).unwrap();
+            w.all_mut().for_each(|l| l.bias.iter_mut().for_each(|b| *b = rng.random_range(-0.1..0.1)));
+            let x: Vec<f32> = (0..n * input.pixels()).map(|_| rng.random()).collect();
+            let masks: Option<Vec<Vec<f32>>> =
+                dropout.then(|| FC.iter().map(|u| (0..n * u).map(|_| if rng.random_bool(0.5) { 2.0 } else { 0.0 }).collect()).collect());
+            let dout: Vec<f32> = (0..n * outputs).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut work = Workspace::new(&w);
+            let out = work.forward(&w, &x, n, masks.clone()).to_vec();
+            let grads = work.backward(&w, &dout).clone();
+
+            let device = Device::flex().autodiff();
+            let net = PerceptionNet::of(&w, &device);
+            let xt: Tensor<4> = Tensor::from_data(TensorData::new(x.clone(), [n, 3, input.height, input.width]), &device);
+            let keep: Option<Vec<Tensor<2>>> =
+                masks.map(|m| m.into_iter().zip(FC).map(|(m, u)| Tensor::from_data(TensorData::new(m, [n, u]), &device)).collect());
+            let o = net.forward(xt, keep.as_deref());
+            close(&out, &values(o.clone()), &format!("{input} outputs"));
+            // sum(outputs * dout): its gradient at the outputs is dout.
+            let d: Tensor<2> = Tensor::from_data(TensorData::new(dout, [n, outputs]), &device);
+            let g = (o * d).sum().backward();
+            for (i, c) in net.convs.iter().enumerate() {
+                close(&grads.convs[i].weight, &grad(&c.weight, &g), &format!("{input} conv{i}.weight"));
+                close(&grads.convs[i].bias, &grad(c.bias.as_ref().unwrap(), &g), &format!("{input} conv{i}.bias"));
+            }
+            for (j, l) in net.fcs.iter().chain([&net.out]).enumerate() {
+                close(&grads.dense[j].weight, &grad(&l.weight, &g), &format!("{input} dense{j}.weight"));
+                close(&grads.dense[j].bias, &grad(l.bias.as_ref().unwrap(), &g), &format!("{input} dense{j}.bias"));
+            }
+            // Inference: the same outputs as the training pass without masks.
+            let plain = infer(&w, &x, n);
+            let mut fresh = Workspace::new(&w);
+            close(&plain, fresh.forward(&w, &x, n, None), &format!("{input} inference"));
+        }
+    }
+}
