@@ -1,12 +1,16 @@
 //! The perception network's forward and backward pass on our kernels
 //! ([`crate::train_kernels`]): the five convolutions image by image, the
 //! images of a batch on all cores side by side; the fully connected layers
-//! on the whole batch, each product on all cores; the gradients of every
-//! weight into a [`NetWeights`] of the network's shapes. The buffers live in
+//! on the whole batch, each on all cores; the gradients of every weight
+//! into a [`NetWeights`] of the network's shapes ([`Workspace::backward`],
+//! products on `gemm`), or, what training runs, each weight updated by
+//! Adam as its gradient is made ([`Workspace::backward_update`]). The buffers live in
 //! a [`Workspace`] kept from step to step, so a step allocates nothing.
 
 use crate::architecture::STRIDES;
+use crate::train_kernels::adam::Adam;
 use crate::train_kernels::conv::{self, ConvShape};
+use crate::train_kernels::dense::{self, DenseShape};
 use crate::train_kernels::matmul::{matmul, Mat, Threads};
 use crate::weights::NetWeights;
 use rayon::prelude::*;
@@ -33,6 +37,8 @@ struct ImageBuffers {
     acts: Vec<Vec<f32>>,
     /// The gradient at the output of the layer being worked back through.
     dy: Vec<f32>,
+    /// Column-phase scratch of the strided convolutions.
+    phases: Vec<f32>,
     /// The gradient at its input.
     dx: Vec<f32>,
     /// This image's gradients of each convolution's weight and bias.
@@ -48,6 +54,7 @@ impl ImageBuffers {
             acts: shapes.iter().map(|s| vec![0.0; s.output_len()]).collect(),
             dy: vec![0.0; largest],
             dx: vec![0.0; largest],
+            phases: Vec::new(),
             dweights: shapes.iter().map(|s| vec![0.0; s.o * s.patch()]).collect(),
             dbiases: shapes.iter().map(|s| vec![0.0; s.o]).collect(),
         }
@@ -58,7 +65,7 @@ impl ImageBuffers {
         for (i, sh) in shapes.iter().enumerate() {
             let (done, rest) = self.acts.split_at_mut(i);
             let input = if i == 0 { x } else { &done[i - 1] };
-            conv::forward(input, sh, &w.convs[i].weight, &w.convs[i].bias, &mut self.cols[i], &mut rest[0]);
+            conv::forward(input, sh, &w.convs[i].weight, &w.convs[i].bias, &mut self.cols[i], &mut rest[0], &mut self.phases);
         }
     }
 
@@ -75,6 +82,7 @@ impl ImageBuffers {
                 &mut self.dweights[i],
                 &mut self.dbiases[i],
                 dx,
+                &mut self.phases,
             );
             std::mem::swap(&mut self.dy, &mut self.dx);
         }
@@ -95,19 +103,14 @@ fn dense_forward(w: &NetWeights, h: &mut [Vec<f32>], out: &mut Vec<f32>, masks: 
         let (before, after) = h.split_at_mut(j + 1);
         let z = if j < last { &mut after[0] } else { &mut *out };
         z.resize(n * units, 0.0);
-        matmul(z, Mat::rows(&before[j], n, ins), Mat::rows(&l.weight, ins, units), false, Threads::All);
-        let mask = masks.and_then(|m| m.get(j)).filter(|_| j < last);
-        for (r, row) in z.chunks_exact_mut(units).enumerate() {
-            for (c, (v, b)) in row.iter_mut().zip(&l.bias).enumerate() {
-                let mut a = *v + b;
-                if j < last {
-                    a = if a <= 0.0 { 0.0 } else { a };
-                    if let Some(m) = mask {
-                        a *= m[r * units + c];
-                    }
-                }
-                *v = a;
-            }
+        dense::forward(&before[j], &l.weight, &l.bias, DenseShape { n, ins, outs: units }, z);
+        if j == last {
+            continue;
+        }
+        let mask = masks.and_then(|m| m.get(j));
+        for (i, v) in z.iter_mut().enumerate() {
+            let a = if *v <= 0.0 { 0.0 } else { *v };
+            *v = mask.map_or(a, |m| a * m[i]);
         }
     }
 }
@@ -190,14 +193,67 @@ impl Workspace {
             self.dh.resize(n * ins, 0.0);
             matmul(&mut self.dh, Mat::rows(&self.dz, n, units), Mat::transposed(&l.weight, units, ins), false, Threads::All);
             if j > 0 {
-                // Back through the ReLU and the dropout mask of layer j - 1.
-                let mask = self.masks.as_ref().and_then(|m| m.get(j - 1));
-                self.dz.resize(n * ins, 0.0);
-                for (i, (dz, (dh, h))) in self.dz.iter_mut().zip(self.dh.iter().zip(&self.h[j])).enumerate() {
-                    *dz = if *h > 0.0 { dh * mask.map_or(1.0, |m| m[i]) } else { 0.0 };
-                }
+                self.relu_mask_back(j);
             }
         }
+        self.conv_backward(w);
+        &self.grads
+    }
+
+    /// The backward pass of the last [`Workspace::forward`] with every
+    /// weight updated by one step of `adam` (what [`Workspace::backward`]
+    /// and [`Adam::step`] do, in fewer passes through memory): each dense
+    /// layer's gradient and update row by row in one pass
+    /// ([`dense::backward_update`]), the input's gradient taken with the
+    /// weights before it; the convolutions' updates once their gradients
+    /// are summed. Adam's tensors are every layer's weight and bias, in
+    /// [`NetWeights::all`]'s order.
+    pub fn backward_update(&mut self, w: &mut NetWeights, dout: &[f32], adam: &mut Adam, learning_rate: f64) {
+        let n = self.n;
+        let sizes: Vec<usize> = w.all().flat_map(|l| [l.weight.len(), l.bias.len()]).collect();
+        let step = adam.begin(learning_rate, &sizes);
+        let (convs, last) = (w.convs.len(), w.dense.len() - 1);
+        self.dz.clear();
+        self.dz.extend_from_slice(&dout[..n * w.outputs()]);
+        for j in (0..=last).rev() {
+            let l = &mut w.dense[j];
+            let (ins, units) = (l.dims[0], l.dims[1]);
+            let g = &mut self.grads.dense[j];
+            g.bias.fill(0.0);
+            for row in self.dz.chunks_exact(units) {
+                g.bias.iter_mut().zip(row).for_each(|(b, d)| *b += d);
+            }
+            self.dh.resize(n * ins, 0.0);
+            let index = 2 * (convs + j);
+            let (m, v) = adam.moments_mut(index);
+            dense::backward_update(&self.h[j], &self.dz, DenseShape { n, ins, outs: units }, &mut l.weight, m, v, &step, &mut self.dh);
+            adam.apply(&step, index + 1, &mut l.bias, &g.bias);
+            if j > 0 {
+                self.relu_mask_back(j);
+            }
+        }
+        self.conv_backward(w);
+        for (i, (layer, g)) in w.convs.iter_mut().zip(&self.grads.convs).enumerate() {
+            adam.apply(&step, 2 * i, &mut layer.weight, &g.weight);
+            adam.apply(&step, 2 * i + 1, &mut layer.bias, &g.bias);
+        }
+    }
+
+    /// `dz` at the output of dense layer `j - 1` from `dh`, the gradient
+    /// at its ReLU's and dropout mask's far side.
+    fn relu_mask_back(&mut self, j: usize) {
+        let mask = self.masks.as_ref().and_then(|m| m.get(j - 1));
+        self.dz.resize(self.dh.len(), 0.0);
+        for (i, (dz, (dh, h))) in self.dz.iter_mut().zip(self.dh.iter().zip(&self.h[j])).enumerate() {
+            *dz = if *h > 0.0 { dh * mask.map_or(1.0, |m| m[i]) } else { 0.0 };
+        }
+    }
+
+    /// The convolutions' backward pass from the gradient at the flattened
+    /// maps (`dh`), image by image on all cores; their gradients summed in
+    /// image order into `grads`.
+    fn conv_backward(&mut self, w: &NetWeights) {
+        let n = self.n;
         let flat = self.shapes.last().map(ConvShape::output_len).unwrap_or(0);
         let shapes = &self.shapes;
         self.images[..n].par_iter_mut().zip(self.dh.par_chunks_exact(flat)).for_each(|(im, d)| {
@@ -212,7 +268,6 @@ impl Workspace {
                 g.bias.iter_mut().zip(&im.dbiases[l]).for_each(|(a, b)| *a += b);
             }
         }
-        &self.grads
     }
 }
 
@@ -306,5 +361,37 @@ mod tests {
             let mut fresh = Workspace::new(&w);
             close(&plain, fresh.forward(&w, &x, n, None), &format!("{input} inference"));
         }
+    }
+
+    #[test]
+    fn the_fused_backward_pass_updates_every_weight_as_gradients_then_adam_do() {
+        let input = InputSize { height: 64, width: 96 };
+        let (n, outputs) = (4, 10);
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let w = NetWeights::new(input, outputs, &mut rng).unwrap();
+        let x: Vec<f32> = (0..n * input.pixels()).map(|_| rng.random()).collect();
+        let masks: Vec<Vec<f32>> = FC.iter().map(|u| (0..n * u).map(|_| if rng.random_bool(0.5) { 2.0 } else { 0.0 }).collect()).collect();
+        let dout: Vec<f32> = (0..n * outputs).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let lr = 1e-3;
+        // Two steps each way, the same gradient at the outputs.
+        let (mut plain, mut fused) = (w.clone(), w.clone());
+        let (mut plain_adam, mut fused_adam) = (Adam::default(), Adam::default());
+        let (mut a, mut b) = (Workspace::new(&w), Workspace::new(&w));
+        for _ in 0..2 {
+            a.forward(&plain, &x, n, Some(masks.clone()));
+            let grads = a.backward(&plain, &dout).clone();
+            let params: Vec<&mut [f32]> = plain.all_mut().flat_map(|l| [&mut l.weight[..], &mut l.bias[..]]).collect();
+            plain_adam.step(lr, params, grads.all().flat_map(|l| [&l.weight[..], &l.bias[..]]).collect());
+            b.forward(&fused, &x, n, Some(masks.clone()));
+            b.backward_update(&mut fused, &dout, &mut fused_adam, lr);
+        }
+        // Within 2% of Adam's reach over the two steps (a gradient near zero
+        // rounds differently in the two sums).
+        for (i, (p, f)) in plain.all().zip(fused.all()).enumerate() {
+            for (u, v) in p.weight.iter().chain(&p.bias).zip(f.weight.iter().chain(&f.bias)) {
+                assert!((u - v).abs() <= 0.02 * 2.0 * lr as f32, "layer {i}: {u} (gradients, then Adam) vs {v} (fused)");
+            }
+        }
+        assert_ne!(plain, w, "the weights moved");
     }
 }

@@ -341,10 +341,7 @@ impl PerceptionTrainer {
                 let m = (self.cfg.shape_weight > 0.0).then(|| shape_matrix(&self.scale, self.outputs));
                 let shape = m.as_deref().map(|m| (m, self.cfg.shape_weight));
                 let dout = loss_gradient(out, &y, n, self.outputs, shape, hard_count(self.cfg.hard_share, n));
-                let grads = work.backward(weights, &dout);
-                let params: Vec<&mut [f32]> = weights.all_mut().flat_map(|l| [&mut l.weight[..], &mut l.bias[..]]).collect();
-                let grads: Vec<&[f32]> = grads.all().flat_map(|l| [&l.weight[..], &l.bias[..]]).collect();
-                adam.step(lr, params, grads);
+                work.backward_update(weights, &dout, adam, lr);
                 value
             }
             Engine::Burn { model, optim, device } => {

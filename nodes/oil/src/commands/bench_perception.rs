@@ -17,7 +17,7 @@
 //! tract is reported, and the bench says so.
 
 use super::bench_graph::percentile;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
@@ -31,9 +31,12 @@ pub struct PerceptionBenchArgs {
     /// Inference runs per size.
     #[arg(long, default_value_t = 100)]
     runs: usize,
-    /// Training steps (batch 16) per size (burn: half as many, it is slower).
+    /// Training steps (batch 16) per size and round (burn: half as many, once: it is slower).
     #[arg(long, default_value_t = 10)]
     steps: usize,
+    /// Rounds of training, ours and PyTorch in turns (their medians compared).
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
     /// Input sizes (small, paper or HxW).
     #[arg(long, value_delimiter = ',', default_value = "small,paper")]
     sizes: Vec<String>,
@@ -128,19 +131,44 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         let batch = PerceptionTrainConfig::default().batch_size;
         let x: Vec<f32> = (0..batch * input.pixels()).map(|_| rng.random::<f32>()).collect();
         let y: Vec<f32> = (0..batch * 10).map(|_| rng.random_range(-5.0..30.0)).collect();
-        let (ours, trainer) = training(input, TrainKernels::Ours, a.steps, &x, &y)?;
+        // Ours and PyTorch take turns, round by round, so a slow spell of
+        // the machine falls on both alike; the medians are compared.
+        let (mut ours, mut torch, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+        let mut torch_version = Err(String::new());
+        let mut trainer = None;
+        for _ in 0..a.rounds.max(1) {
+            let (rate, t) = training(input, TrainKernels::Ours, a.steps, &x, &y)?;
+            ours.push(rate);
+            trainer = Some(t);
+            if torch_version.as_ref().is_err_and(|why: &String| !why.is_empty()) {
+                continue;
+            }
+            match torch_training(input, a.steps, threads) {
+                Ok((t, version)) => {
+                    ratios.push(rate / t);
+                    torch.push(t);
+                    torch_version = Ok(version);
+                }
+                Err(why) => torch_version = Err(why),
+            }
+        }
+        let Some(trainer) = trainer else { bail!("no training round ran") };
+        let ours = percentile(&mut ours, 0.5);
         let (burn, _) = training(input, TrainKernels::Burn, a.steps.div_ceil(2).max(1), &x, &y)?;
         let epoch = |rate: f64| format!("{:.0} min", 100_000.0 / rate / 60.0);
         println!(
-            "{input} training: ours {ours:.1} images/s; burn {burn:.1} (ours / burn {:.2}x); one epoch of 100,000 views {} on ours, {} on burn",
+            "{input} training: ours {ours:.1} images/s (median of {} rounds); burn {burn:.1} (ours / burn {:.2}x); one epoch of 100,000 views {} on ours, {} on burn",
+            a.rounds.max(1),
             ours / burn,
             epoch(ours),
             epoch(burn)
         );
-        match torch_training(input, a.steps, threads) {
-            Ok((torch, version)) => {
+        match torch_version {
+            Ok(version) => {
+                let torch = percentile(&mut torch, 0.5);
+                let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
                 println!(
-                    "  PyTorch {version} on {threads} threads: {torch:.1} images/s; ours / PyTorch {:.2}x (one epoch {})",
+                    "  PyTorch {version} on {threads} threads: {torch:.1} images/s (median); ours / PyTorch {:.2}x (rounds {lo:.2}-{hi:.2}x; one epoch {})",
                     ours / torch,
                     epoch(torch)
                 )

@@ -2,7 +2,9 @@
 //! 0.999, epsilon 1e-5 scaled by the second moment's bias correction, no
 //! weight decay), in place on plain arrays, split across rayon's threads
 //! for large tensors; each value's update depends on that value alone, so
-//! the split changes no number.
+//! the split changes no number. An update's constants ([`AdamStep`]) can be
+//! applied piece by piece, where a gradient is made (the dense layers'
+//! fused backward pass).
 
 use rayon::prelude::*;
 
@@ -25,38 +27,83 @@ impl Default for Adam {
     }
 }
 
+/// The constants of one update (bias corrections of its time step, the
+/// learning rate), applied to any piece of any tensor.
+#[derive(Debug, Clone, Copy)]
+pub struct AdamStep {
+    beta_1: f32,
+    beta_2: f32,
+    combined: f32,
+    eps: f32,
+    lr: f32,
+}
+
+impl AdamStep {
+    /// Updates the values `p` with their gradients `g` and moments `m`, `v`.
+    #[inline(always)]
+    pub fn apply(&self, p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]) {
+        let (b1, b2) = (self.beta_1, self.beta_2);
+        let (f1, f2) = (1.0 - b1, 1.0 - b2);
+        for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            *m = *m * b1 + *g * f1;
+            *v = *v * b2 + *g * *g * f2;
+            *p -= *m * self.combined / (v.sqrt() + self.eps) * self.lr;
+        }
+    }
+}
+
 impl Adam {
     /// Updates taken so far.
     pub fn time(&self) -> i32 {
         self.time
     }
 
+    /// Starts the next update of tensors of `sizes` values (the same at
+    /// every call; their moments are made at the first): its constants.
+    pub fn begin(&mut self, learning_rate: f64, sizes: &[usize]) -> AdamStep {
+        if self.moments.is_empty() {
+            self.moments = sizes.iter().map(|n| (vec![0.0; *n], vec![0.0; *n])).collect();
+        }
+        assert!(
+            self.moments.len() == sizes.len() && self.moments.iter().zip(sizes).all(|(m, n)| m.0.len() == *n),
+            "the same tensors at every step"
+        );
+        self.time += 1;
+        let bias_correction2_sqrt = (1.0 - self.beta_2.powi(self.time)).sqrt();
+        AdamStep {
+            beta_1: self.beta_1,
+            beta_2: self.beta_2,
+            combined: bias_correction2_sqrt / (1.0 - self.beta_1.powi(self.time)),
+            eps: self.epsilon * bias_correction2_sqrt,
+            lr: learning_rate as f32,
+        }
+    }
+
+    /// The first and second moments of tensor `index`.
+    pub fn moments_mut(&mut self, index: usize) -> (&mut [f32], &mut [f32]) {
+        let (m, v) = &mut self.moments[index];
+        (m, v)
+    }
+
+    /// Applies `step` to tensor `index` (`p` with its gradient `g`), in pieces across the cores.
+    pub fn apply(&mut self, step: &AdamStep, index: usize, p: &mut [f32], g: &[f32]) {
+        let (m, v) = self.moments_mut(index);
+        assert!(p.len() == g.len() && p.len() == m.len(), "a tensor changed size");
+        p.par_chunks_mut(PIECE)
+            .zip(g.par_chunks(PIECE))
+            .zip(m.par_chunks_mut(PIECE))
+            .zip(v.par_chunks_mut(PIECE))
+            .for_each(|(((p, g), m), v)| step.apply(p, g, m, v));
+    }
+
     /// One update of every tensor in `params` with its gradient in `grads`
     /// (the same tensors in the same order at every call).
     pub fn step(&mut self, learning_rate: f64, params: Vec<&mut [f32]>, grads: Vec<&[f32]>) {
         assert_eq!(params.len(), grads.len(), "one gradient per tensor");
-        if self.moments.is_empty() {
-            self.moments = params.iter().map(|p| (vec![0.0; p.len()], vec![0.0; p.len()])).collect();
-        }
-        assert_eq!(self.moments.len(), params.len(), "the same tensors at every step");
-        self.time += 1;
-        let (b1, b2) = (self.beta_1, self.beta_2);
-        let bias_correction2_sqrt = (1.0 - b2.powi(self.time)).sqrt();
-        let combined = bias_correction2_sqrt / (1.0 - b1.powi(self.time));
-        let eps = self.epsilon * bias_correction2_sqrt;
-        let lr = learning_rate as f32;
-        let (f1, f2) = (1.0 - b1, 1.0 - b2);
-        for ((p, g), (m, v)) in params.into_iter().zip(grads).zip(&mut self.moments) {
-            assert!(p.len() == g.len() && p.len() == m.len(), "a tensor changed size");
-            p.par_chunks_mut(PIECE).zip(g.par_chunks(PIECE)).zip(m.par_chunks_mut(PIECE)).zip(v.par_chunks_mut(PIECE)).for_each(
-                |(((p, g), m), v)| {
-                    for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-                        *m = *m * b1 + *g * f1;
-                        *v = *v * b2 + *g * *g * f2;
-                        *p -= *m * combined / (v.sqrt() + eps) * lr;
-                    }
-                },
-            );
+        let sizes: Vec<usize> = params.iter().map(|p| p.len()).collect();
+        let step = self.begin(learning_rate, &sizes);
+        for (i, (p, g)) in params.into_iter().zip(grads).enumerate() {
+            self.apply(&step, i, p, g);
         }
     }
 }

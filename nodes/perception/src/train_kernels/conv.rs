@@ -63,41 +63,88 @@ impl ConvShape {
     }
 }
 
-/// The patch matrix of `x` (`[c, h, w]`) as `[c k k, positions]`: row
-/// (channel, kernel row, kernel column) holds that tap's input under every
-/// output position — for each output row one run of input, contiguous at
-/// stride 1, every other value at stride 2 — so the copies are long.
-pub fn im2col(x: &[f32], sh: &ConvShape, cols: &mut [f32]) {
-    let (oh, ow, k, s) = (sh.out_h(), sh.out_w(), sh.k, sh.s);
-    let p = oh * ow;
-    for (tap, row) in cols[..sh.cols_len()].chunks_exact_mut(p).enumerate() {
-        let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
-        for (oy, out) in row.chunks_exact_mut(ow).enumerate() {
-            let start = (ci * sh.h + oy * s + ky) * sh.w + kx;
-            if s == 1 {
-                out.copy_from_slice(&x[start..start + ow]);
-            } else {
-                let run = &x[start..start + (ow - 1) * s + 1];
-                for (o, v) in out.iter_mut().zip(run.iter().step_by(s)) {
-                    *o = *v;
-                }
+/// Values per phase row of a `w`-wide row at stride `s`.
+fn phase_width(w: usize, s: usize) -> usize {
+    w.div_ceil(s)
+}
+
+/// `x` (`[c, h, w]`) split into its stride's column phases, `[c, h, s,
+/// phase width]`: phase q of a row holds its values q, q + s, q + 2s, ...,
+/// so every tap of a strided convolution reads one contiguous run.
+fn split_phases(x: &[f32], sh: &ConvShape, phases: &mut Vec<f32>) {
+    let (s, pw) = (sh.s, phase_width(sh.w, sh.s));
+    phases.clear();
+    phases.resize(sh.c * sh.h * s * pw, 0.0);
+    for (row, out) in x[..sh.input_len()].chunks_exact(sh.w).zip(phases.chunks_exact_mut(s * pw)) {
+        for (q, plane) in out.chunks_exact_mut(pw).enumerate() {
+            for (o, v) in plane.iter_mut().zip(row[q..].iter().step_by(s)) {
+                *o = *v;
             }
         }
     }
 }
 
+/// The source of tap (`ci`, `ky`, `kx`) under output row `oy`: its run in
+/// the phase layout (stride above 1) or in `x` itself.
+#[inline(always)]
+fn tap_start(sh: &ConvShape, ci: usize, ky: usize, kx: usize, oy: usize) -> usize {
+    let y = oy * sh.s + ky;
+    if sh.s == 1 {
+        (ci * sh.h + y) * sh.w + kx
+    } else {
+        let pw = phase_width(sh.w, sh.s);
+        ((ci * sh.h + y) * sh.s + kx % sh.s) * pw + kx / sh.s
+    }
+}
+
+/// The patch matrix of `x` (`[c, h, w]`) as `[c k k, positions]`: row
+/// (channel, kernel row, kernel column) holds that tap's input under every
+/// output position — for each output row one contiguous run, from `x` at
+/// stride 1, from its column phases (`phases`, scratch) above — so the
+/// copies are long.
+pub fn im2col(x: &[f32], sh: &ConvShape, cols: &mut [f32], phases: &mut Vec<f32>) {
+    let (ow, k) = (sh.out_w(), sh.k);
+    let src: &[f32] = if sh.s == 1 {
+        x
+    } else {
+        split_phases(x, sh, phases);
+        phases
+    };
+    for (tap, row) in cols[..sh.cols_len()].chunks_exact_mut(sh.positions()).enumerate() {
+        let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
+        for (oy, out) in row.chunks_exact_mut(ow).enumerate() {
+            let start = tap_start(sh, ci, ky, kx, oy);
+            out.copy_from_slice(&src[start..start + ow]);
+        }
+    }
+}
+
 /// Adds the patch matrix's gradient `dcols` (`[c k k, positions]`) onto the
-/// input's, `dx` (`[c, h, w]`).
-pub fn col2im(dcols: &[f32], sh: &ConvShape, dx: &mut [f32]) {
-    let (oh, ow, k, s) = (sh.out_h(), sh.out_w(), sh.k, sh.s);
-    let p = oh * ow;
-    for (tap, row) in dcols[..sh.cols_len()].chunks_exact(p).enumerate() {
+/// input's, `dx` (`[c, h, w]`), through the column phases (`phases`, scratch)
+/// at strides above 1.
+pub fn col2im(dcols: &[f32], sh: &ConvShape, dx: &mut [f32], phases: &mut Vec<f32>) {
+    let (ow, k, s) = (sh.out_w(), sh.k, sh.s);
+    if s > 1 {
+        phases.clear();
+        phases.resize(sh.c * sh.h * s * phase_width(sh.w, s), 0.0);
+    }
+    for (tap, row) in dcols[..sh.cols_len()].chunks_exact(sh.positions()).enumerate() {
         let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
         for (oy, g) in row.chunks_exact(ow).enumerate() {
-            let start = (ci * sh.h + oy * s + ky) * sh.w + kx;
-            let run = &mut dx[start..start + (ow - 1) * s + 1];
-            for (d, g) in run.iter_mut().step_by(s).zip(g) {
+            let start = tap_start(sh, ci, ky, kx, oy);
+            let run = if s == 1 { &mut dx[start..start + ow] } else { &mut phases[start..start + ow] };
+            for (d, g) in run.iter_mut().zip(g) {
                 *d += g;
+            }
+        }
+    }
+    if s > 1 {
+        let pw = phase_width(sh.w, s);
+        for (row, planes) in dx[..sh.input_len()].chunks_exact_mut(sh.w).zip(phases.chunks_exact(s * pw)) {
+            for (q, plane) in planes.chunks_exact(pw).enumerate() {
+                for (d, g) in row[q..].iter_mut().step_by(s).zip(plane) {
+                    *d += g;
+                }
             }
         }
     }
@@ -105,11 +152,11 @@ pub fn col2im(dcols: &[f32], sh: &ConvShape, dx: &mut [f32]) {
 
 /// `y = relu(conv(x, weight) + bias)` for one image, `y` as `[o, positions]`
 /// (the output maps, channels first); `cols` keeps the patch matrix for the
-/// backward pass (making it again there was slower: 473 against 420 ms a
+/// backward pass, `phases` is scratch (making it again there was slower: 473 against 420 ms a
 /// step at 180x320). A NaN stays a NaN (it is not hidden as a zero).
-pub fn forward(x: &[f32], sh: &ConvShape, weight: &[f32], bias: &[f32], cols: &mut [f32], y: &mut [f32]) {
+pub fn forward(x: &[f32], sh: &ConvShape, weight: &[f32], bias: &[f32], cols: &mut [f32], y: &mut [f32], phases: &mut Vec<f32>) {
     let (p, patch) = (sh.positions(), sh.patch());
-    im2col(x, sh, cols);
+    im2col(x, sh, cols, phases);
     matmul(y, Mat::rows(weight, sh.o, patch), Mat::rows(&cols[..p * patch], patch, p), false, Threads::One);
     for (map, b) in y[..sh.output_len()].chunks_exact_mut(p).zip(bias) {
         for v in map {
@@ -123,7 +170,8 @@ pub fn forward(x: &[f32], sh: &ConvShape, weight: &[f32], bias: &[f32], cols: &m
 /// gradient with respect to `y` and is turned into the gradient before the
 /// ReLU in place; `dweight` and `dbias` get this image's gradients
 /// (overwritten); `cols`, the patch matrix `forward` left, is overwritten
-/// with its gradient; with `dx`, the input's gradient is written there.
+/// with its gradient; with `dx`, the input's gradient is written there
+/// (`phases`: scratch).
 #[allow(clippy::too_many_arguments)]
 pub fn backward(
     sh: &ConvShape,
@@ -134,6 +182,7 @@ pub fn backward(
     dweight: &mut [f32],
     dbias: &mut [f32],
     dx: Option<&mut [f32]>,
+    phases: &mut Vec<f32>,
 ) {
     let (p, patch, o) = (sh.positions(), sh.patch(), sh.o);
     let dy = &mut dy[..o * p];
@@ -149,7 +198,7 @@ pub fn backward(
     if let Some(dx) = dx {
         matmul(cols, Mat::transposed(weight, patch, o), Mat::rows(dy, o, p), false, Threads::One);
         dx[..sh.input_len()].fill(0.0);
-        col2im(cols, sh, dx);
+        col2im(cols, sh, dx, phases);
     }
 }
 
@@ -196,13 +245,14 @@ mod tests {
             |x: &[f32], w: &[f32], b: &[f32]| -> f64 { reference(x, &sh, w, b).iter().zip(&g).map(|(z, g)| (z.max(0.0) * g) as f64).sum() };
         let mut cols = vec![0.0; sh.cols_len()];
         let mut y = vec![0.0; sh.output_len()];
-        forward(&x, &sh, &weight, &bias, &mut cols, &mut y);
+        let mut phases = Vec::new();
+        forward(&x, &sh, &weight, &bias, &mut cols, &mut y, &mut phases);
         for (a, z) in y.iter().zip(reference(&x, &sh, &weight, &bias)) {
             assert!((a - z.max(0.0)).abs() < 1e-4, "{sh:?}: forward {a} vs {}", z.max(0.0));
         }
         let mut dy = g.clone();
         let (mut dw, mut db, mut dx) = (vec![0.0; weight.len()], vec![0.0; sh.o], vec![0.0; sh.input_len()]);
-        backward(&sh, &weight, &y, &mut dy, &mut cols, &mut dw, &mut db, Some(&mut dx));
+        backward(&sh, &weight, &y, &mut dy, &mut cols, &mut dw, &mut db, Some(&mut dx), &mut phases);
         let eps = 1e-2f32;
         let numeric = |f: &dyn Fn(f32) -> f64| ((f(eps) - f(-eps)) / (2.0 * eps as f64)) as f32;
         let close = |a: f32, b: f32, what: &str| assert!((a - b).abs() < 2e-2 * (1.0 + b.abs()), "{sh:?} {what}: {a} vs numeric {b}");
@@ -238,5 +288,8 @@ mod tests {
         check_gradients(ConvShape { c: 3, h: 13, w: 17, o: 4, k: 5, s: 2 });
         check_gradients(ConvShape { c: 5, h: 11, w: 9, o: 3, k: 3, s: 1 });
         check_gradients(ConvShape { c: 2, h: 6, w: 7, o: 5, k: 5, s: 2 });
+        // Odd and even widths at stride 2 (the last column phase one shorter or not), and stride 3.
+        check_gradients(ConvShape { c: 2, h: 9, w: 12, o: 3, k: 5, s: 2 });
+        check_gradients(ConvShape { c: 2, h: 10, w: 11, o: 2, k: 3, s: 3 });
     }
 }
