@@ -216,6 +216,7 @@ fn benchmarks_run_and_report_rates() {
     assert!(out.contains("teacher5") && out.contains("every teacher:") && out.matches(" m ").count() >= 6, "{out}");
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
+    assert_eq!(out.matches("x one core)").count(), 2, "frames/s on every core against one, each vehicle: {out}");
     // 61x260: wide enough for the first convolution one colour channel at a time on tract's kernels;
     // with AVX-512 or AVX2 both sizes run layers on ours, each timed against the file's graph
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);

@@ -47,15 +47,7 @@ fn requests<
 >(
     server: &Server<Srv<Req>, Srv<Resp>>,
 ) -> Vec<(RmwRequestId, Req)> {
-    let mut out = Vec::new();
-    for _ in 0..1000 {
-        match server.receive_request() {
-            Ok(Some((id, Srv(req)))) => out.push((id, req)),
-            Ok(None) => break,
-            Err(e) => tracing::warn!(error = ?e, "service request unreadable"),
-        }
-    }
-    out
+    oil_ros::node::take_requests(server, "simulation service").into_iter().map(|(id, Srv(req))| (id, req)).collect()
 }
 
 fn reply<

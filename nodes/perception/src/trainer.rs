@@ -529,6 +529,27 @@ mod tests {
     }
 
     #[test]
+    fn the_same_seed_gives_the_same_weights_on_any_number_of_threads() {
+        use rand::Rng;
+        let input = InputSize { height: 64, width: 96 };
+        let n = 3;
+        let mut data = ChaCha8Rng::seed_from_u64(5);
+        let x: Vec<f32> = (0..n * input.pixels()).map(|_| data.random()).collect();
+        let y: Vec<f32> = (0..n * 10).map(|_| data.random_range(-5.0..30.0)).collect();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut t = PerceptionTrainer::new(input, 10, PerceptionTrainConfig { seed: 6, ..Default::default() }).unwrap();
+                let losses: Vec<f32> = (0..3).map(|_| t.step(x.clone(), y.clone(), n).unwrap()).collect();
+                (losses, t.weights().unwrap(), t.predict(x.clone(), n))
+            })
+        };
+        let one = run(1);
+        assert_eq!(one, run(1), "one thread, twice");
+        assert_eq!(one, run(3), "three threads: every sum in the same order");
+    }
+
+    #[test]
     fn hard_example_mining_takes_the_mean_of_the_largest_losses() {
         assert_eq!(hard_count(1.0, 16), None, "a share of 1: the whole batch, as without mining");
         assert_eq!(hard_count(0.25, 16), Some(4));

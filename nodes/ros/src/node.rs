@@ -40,6 +40,25 @@ pub struct Srv<T>(pub T);
 
 impl<T: Serialize + DeserializeOwned> ros2_client::Message for Srv<T> {}
 
+/// The requests waiting at `server` (at most 1,000 a call, so a flood
+/// cannot hold the node's loop), in arrival order; an unreadable one is
+/// logged with `what` and skipped. The executor wakes a node on a request;
+/// this is what its handler takes.
+pub fn take_requests<Req: ros2_client::Message + Clone + 'static, Resp: ros2_client::Message + 'static>(
+    server: &ros2_client::Server<Req, Resp>,
+    what: &str,
+) -> Vec<(ros2_client::service::RmwRequestId, Req)> {
+    let mut out = Vec::new();
+    for _ in 0..1000 {
+        match server.receive_request() {
+            Ok(Some(request)) => out.push(request),
+            Ok(None) => break,
+            Err(e) => tracing::warn!(error = ?e, "{what} request unreadable"),
+        }
+    }
+    out
+}
+
 /// A running node.
 pub struct RosNode {
     node: ros2_client::Node,

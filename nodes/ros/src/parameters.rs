@@ -112,11 +112,6 @@ impl ParameterTable {
         self.entries.get(name).map(|p| &p.value)
     }
 
-    /// Every name, sorted.
-    pub fn names(&self) -> impl Iterator<Item = &str> {
-        self.entries.keys().map(String::as_str)
-    }
-
     /// `list_parameters`: the names under `prefixes` (all when none), at most
     /// `depth` dot-separated levels below the prefix (0: any depth), and the
     /// prefixes of the names found, as rclcpp answers.
@@ -218,29 +213,15 @@ pub struct ParameterServices {
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
     set: Server<SetParametersRequest, SetParametersResponse>,
     set_atomically: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
-    answered: u64,
-    refused: u64,
 }
 
 /// Answers every waiting request of `server` with `answer`.
-fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(
-    server: &Server<Req, Resp>,
-    mut answer: impl FnMut(Req) -> Resp,
-) -> u64 {
-    let mut n = 0;
-    for _ in 0..1000 {
-        match server.receive_request() {
-            Ok(Some((id, req))) => {
-                if let Err(e) = server.send_response(id, answer(req)) {
-                    tracing::warn!(error = ?e, "parameter service reply not sent");
-                }
-                n += 1;
-            }
-            Ok(None) => break,
-            Err(e) => tracing::warn!(error = ?e, "parameter service request unreadable"),
+fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(server: &Server<Req, Resp>, mut answer: impl FnMut(Req) -> Resp) {
+    for (id, req) in crate::node::take_requests(server, "parameter service") {
+        if let Err(e) = server.send_response(id, answer(req)) {
+            tracing::warn!(error = ?e, "parameter service reply not sent");
         }
     }
-    n
 }
 
 impl ParameterServices {
@@ -253,8 +234,6 @@ impl ParameterServices {
             describe: node.parameter_server("describe_parameters", "DescribeParameters")?,
             set: node.parameter_server("set_parameters", "SetParameters")?,
             set_atomically: node.parameter_server("set_parameters_atomically", "SetParametersAtomically")?,
-            answered: 0,
-            refused: 0,
         };
         exec.watch(&mut s.list)?;
         exec.watch(&mut s.get)?;
@@ -268,40 +247,30 @@ impl ParameterServices {
     /// Answers every waiting request against `table`; sets go through
     /// [`ParameterTable::set`] with the node's `apply`. True when a value changed.
     pub fn serve(&mut self, table: &mut ParameterTable, apply: &mut Apply) -> bool {
-        let mut n = answer_all(&self.list, |r| ListParametersResponse { result: table.list(&r.prefixes, r.depth) });
-        n += answer_all(&self.get, |r| GetParametersResponse {
+        answer_all(&self.list, |r| ListParametersResponse { result: table.list(&r.prefixes, r.depth) });
+        answer_all(&self.get, |r| GetParametersResponse {
             values: r.names.iter().map(|name| table.get(name).cloned().unwrap_or(ParameterValue::NotSet).into()).collect(),
         });
-        n += answer_all(&self.types, |r| GetParameterTypesResponse {
+        answer_all(&self.types, |r| GetParameterTypesResponse {
             values: r.names.iter().map(|name| table.get(name).map_or(raw::ParameterType::NOT_SET, type_of)).collect(),
         });
-        n += answer_all(&self.describe, |r| DescribeParametersResponse {
-            values: r.names.iter().map(|name| table.describe(name)).collect(),
-        });
-        let (mut changed, mut refused) = (false, 0);
+        answer_all(&self.describe, |r| DescribeParametersResponse { values: r.names.iter().map(|name| table.describe(name)).collect() });
+        let mut changed = false;
         let mut result = |r: Result<(), String>| {
             changed |= r.is_ok();
             if let Err(reason) = &r {
-                refused += 1;
                 tracing::warn!(%reason, "parameter change refused");
             }
             raw::SetParametersResult { successful: r.is_ok(), reason: r.err().unwrap_or_default() }
         };
         let change = |p: &raw::Parameter| (p.name.clone(), ParameterValue::from(p.value.clone()));
-        n += answer_all(&self.set, |r| SetParametersResponse {
+        answer_all(&self.set, |r| SetParametersResponse {
             results: r.parameter.iter().map(|p| result(table.set(&[change(p)], apply))).collect(),
         });
-        n += answer_all(&self.set_atomically, |r| SetParametersAtomicallyResponse {
+        answer_all(&self.set_atomically, |r| SetParametersAtomicallyResponse {
             result: result(table.set(&r.parameter.iter().map(change).collect::<Vec<_>>(), apply)),
         });
-        self.answered += n;
-        self.refused += refused;
         changed
-    }
-
-    /// Requests answered, and sets refused, so far.
-    pub fn counts(&self) -> (u64, u64) {
-        (self.answered, self.refused)
     }
 }
 

@@ -101,6 +101,15 @@ fn sim_bench(a: SimBenchArgs) -> Result<()> {
             black_box(&img);
         }
         let frames = rate(a.frames, t.elapsed().as_secs_f64());
+        // The same frames in bands of rows on every core (the same image:
+        // tested); eight bands a core, since sky rows cost less than ground.
+        let cores = rayon::current_num_threads();
+        let t = Instant::now();
+        for _ in 0..a.frames {
+            renderer.render_into_parallel(&sim, &mut img, 8 * cores);
+            black_box(&img);
+        }
+        let frames_all = rate(a.frames, t.elapsed().as_secs_f64());
         let mut policies = setup.teachers()?;
         policies.push(setup.teacher(1)?);
         let (steps, seq, par) = rollout_times(&start, &mut teacher, &mut policies, a.rollout_reps);
@@ -114,7 +123,8 @@ fn sim_bench(a: SimBenchArgs) -> Result<()> {
             cam.height,
             with_camera / physics
         );
-        println!("  camera frames alone        {frames:>12.0} frames/s");
+        println!("  camera frames alone        {frames:>12.0} frames/s on one core");
+        println!("  camera frames, {cores} cores     {frames_all:>12.0} frames/s   ({:.2}x one core)", frames_all / frames);
         println!("  6 x {steps} rollouts sequential {:>9.2} ms", seq * 1e3);
         println!("  6 x {steps} rollouts parallel   {:>9.2} ms   ({:.2}x speed-up)", par * 1e3, seq / par);
     }

@@ -137,9 +137,17 @@ impl CarScene {
 
     /// Renders into an existing image of the camera's size (no allocation).
     pub fn render_into(&self, pose: &CarPose, img: &mut RgbImage) {
+        self.render_rows(pose, 0, &mut img.data);
+    }
+
+    /// Renders rows `first_row..` into `band` (whole rows of rgb8): every
+    /// pixel is computed as for the whole image, so bands rendered apart
+    /// make the same image.
+    pub(crate) fn render_rows(&self, pose: &CarPose, first_row: usize, band: &mut [u8]) {
         let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), pose.yaw);
         let origin = Vector3::new(pose.x, pose.y, 0.0) + rot * Vector3::from(self.camera.mount_position);
-        for (i, ray) in self.rays.iter().enumerate() {
+        let start = first_row * self.camera.width as usize;
+        for (px, ray) in band.chunks_exact_mut(3).zip(&self.rays[start..]) {
             let d = rot * ray;
             let c = if d.z < -1e-4 {
                 let t = -origin.z / d.z;
@@ -149,7 +157,7 @@ impl CarScene {
             } else {
                 sky(d.z)
             };
-            img.set_index(i, c);
+            px.copy_from_slice(&c);
         }
     }
 }

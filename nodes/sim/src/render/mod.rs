@@ -72,10 +72,33 @@ impl SceneRenderer {
     /// Renders into `img`, which must have the camera's size. A simulator of the
     /// other vehicle leaves the image unchanged.
     pub fn render_into(&self, sim: &Simulator, img: &mut RgbImage) {
-        match (self, sim.car_pose(), sim.uav_pose()) {
-            (SceneRenderer::Car(s), Some(p), _) => s.render_into(&p, img),
-            (SceneRenderer::Uav(s), _, Some(p)) => s.render_into(&p, img),
-            _ => {}
+        self.render_bands(sim, img, 1);
+    }
+
+    /// [`SceneRenderer::render_into`] split into `bands` bands of rows,
+    /// rendered on rayon's threads side by side: the same image (each pixel
+    /// is computed as it is for the whole), in less time where cores are
+    /// free. 1: on the calling thread.
+    pub fn render_into_parallel(&self, sim: &Simulator, img: &mut RgbImage, bands: usize) {
+        self.render_bands(sim, img, bands.max(1));
+    }
+
+    fn render_bands(&self, sim: &Simulator, img: &mut RgbImage, bands: usize) {
+        let (w, h) = (img.width as usize, img.height as usize);
+        if (w, h) != (self.camera().width as usize, self.camera().height as usize) {
+            return;
         }
+        let rows = h.div_ceil(bands.max(1)).max(1);
+        let band = |first: usize, data: &mut [u8]| match (self, sim.car_pose(), sim.uav_pose()) {
+            (SceneRenderer::Car(s), Some(p), _) => s.render_rows(&p, first, data),
+            (SceneRenderer::Uav(s), _, Some(p)) => s.render_rows(&p, first, data),
+            _ => {}
+        };
+        if bands <= 1 {
+            band(0, &mut img.data);
+            return;
+        }
+        use rayon::prelude::*;
+        img.data.par_chunks_mut(rows * w * 3).enumerate().for_each(|(b, data)| band(b * rows, data));
     }
 }

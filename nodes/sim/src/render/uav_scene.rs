@@ -84,15 +84,25 @@ impl UavScene {
 
     /// Renders into an existing image of the camera's size.
     pub fn render_into(&self, pose: &UavPose, img: &mut RgbImage) {
+        self.render_rows(pose, 0, &mut img.data);
+    }
+
+    /// Renders rows `first_row..` into `band` (whole rows of rgb8): every
+    /// pixel is computed as for the whole image, so bands rendered apart
+    /// make the same image.
+    pub(crate) fn render_rows(&self, pose: &UavPose, first_row: usize, band: &mut [u8]) {
         let rot = attitude(pose);
         let origin = Vector3::from(pose.position) + rot * Vector3::from(self.camera.mount_position);
-        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
-        let mut depth = vec![f32::INFINITY; w * h];
-        for (i, ray) in self.rays.iter().enumerate() {
+        let w = self.camera.width as usize;
+        let (start, len) = (first_row * w, band.len() / 3);
+        let rows = first_row..first_row + len / w.max(1);
+        let mut depth = vec![f32::INFINITY; len];
+        let mut set = |i: usize, c: [u8; 3]| band[(i - start) * 3..(i - start) * 3 + 3].copy_from_slice(&c);
+        for (k, ray) in self.rays[start..start + len].iter().enumerate() {
             let d = rot * ray;
             let c = if d.z < -1e-4 && origin.z > 0.0 {
                 let t = -origin.z / d.z;
-                depth[i] = t;
+                depth[k] = t;
                 let x = origin.x + d.x * t;
                 let y = origin.y + d.y * t;
                 let checker = ((x / 4.0).floor() as i32 + (y / 4.0).floor() as i32) & 1;
@@ -103,25 +113,25 @@ impl UavScene {
             } else {
                 sky(d.z)
             };
-            img.set_index(i, c);
+            set(start + k, c);
         }
         let world_to_cam = rot.inverse();
         let sun = Vector3::new(0.4, 0.3, 0.87).normalize();
         for b in &self.boxes {
             let Some(rect) = self.screen_rect(&origin, &world_to_cam, &b.center, b.half.norm()) else { continue };
             let o_local = b.inv_rot * (origin - b.center);
-            for v in rect.1..rect.3 {
+            for v in rect.1.max(rows.start)..rect.3.min(rows.end) {
                 for u in rect.0..rect.2 {
                     let i = v * w + u;
                     let d_local = b.inv_rot * (rot * self.rays[i]);
                     if let Some((t, axis)) = ray_box(&o_local, &d_local, &b.half) {
-                        if t < depth[i] {
-                            depth[i] = t;
+                        if t < depth[i - start] {
+                            depth[i - start] = t;
                             let mut n = Vector3::zeros();
                             n[axis] = -d_local[axis].signum();
                             let lit = 0.7 + 0.3 * (b.inv_rot.inverse() * n).dot(&sun).abs();
                             let c = [(b.colour[0] as f32 * lit) as u8, (b.colour[1] as f32 * lit) as u8, (b.colour[2] as f32 * lit) as u8];
-                            img.set_index(i, haze(c, t / FOG_M));
+                            set(i, haze(c, t / FOG_M));
                         }
                     }
                 }
@@ -131,16 +141,16 @@ impl UavScene {
             let (body, band_colour) = cone_colours(*colour);
             let centre = c + Vector3::new(0.0, 0.0, CONE_HEIGHT_M * 0.5);
             let Some(rect) = self.screen_rect(&origin, &world_to_cam, &centre, CONE_HEIGHT_M) else { continue };
-            for v in rect.1..rect.3 {
+            for v in rect.1.max(rows.start)..rect.3.min(rows.end) {
                 for u in rect.0..rect.2 {
                     let i = v * w + u;
                     let d = rot * self.rays[i];
                     if let Some((t, z)) = ray_cone(&(origin - c), &d) {
-                        if t < depth[i] {
-                            depth[i] = t;
-                            let band = z > 0.45 * CONE_HEIGHT_M && z < 0.65 * CONE_HEIGHT_M;
-                            let col = if band { band_colour } else { body };
-                            img.set_index(i, haze(col, t / FOG_M));
+                        if t < depth[i - start] {
+                            depth[i - start] = t;
+                            let stripe = z > 0.45 * CONE_HEIGHT_M && z < 0.65 * CONE_HEIGHT_M;
+                            let col = if stripe { band_colour } else { body };
+                            set(i, haze(col, t / FOG_M));
                         }
                     }
                 }
