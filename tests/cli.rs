@@ -221,10 +221,13 @@ fn benchmarks_run_and_report_rates() {
     // with AVX-512 or AVX2 both sizes run layers on ours, each timed against the file's graph
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);
     assert!(out.contains("images/s") && out.contains("tract p50") && out.contains("tract / onnxruntime"), "{out}");
+    let direct = oil_perception::direct_conv::Isa::detect().is_some();
+    // The instruction sets the kernels run on, training and inference.
+    let header = if direct { "our AVX" } else { "tract's kernels (no AVX2+FMA here)" };
+    assert!(out.lines().any(|l| l.contains("(our kernels: gemm ") && l.contains(header)), "{out}");
     // Training on our kernels against burn's at each size, and against PyTorch (or why it was not measured).
     assert_eq!(out.matches("ours / burn").count(), 2, "{out}");
     assert_eq!(out.matches("ours / PyTorch").count() + out.matches("PyTorch not measured").count(), 2, "{out}");
-    let direct = oil_perception::direct_conv::Isa::detect().is_some();
     let (as_written, per_channel) = if direct { (2, 1) } else { (1, 0) };
     assert_eq!(out.matches("the graph as written (im2col)").count(), as_written, "{out}");
     assert_eq!(out.matches("tract's kernels alone, first convolution per colour channel").count(), per_channel, "{out}");

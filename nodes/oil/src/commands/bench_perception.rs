@@ -121,8 +121,13 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         return Ok(());
     }
     let threads = rayon::current_num_threads();
+    let inference = match oil_perception::direct_conv::Isa::detect() {
+        Some(oil_perception::direct_conv::Isa::Avx512) => "our AVX-512 kernels",
+        Some(oil_perception::direct_conv::Isa::Avx2) => "our AVX2+FMA kernels",
+        None => "tract's kernels (no AVX2+FMA here)",
+    };
     println!(
-        "oil bench perception — car outputs, batch 16 training on {threads} threads (our kernels: gemm {}), inference on one thread",
+        "oil bench perception — car outputs, batch 16 training on {threads} threads (our kernels: gemm {}), inference on one thread ({inference})",
         gemm_isa()
     );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
