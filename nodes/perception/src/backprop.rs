@@ -12,7 +12,7 @@ use crate::train_kernels::adam::Adam;
 use crate::train_kernels::conv::{self, ConvShape};
 use crate::train_kernels::dense::{self, DenseShape};
 use crate::train_kernels::matmul::{matmul, Mat, Threads};
-use crate::weights::NetWeights;
+use crate::weights::{LayerWeights, NetWeights};
 use rayon::prelude::*;
 
 /// The convolutions' shapes of `w`, first to last.
@@ -37,10 +37,10 @@ struct ImageBuffers {
     acts: Vec<Vec<f32>>,
     /// The gradient at the output of the layer being worked back through.
     dy: Vec<f32>,
-    /// Column-phase scratch of the strided convolutions.
-    phases: Vec<f32>,
     /// The gradient at its input.
     dx: Vec<f32>,
+    /// Column-phase scratch of the strided convolutions.
+    phases: Vec<f32>,
     /// This image's gradients of each convolution's weight and bias.
     dweights: Vec<Vec<f32>>,
     dbiases: Vec<Vec<f32>>,
@@ -115,6 +115,14 @@ fn dense_forward(w: &NetWeights, h: &mut [Vec<f32>], out: &mut Vec<f32>, masks: 
     }
 }
 
+/// `bias = ` the column sums of `dz` (`[n, bias.len()]`): a dense layer's bias gradient.
+fn column_sums(dz: &[f32], bias: &mut [f32]) {
+    bias.fill(0.0);
+    for row in dz.chunks_exact(bias.len()) {
+        bias.iter_mut().zip(row).for_each(|(b, d)| *b += d);
+    }
+}
+
 /// Buffers and gradients of training steps, kept from one to the next.
 pub struct Workspace {
     shapes: Vec<ConvShape>,
@@ -130,13 +138,20 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Buffers for the network `w`.
+    /// Buffers for the network `w`. The dense layers' weight gradients are
+    /// made by [`Workspace::backward`] only: training's fused pass never
+    /// holds them (fc0's alone is 114 MB at 180x320).
     pub fn new(w: &NetWeights) -> Workspace {
-        let mut grads = w.clone();
-        grads.all_mut().for_each(|l| {
-            l.weight.fill(0.0);
-            l.bias.fill(0.0);
-        });
+        let zeros = |l: &LayerWeights, weight: usize| LayerWeights {
+            weight: vec![0.0; weight],
+            dims: l.dims.clone(),
+            bias: vec![0.0; l.bias.len()],
+        };
+        let grads = NetWeights {
+            input: w.input,
+            convs: w.convs.iter().map(|l| zeros(l, l.weight.len())).collect(),
+            dense: w.dense.iter().map(|l| zeros(l, 0)).collect(),
+        };
         Workspace {
             shapes: conv_shapes(w),
             images: Vec::new(),
@@ -152,7 +167,7 @@ impl Workspace {
 
     /// The network's outputs for `n` images `x` (3 x H x W each), with a
     /// dropout mask per hidden dense layer (`[n, units]`, scaled), kept for
-    /// [`Workspace::backward`].
+    /// [`Workspace::backward`] or [`Workspace::backward_update`].
     pub fn forward(&mut self, w: &NetWeights, x: &[f32], n: usize, masks: Option<Vec<Vec<f32>>>) -> &[f32] {
         let pixels = w.input.pixels();
         assert_eq!(x.len(), n * pixels, "{n} images of {pixels} values");
@@ -183,13 +198,9 @@ impl Workspace {
             let l = &w.dense[j];
             let (ins, units) = (l.dims[0], l.dims[1]);
             let g = &mut self.grads.dense[j];
+            g.weight.resize(ins * units, 0.0);
             matmul(&mut g.weight, Mat::transposed(&self.h[j], ins, n), Mat::rows(&self.dz, n, units), false, Threads::All);
-            g.bias.fill(0.0);
-            for row in self.dz.chunks_exact(units) {
-                for (b, d) in g.bias.iter_mut().zip(row) {
-                    *b += d;
-                }
-            }
+            column_sums(&self.dz, &mut g.bias);
             self.dh.resize(n * ins, 0.0);
             matmul(&mut self.dh, Mat::rows(&self.dz, n, units), Mat::transposed(&l.weight, units, ins), false, Threads::All);
             if j > 0 {
@@ -219,10 +230,7 @@ impl Workspace {
             let l = &mut w.dense[j];
             let (ins, units) = (l.dims[0], l.dims[1]);
             let g = &mut self.grads.dense[j];
-            g.bias.fill(0.0);
-            for row in self.dz.chunks_exact(units) {
-                g.bias.iter_mut().zip(row).for_each(|(b, d)| *b += d);
-            }
+            column_sums(&self.dz, &mut g.bias);
             self.dh.resize(n * ins, 0.0);
             let index = 2 * (convs + j);
             let (m, v) = adam.moments_mut(index);

@@ -504,10 +504,11 @@ mod x86 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn reference(s: &ConvShape, w: &[f32], b: &[f32], x: &[f32]) -> Vec<f32> {
+    /// The textbook convolution, pre-activation, accumulated in f64.
+    pub(crate) fn reference(s: &ConvShape, w: &[f32], b: &[f32], x: &[f32]) -> Vec<f32> {
         let (oh, ow) = s.output();
         let ((kh, kw), (sh, sw), (h, wd)) = (s.kernel, s.stride, s.input);
         let mut out = vec![0.0; s.outputs * oh * ow];

@@ -384,10 +384,8 @@ impl PerceptionTrainer {
     /// The trained network as an ONNX file (`doc` in its doc string).
     pub fn to_onnx(&self, vehicle: oil_core::VehicleKind, doc: &str) -> Result<Vec<u8>, PerceptionError> {
         match &self.engine {
+            // The export refuses non-finite weights, naming them.
             Engine::Ours { weights, .. } => {
-                if !weights.is_finite() {
-                    return Err(PerceptionError::Onnx("the network has non-finite weights".into()));
-                }
                 crate::onnx::to_onnx(&PerceptionNet::of(weights, &Device::flex()), &self.scale, self.input, vehicle, doc)
             }
             Engine::Burn { model: Some(model), .. } => crate::onnx::to_onnx(&model.valid(), &self.scale, self.input, vehicle, doc),
@@ -457,6 +455,15 @@ fn burn_step(
 mod tests {
     use super::*;
 
+    /// `n` random images of `input` and labels of `outputs` values (metres) from `seed`.
+    fn batch(input: InputSize, n: usize, outputs: usize, seed: u64) -> (Vec<f32>, Vec<f32>) {
+        use rand::Rng;
+        let mut data = ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<f32> = (0..n * input.pixels()).map(|_| data.random()).collect();
+        let y: Vec<f32> = (0..n * outputs).map(|_| data.random_range(-5.0..30.0)).collect();
+        (x, y)
+    }
+
     #[test]
     fn the_shape_matrix_gives_the_paths_second_differences_in_metres() {
         // UAV layout (x, y, z per waypoint), a standardised scale.
@@ -484,12 +491,9 @@ mod tests {
 
     #[test]
     fn training_on_our_kernels_follows_the_burn_trainer_step_by_step() {
-        use rand::Rng;
         let input = InputSize { height: 64, width: 96 };
         let n = 4;
-        let mut data = ChaCha8Rng::seed_from_u64(11);
-        let x: Vec<f32> = (0..n * input.pixels()).map(|_| data.random()).collect();
-        let y: Vec<f32> = (0..n * 15).map(|_| data.random_range(-5.0..30.0)).collect();
+        let (x, y) = batch(input, n, 15, 11);
         let scale = LabelScale::fit(&y, 15).unwrap();
         // The paper's loss with dropout; the shape loss and hard-example
         // mining without; a cosine schedule.
@@ -530,12 +534,9 @@ mod tests {
 
     #[test]
     fn the_same_seed_gives_the_same_weights_on_any_number_of_threads() {
-        use rand::Rng;
         let input = InputSize { height: 64, width: 96 };
         let n = 3;
-        let mut data = ChaCha8Rng::seed_from_u64(5);
-        let x: Vec<f32> = (0..n * input.pixels()).map(|_| data.random()).collect();
-        let y: Vec<f32> = (0..n * 10).map(|_| data.random_range(-5.0..30.0)).collect();
+        let (x, y) = batch(input, n, 10, 5);
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {

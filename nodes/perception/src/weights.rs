@@ -61,21 +61,18 @@ impl NetWeights {
     /// A freshly initialised network for `input` images and `outputs`
     /// values: He uniform weights drawn layer by layer, zero biases.
     pub fn new(input: InputSize, outputs: usize, rng: &mut ChaCha8Rng) -> Result<NetWeights, PerceptionError> {
-        let mut width = input.flat_len()?;
-        let mut channels = 3;
-        let mut convs = Vec::new();
-        for i in 0..FILTERS.len() {
-            let (o, k) = (FILTERS[i], KERNELS[i]);
-            let fan_in = channels * k * k;
-            convs.push(LayerWeights { weight: he_uniform(o * fan_in, fan_in, rng), dims: vec![o, channels, k, k], bias: vec![0.0; o] });
-            channels = o;
+        let mut w = NetWeights { input, convs: Vec::new(), dense: Vec::new() };
+        for dims in NetWeights::shapes(input, outputs)? {
+            // A convolution's fan-in is c k k of [out, c, k, k]; a dense layer's, its inputs.
+            let (units, fan_in) = if dims.len() == 4 { (dims[0], dims[1..].iter().product()) } else { (dims[1], dims[0]) };
+            let layer = LayerWeights { weight: he_uniform(units * fan_in, fan_in, rng), bias: vec![0.0; units], dims };
+            if layer.dims.len() == 4 {
+                w.convs.push(layer);
+            } else {
+                w.dense.push(layer);
+            }
         }
-        let mut dense = Vec::new();
-        for units in FC.into_iter().chain([outputs]) {
-            dense.push(LayerWeights { weight: he_uniform(width * units, width, rng), dims: vec![width, units], bias: vec![0.0; units] });
-            width = units;
-        }
-        Ok(NetWeights { input, convs, dense })
+        Ok(w)
     }
 
     /// The network with the given weights: per layer (five convolutions,
@@ -143,11 +140,6 @@ impl NetWeights {
     /// Every layer, convolutions first, to change.
     pub fn all_mut(&mut self) -> impl Iterator<Item = &mut LayerWeights> {
         self.convs.iter_mut().chain(&mut self.dense)
-    }
-
-    /// Whether every weight and bias is finite.
-    pub fn is_finite(&self) -> bool {
-        self.all().all(|l| l.weight.iter().chain(&l.bias).all(|v| v.is_finite()))
     }
 }
 

@@ -78,14 +78,14 @@ fn torch_training(input: InputSize, steps: usize, threads: usize) -> Result<(f64
     }
 }
 
-/// The instruction set of the trainer's matrix products (gemm picks its
-/// kernels at run time: FMA with AVX2, else portable ones).
+/// The instruction set of the trainer's kernels (gemm picks its kernels
+/// at run time, FMA with AVX2 else portable ones; our dense loops the same).
 fn gemm_isa() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
-        return "AVX2+FMA";
+    if oil_perception::direct_conv::Isa::Avx2.available() {
+        "AVX2+FMA"
+    } else {
+        "portable"
     }
-    "portable"
 }
 
 /// Training images/s of `steps` steps (after one warm-up) on `kernels`;

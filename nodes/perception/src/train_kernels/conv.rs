@@ -68,13 +68,18 @@ fn phase_width(w: usize, s: usize) -> usize {
     w.div_ceil(s)
 }
 
+/// Values of the input in its column phases, `[c, h, s, phase width]`.
+fn phases_len(sh: &ConvShape) -> usize {
+    sh.c * sh.h * sh.s * phase_width(sh.w, sh.s)
+}
+
 /// `x` (`[c, h, w]`) split into its stride's column phases, `[c, h, s,
 /// phase width]`: phase q of a row holds its values q, q + s, q + 2s, ...,
 /// so every tap of a strided convolution reads one contiguous run.
 fn split_phases(x: &[f32], sh: &ConvShape, phases: &mut Vec<f32>) {
     let (s, pw) = (sh.s, phase_width(sh.w, sh.s));
     phases.clear();
-    phases.resize(sh.c * sh.h * s * pw, 0.0);
+    phases.resize(phases_len(sh), 0.0);
     for (row, out) in x[..sh.input_len()].chunks_exact(sh.w).zip(phases.chunks_exact_mut(s * pw)) {
         for (q, plane) in out.chunks_exact_mut(pw).enumerate() {
             for (o, v) in plane.iter_mut().zip(row[q..].iter().step_by(s)) {
@@ -126,7 +131,7 @@ pub fn col2im(dcols: &[f32], sh: &ConvShape, dx: &mut [f32], phases: &mut Vec<f3
     let (ow, k, s) = (sh.out_w(), sh.k, sh.s);
     if s > 1 {
         phases.clear();
-        phases.resize(sh.c * sh.h * s * phase_width(sh.w, s), 0.0);
+        phases.resize(phases_len(sh), 0.0);
     }
     for (tap, row) in dcols[..sh.cols_len()].chunks_exact(sh.positions()).enumerate() {
         let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
@@ -152,8 +157,9 @@ pub fn col2im(dcols: &[f32], sh: &ConvShape, dx: &mut [f32], phases: &mut Vec<f3
 
 /// `y = relu(conv(x, weight) + bias)` for one image, `y` as `[o, positions]`
 /// (the output maps, channels first); `cols` keeps the patch matrix for the
-/// backward pass, `phases` is scratch (making it again there was slower: 473 against 420 ms a
-/// step at 180x320). A NaN stays a NaN (it is not hidden as a zero).
+/// backward pass (making it again there was slower: 473 against 420 ms a
+/// step at 180x320); `phases` is scratch. A NaN stays a NaN (it is not
+/// hidden as a zero).
 pub fn forward(x: &[f32], sh: &ConvShape, weight: &[f32], bias: &[f32], cols: &mut [f32], y: &mut [f32], phases: &mut Vec<f32>) {
     let (p, patch) = (sh.positions(), sh.patch());
     im2col(x, sh, cols, phases);
@@ -206,27 +212,16 @@ pub fn backward(
 mod tests {
     use super::*;
 
-    /// The textbook convolution, pre-activation.
+    /// The textbook convolution, pre-activation: the one the inference kernels are tested against.
     fn reference(x: &[f32], sh: &ConvShape, weight: &[f32], bias: &[f32]) -> Vec<f32> {
-        let (oh, ow, k) = (sh.out_h(), sh.out_w(), sh.k);
-        let mut z = vec![0.0f32; sh.output_len()];
-        for f in 0..sh.o {
-            for oy in 0..oh {
-                for ox in 0..ow {
-                    let mut acc = bias[f] as f64;
-                    for ci in 0..sh.c {
-                        for ky in 0..k {
-                            for kx in 0..k {
-                                let xv = x[(ci * sh.h + oy * sh.s + ky) * sh.w + ox * sh.s + kx];
-                                acc += (xv * weight[((f * sh.c + ci) * k + ky) * k + kx]) as f64;
-                            }
-                        }
-                    }
-                    z[(f * oh + oy) * ow + ox] = acc as f32;
-                }
-            }
-        }
-        z
+        let shape = crate::direct_conv::ConvShape {
+            outputs: sh.o,
+            channels: sh.c,
+            kernel: (sh.k, sh.k),
+            stride: (sh.s, sh.s),
+            input: (sh.h, sh.w),
+        };
+        crate::direct_conv::tests::reference(&shape, weight, bias, x)
     }
 
     fn values(n: usize, seed: usize) -> Vec<f32> {

@@ -59,15 +59,9 @@ impl MulAdd for Plain {
     }
 }
 
+/// Whether the loops may run compiled for AVX2 and FMA (what the inference kernels check).
 fn has_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::direct_conv::Isa::Avx2.available()
 }
 
 /// `acc[r, :] += x[r, i0..i1] w[i0..i1, :]` for every row r of the batch,
@@ -132,8 +126,8 @@ pub fn forward(x: &[f32], w: &[f32], bias: &[f32], sh: DenseShape, y: &mut [f32]
             acc
         })
         .collect();
-    for (r, (y, b)) in y[..n * outs].chunks_exact_mut(outs).zip(std::iter::repeat(bias)).enumerate() {
-        y.copy_from_slice(&b[..outs]);
+    for (r, y) in y[..n * outs].chunks_exact_mut(outs).enumerate() {
+        y.copy_from_slice(&bias[..outs]);
         for piece in &pieces {
             for (y, a) in y.iter_mut().zip(&piece[r * outs..(r + 1) * outs]) {
                 *y += a;

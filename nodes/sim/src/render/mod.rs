@@ -69,10 +69,10 @@ impl SceneRenderer {
         img
     }
 
-    /// Renders into `img`, which must have the camera's size. A simulator of the
-    /// other vehicle leaves the image unchanged.
+    /// Renders into `img`, which must have the camera's size (an image of
+    /// another size, or a simulator of the other vehicle, leaves it unchanged).
     pub fn render_into(&self, sim: &Simulator, img: &mut RgbImage) {
-        self.render_bands(sim, img, 1);
+        self.render_into_parallel(sim, img, 1);
     }
 
     /// [`SceneRenderer::render_into`] split into `bands` bands of rows,
@@ -80,18 +80,14 @@ impl SceneRenderer {
     /// is computed as it is for the whole), in less time where cores are
     /// free. 1: on the calling thread.
     pub fn render_into_parallel(&self, sim: &Simulator, img: &mut RgbImage, bands: usize) {
-        self.render_bands(sim, img, bands.max(1));
-    }
-
-    fn render_bands(&self, sim: &Simulator, img: &mut RgbImage, bands: usize) {
         let (w, h) = (img.width as usize, img.height as usize);
         if (w, h) != (self.camera().width as usize, self.camera().height as usize) {
             return;
         }
-        let rows = h.div_ceil(bands.max(1)).max(1);
-        let band = |first: usize, data: &mut [u8]| match (self, sim.car_pose(), sim.uav_pose()) {
-            (SceneRenderer::Car(s), Some(p), _) => s.render_rows(&p, first, data),
-            (SceneRenderer::Uav(s), _, Some(p)) => s.render_rows(&p, first, data),
+        let (car, uav) = (sim.car_pose(), sim.uav_pose());
+        let band = |first: usize, data: &mut [u8]| match (self, &car, &uav) {
+            (SceneRenderer::Car(s), Some(p), _) => s.render_rows(p, first, data),
+            (SceneRenderer::Uav(s), _, Some(p)) => s.render_rows(p, first, data),
             _ => {}
         };
         if bands <= 1 {
@@ -99,6 +95,7 @@ impl SceneRenderer {
             return;
         }
         use rayon::prelude::*;
+        let rows = h.div_ceil(bands).max(1);
         img.data.par_chunks_mut(rows * w * 3).enumerate().for_each(|(b, data)| band(b * rows, data));
     }
 }
