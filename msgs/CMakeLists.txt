@@ -18,6 +18,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStep.msg"
   "msg/ModelStatus.msg"
   "msg/SimEvent.msg"
+  "msg/RolloutRequest.msg"
+  "msg/RolloutResult.msg"
+  "msg/RolloutWorker.msg"
   "srv/ResetVehicle.srv"
   "srv/StepFrames.srv"
   DEPENDENCIES std_msgs geometry_msgs builtin_interfaces

@@ -27,6 +27,7 @@ fn budget(words: &mut Vec<String>) {
         _ if line.starts_with("oil bench train") => &["--phases", "1", "--updates", "5"],
         _ if line.starts_with("oil bench race") => &["--steps", "6000", "--every", "3000"],
         _ if line.starts_with("oil bench graph") => &["--seconds", "0.5", "--rates", "30"],
+        _ if line.starts_with("oil bench rollouts") => &["--phases", "3"],
         _ if line.starts_with("oil bench bag") => &["--frames", "10", "--graph-seconds", "2"],
         _ if line.starts_with("oil bench perception") => &["--runs", "2", "--steps", "1", "--sizes", "small"],
         // One track: a barely trained network drives the whole time limit, and debug inference is slow.

@@ -184,6 +184,81 @@ pub struct SimEvent {
     pub position: Point,
 }
 
+/// One rollout for a rollout worker (`oil_msgs/msg/RolloutRequest`, topic `/oil/rollout/requests`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RolloutRequest {
+    /// Stamp: when it was sent.
+    pub header: Header,
+    /// The worker it is for.
+    pub worker: String,
+    /// The job's number (kept when it is sent again).
+    pub job_id: u64,
+    /// The committed track s1 is on.
+    pub track: String,
+    /// s1: the simulator's state as MessagePack.
+    #[serde(with = "serde_bytes")]
+    pub snapshot: Vec<u8>,
+    /// A teacher number (1-5), or 0: the learner.
+    pub teacher: u8,
+    /// The learner network's version (with `teacher` 0).
+    pub model_version: u32,
+    /// At most this many steps.
+    pub steps: u32,
+    /// Teachers whose commands label the visited states.
+    #[serde(with = "serde_bytes")]
+    pub label_with: Vec<u8>,
+}
+
+/// A rollout worker's answer (`oil_msgs/msg/RolloutResult`, topic `/oil/rollout/results`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RolloutResult {
+    /// Stamp: when it was sent.
+    pub header: Header,
+    /// Who ran it.
+    pub worker: String,
+    /// The request's job number.
+    pub job_id: u64,
+    /// Carried out.
+    pub ok: bool,
+    /// Why not, when not.
+    pub message: String,
+    /// Steps driven.
+    pub steps: u32,
+    /// Distance gained along the lane centre or racing line, metres.
+    pub progress_m: f64,
+    /// Sum of the distance to it over the steps, metres.
+    pub error_sum_m: f64,
+    /// Sum of the forward speed over the steps, m/s.
+    pub forward_speed_sum: f64,
+    /// Ended in a terminal state.
+    pub terminal: bool,
+    /// The visited states and their labels, MessagePack (empty without labellers).
+    #[serde(with = "serde_bytes")]
+    pub labels: Vec<u8>,
+}
+
+/// A rollout worker's announcement (`oil_msgs/msg/RolloutWorker`, topic `/oil/rollout/workers`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RolloutWorker {
+    /// Stamp: when it was sent.
+    pub header: Header,
+    /// The worker's unique name.
+    pub worker: String,
+    /// `car` or `uav`.
+    pub vehicle: String,
+    /// Digest of its simulator and teacher configuration.
+    pub config_digest: u64,
+    /// The learner version it holds (0: none).
+    pub model_version: u32,
+    /// Jobs waiting.
+    pub queued: u32,
+    /// Jobs done since it started.
+    pub done: u64,
+}
+
+message!(RolloutRequest, ROLLOUT_REQUEST, "oil_msgs/msg/RolloutRequest", include_str!("../msg/RolloutRequest.msg"), [HEADER]);
+message!(RolloutResult, ROLLOUT_RESULT, "oil_msgs/msg/RolloutResult", include_str!("../msg/RolloutResult.msg"), [HEADER]);
+message!(RolloutWorker, ROLLOUT_WORKER, "oil_msgs/msg/RolloutWorker", include_str!("../msg/RolloutWorker.msg"), [HEADER]);
 message!(SimEvent, SIM_EVENT, "oil_msgs/msg/SimEvent", include_str!("../msg/SimEvent.msg"), [HEADER, POINT]);
 message!(SimControl, SIM_CONTROL, "oil_msgs/msg/SimControl", include_str!("../msg/SimControl.msg"), [HEADER]);
 message!(SimControlResult, SIM_CONTROL_RESULT, "oil_msgs/msg/SimControlResult", include_str!("../msg/SimControlResult.msg"), [HEADER]);

@@ -23,6 +23,9 @@ pub enum QosClass {
     Latched,
     /// `/clock`: best effort, keep last 1.
     Clock,
+    /// Work handed out and its results (rollout jobs): reliable, keep last
+    /// 100, volatile, so that a burst to many workers loses nothing.
+    Jobs,
 }
 
 impl QosClass {
@@ -41,6 +44,7 @@ impl QosClass {
         match self {
             QosClass::SensorData => 5,
             QosClass::Lockstep | QosClass::Commands => 10,
+            QosClass::Jobs => 100,
             QosClass::Latched | QosClass::Clock => 1,
         }
     }
@@ -117,6 +121,13 @@ pub const TRACK_MARKERS: Topic = fixed("/track/markers", visualization_msgs::Mar
 pub const WAYPOINT_MARKERS: Topic = fixed("/waypoints/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::SensorData);
 /// The perception network's waypoints as markers, beside the ground truth's. Best effort.
 pub const PERCEPTION_MARKERS: Topic = fixed("/perception/waypoints/markers", visualization_msgs::MarkerArray::SCHEMA, QosClass::SensorData);
+/// Rollouts for the rollout workers (`oil_msgs/RolloutRequest`), from the supervisor with `rollouts:=workers`.
+pub const ROLLOUT_REQUESTS: Topic = fixed("/oil/rollout/requests", oil_msgs::RolloutRequest::SCHEMA, QosClass::Jobs);
+/// The workers' results (`oil_msgs/RolloutResult`).
+pub const ROLLOUT_RESULTS: Topic = fixed("/oil/rollout/results", oil_msgs::RolloutResult::SCHEMA, QosClass::Jobs);
+/// The workers' announcements, twice a second (`oil_msgs/RolloutWorker`).
+pub const ROLLOUT_WORKERS: Topic = fixed("/oil/rollout/workers", oil_msgs::RolloutWorker::SCHEMA, QosClass::Commands);
+
 /// Every node's health once a second (`diagnostic_msgs/DiagnosticArray`): rates, drops, loop time.
 pub const DIAGNOSTICS: Topic = fixed("/diagnostics", diagnostic_msgs::DiagnosticArray::SCHEMA, QosClass::Commands);
 
@@ -145,6 +156,9 @@ pub const GRAPH: &[Topic] = &[
     TRACK_MARKERS,
     DIAGNOSTICS,
     SIM_EVENTS,
+    ROLLOUT_REQUESTS,
+    ROLLOUT_RESULTS,
+    ROLLOUT_WORKERS,
 ];
 
 /// The command topic of teacher `k` (1-5) as `oil launch` names it: the

@@ -264,6 +264,7 @@
             <topic>/oil/status</topic>
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
+            <topic>/oil/rollout/requests</topic>
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
@@ -279,7 +280,36 @@
             <topic>/sim/step</topic>
             <topic>/control/model_status</topic>
             <topic>/parameter_events</topic>
+            <topic>/oil/rollout/results</topic>
+            <topic>/oil/rollout/workers</topic>
             <topic>/clock</topic>
+          </topics>
+          <services reply="ALLOW">
+            <service>~/describe_parameters</service>
+            <service>~/get_parameter_types</service>
+            <service>~/get_parameters</service>
+            <service>~/list_parameters</service>
+            <service>~/set_parameters</service>
+            <service>~/set_parameters_atomically</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
+    <!-- An OIL rollout worker: takes the rollouts addressed to it and the learner's networks, answers with the results. -->
+    <enclave path="/oil/rollout_worker">
+      <profiles>
+        <profile ns="/" node="rollout_worker">
+          <topics publish="ALLOW">
+            <topic>/oil/rollout/results</topic>
+            <topic>/oil/rollout/workers</topic>
+            <topic>/diagnostics</topic>
+            <topic>/rosout</topic>
+            <topic>/parameter_events</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>/oil/rollout/requests</topic>
+            <topic>/control_model</topic>
+            <topic>/parameter_events</topic>
           </topics>
           <services reply="ALLOW">
             <service>~/describe_parameters</service>
@@ -323,6 +353,9 @@
             <topic>/perception/waypoints/markers</topic>
             <topic>/diagnostics</topic>
             <topic>/sim/events</topic>
+            <topic>/oil/rollout/requests</topic>
+            <topic>/oil/rollout/results</topic>
+            <topic>/oil/rollout/workers</topic>
             <topic>/teacher_1/cmd</topic>
             <topic>/teacher_2/cmd</topic>
             <topic>/teacher_3/cmd</topic>

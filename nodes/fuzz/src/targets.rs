@@ -10,7 +10,10 @@ use oil_bag::{BagInfo, BagReader};
 use oil_core::{Command, Observation, VehicleKind};
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
-use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl};
+use oil_msgs::oil_msgs::{
+    CarControl, ControlModel, ModelStatus, OilStatus, RolloutRequest, RolloutResult, RolloutWorker, SimControl, SimControlResult, SimStep,
+    TrackInfo, UavControl,
+};
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::sensor_msgs::{CameraInfo, Image};
 use oil_msgs::std_msgs::Header;
@@ -41,11 +44,13 @@ pub enum Target {
     SimControl,
     /// An SROS2 access-control policy (`oil security generate-artifacts --policy`), then every enclave's permissions written.
     SecurityPolicy,
+    /// A RolloutRequest as a rollout worker takes it, then carried out (at most 120 steps); the same bytes as a RolloutResult as the supervisor takes it.
+    Rollout,
 }
 
 impl Target {
     /// Every target.
-    pub const ALL: [Target; 9] = [
+    pub const ALL: [Target; 10] = [
         Target::Cdr,
         Target::Bag,
         Target::Track,
@@ -55,6 +60,7 @@ impl Target {
         Target::PerceptionOnnx,
         Target::SimControl,
         Target::SecurityPolicy,
+        Target::Rollout,
     ];
 
     /// Its name on the command line.
@@ -69,6 +75,7 @@ impl Target {
             Target::PerceptionOnnx => "perception_onnx",
             Target::SimControl => "sim_control",
             Target::SecurityPolicy => "security_policy",
+            Target::Rollout => "rollout",
         }
     }
 
@@ -151,6 +158,7 @@ impl Target {
             Target::PerceptionOnnx => perception_onnx(input),
             Target::SimControl => sim_control(input),
             Target::SecurityPolicy => security_policy(input),
+            Target::Rollout => rollout(input),
         }
     }
 
@@ -204,6 +212,7 @@ impl Target {
             Target::PerceptionOnnx => vec![perception_network()?],
             Target::SimControl => sim_control_seeds(),
             Target::SecurityPolicy => vec![read(&root.join("params/security/policy.xml"))?],
+            Target::Rollout => rollout_seeds()?,
         })
     }
 }
@@ -254,6 +263,9 @@ const DECODERS: &[(&str, Check)] = &[
     (SimControl::SCHEMA.name, roundtrip::<SimControl>),
     (SimControlResult::SCHEMA.name, roundtrip::<SimControlResult>),
     (SimStep::SCHEMA.name, roundtrip::<SimStep>),
+    (RolloutRequest::SCHEMA.name, roundtrip::<RolloutRequest>),
+    (RolloutResult::SCHEMA.name, roundtrip::<RolloutResult>),
+    (RolloutWorker::SCHEMA.name, roundtrip::<RolloutWorker>),
 ];
 
 fn index_of(type_name: &str) -> u8 {
@@ -415,6 +427,91 @@ fn sim_control(input: &[u8]) -> Result<(), String> {
         panic!("a repeated request was answered as another");
     }
     Ok(())
+}
+
+thread_local! {
+    /// A car rollout worker holding learner v1 (an untrained network), made once per thread.
+    static WORKER: std::cell::RefCell<Option<oil_nodes::rollout_worker::WorkerNode>> = const { std::cell::RefCell::new(None) };
+}
+
+fn rollout_worker() -> Result<oil_nodes::rollout_worker::WorkerNode, String> {
+    use oil_train::workers::RolloutRunner;
+    let file = oil_nodes::config::read_param_file(None, VehicleKind::Car).map_err(|e| e.to_string())?;
+    let sim = oil_nodes::config::sim_config(&file, &[], VehicleKind::Car).map_err(|e| e.to_string())?;
+    let teachers =
+        (1..=5).map(|k| oil_nodes::config::teacher(&file, &[], VehicleKind::Car, k).map(|t| (k, t))).collect::<Result<Vec<_>, _>>();
+    let tracks = oil_nodes::tracks::load_tracks(VehicleKind::Car, &[], oil_nodes::tracks::Split::Train).map_err(|e| e.to_string())?;
+    let runner = RolloutRunner::new(sim, tracks, teachers.map_err(|e| e.to_string())?);
+    let mut w = oil_nodes::rollout_worker::WorkerNode::new("fuzz".into(), VehicleKind::Car, 0, runner, std::time::Duration::ZERO);
+    let model = ControlModel {
+        format: "onnx".into(),
+        version: 1,
+        vehicle: "car".into(),
+        feature_version: oil_learn::FEATURE_VERSION,
+        data: control_network(VehicleKind::Car)?,
+        ..ControlModel::default()
+    };
+    w.on_model(&model)?;
+    Ok(w)
+}
+
+/// A request as a worker takes it (at most 120 steps of it run), then its
+/// answer as the supervisor takes it; the bytes also as a result.
+fn rollout(input: &[u8]) -> Result<(), String> {
+    let as_result = oil_msgs::decode::<RolloutResult>(input).map(|r| oil_nodes::rollout_messages::outcome(&r));
+    let mut req: RolloutRequest = match oil_msgs::decode(input) {
+        Ok(r) => r,
+        Err(e) => return as_result.map(|_| ()).map_err(|_| e.to_string()),
+    };
+    req.steps = req.steps.min(120);
+    req.worker = "fuzz".into();
+    WORKER.with(|cell| {
+        let mut cell = cell.borrow_mut();
+        if cell.is_none() {
+            *cell = Some(rollout_worker()?);
+        }
+        let w = cell.as_mut().ok_or("no worker")?;
+        let t = std::time::Instant::now();
+        let answer = match w.on_request(&req, t, Time::default()) {
+            Some(refused) => refused,
+            None => w.next_result(t, Time::default()).ok_or_else(|| "a queued job gave no answer".to_string())?,
+        };
+        // What a worker answers, the supervisor reads: a result or the worker's reason.
+        let back: RolloutResult = oil_msgs::decode(&oil_msgs::encode(&answer).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+        match oil_nodes::rollout_messages::outcome(&back) {
+            Ok(_) => Ok(()),
+            Err(e) if !back.ok => Err(e.to_string()),
+            Err(e) => panic!("the supervisor cannot read a worker's own result: {e}"),
+        }
+    })
+}
+
+fn rollout_seeds() -> Result<Vec<Vec<u8>>, String> {
+    use oil_train::workers::{JobDriver, RolloutJob};
+    let tracks = oil_nodes::tracks::load_tracks(VehicleKind::Car, &[], oil_nodes::tracks::Split::Train).map_err(|e| e.to_string())?;
+    let sim = Simulator::new(&tracks[1], SimConfig::for_vehicle(VehicleKind::Car));
+    let job = |id: u64, driver: JobDriver, label_with: Vec<usize>| RolloutJob {
+        id,
+        track: tracks[1].name().into(),
+        s1: sim.state(),
+        driver,
+        steps: 40,
+        label_with,
+    };
+    let header = Header::new(Time::from_secs_f64(1.0), "");
+    let mut seeds = Vec::new();
+    for j in
+        [job(1, JobDriver::Teacher(3), vec![]), job(2, JobDriver::Learner(1), vec![1, 2, 3, 4, 5]), job(3, JobDriver::Learner(2), vec![2])]
+    {
+        let r = oil_nodes::rollout_messages::request(&j, "fuzz", header.clone())?;
+        seeds.push(oil_msgs::encode(&r).map_err(|e| e.to_string())?);
+    }
+    let mut w = rollout_worker()?;
+    let r = oil_nodes::rollout_messages::request(&job(4, JobDriver::Learner(1), vec![1, 4]), "fuzz", header)?;
+    w.on_request(&r, std::time::Instant::now(), Time::default());
+    let answer = w.next_result(std::time::Instant::now(), Time::default()).ok_or("no answer")?;
+    seeds.push(oil_msgs::encode(&answer).map_err(|e| e.to_string())?);
+    Ok(seeds)
 }
 
 fn sim_control_seeds() -> Vec<Vec<u8>> {

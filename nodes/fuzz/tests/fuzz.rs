@@ -59,3 +59,8 @@ fn sim_control_requests_survive_mutation() {
 fn security_policies_survive_mutation() {
     fuzz(Target::SecurityPolicy, 5_000);
 }
+
+#[test]
+fn rollout_requests_and_results_survive_mutation() {
+    fuzz(Target::Rollout, 1_000);
+}

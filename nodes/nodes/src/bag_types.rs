@@ -63,7 +63,7 @@ impl<M: Message + serde::Serialize + 'static> RawPublisher for TypedPublisher<M>
 macro_rules! with_known_types {
     ($name:expr, $f:ident, $($arg:expr),*) => {{
         use oil_msgs::nav_msgs::{Odometry, Path};
-        use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimEvent, SimStep, TrackInfo, UavControl};
+        use oil_msgs::oil_msgs::{CarControl, ControlModel, ModelStatus, OilStatus, RolloutRequest, RolloutResult, RolloutWorker, SimControl, SimControlResult, SimEvent, SimStep, TrackInfo, UavControl};
         use oil_msgs::rosgraph_msgs::Clock;
         use oil_msgs::sensor_msgs::{CameraInfo, Image};
         use oil_msgs::tf2_msgs::TFMessage;
@@ -85,6 +85,9 @@ macro_rules! with_known_types {
             n if n == SimStep::SCHEMA.name => $f::<SimStep>($($arg),*),
             n if n == SimEvent::SCHEMA.name => $f::<SimEvent>($($arg),*),
             n if n == ModelStatus::SCHEMA.name => $f::<ModelStatus>($($arg),*),
+            n if n == RolloutRequest::SCHEMA.name => $f::<RolloutRequest>($($arg),*),
+            n if n == RolloutResult::SCHEMA.name => $f::<RolloutResult>($($arg),*),
+            n if n == RolloutWorker::SCHEMA.name => $f::<RolloutWorker>($($arg),*),
             n if n == TFMessage::SCHEMA.name => $f::<TFMessage>($($arg),*),
             n if n == MarkerArray::SCHEMA.name => $f::<MarkerArray>($($arg),*),
             n if n == DiagnosticArray::SCHEMA.name => $f::<DiagnosticArray>($($arg),*),
@@ -110,6 +113,9 @@ pub const KNOWN_TYPES: &[&str] = &[
     "oil_msgs/msg/SimStep",
     "oil_msgs/msg/SimEvent",
     "oil_msgs/msg/ModelStatus",
+    "oil_msgs/msg/RolloutRequest",
+    "oil_msgs/msg/RolloutResult",
+    "oil_msgs/msg/RolloutWorker",
     "tf2_msgs/msg/TFMessage",
     "visualization_msgs/msg/MarkerArray",
     "diagnostic_msgs/msg/DiagnosticArray",

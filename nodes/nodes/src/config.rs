@@ -131,6 +131,11 @@ pub struct NodeConfig {
     pub sim: SimConfig,
 }
 
+/// The JSON text of a configuration (for a digest: serde_json writes floats exactly).
+fn json<T: serde::Serialize>(value: &T) -> String {
+    serde_json::to_string(value).unwrap_or_default()
+}
+
 impl NodeConfig {
     /// Splits `-p` into the node's `own_keys` (and `vehicle`, `use_sim_time`)
     /// and simulator parameters, and reads the parameter file.
@@ -209,6 +214,22 @@ impl NodeConfig {
             None => Ok(default),
             Some(v) => v.parse().map_err(|e| NodeError::Config(format!("parameter {key}:=`{v}`: {e}"))),
         }
+    }
+
+    /// A digest of what a rollout depends on besides its job: the vehicle,
+    /// the feature layout, the simulator's configuration and every teacher's
+    /// gains (FNV-1a over their JSON). A supervisor and a rollout worker with
+    /// the same digest roll out the same world.
+    pub fn rollout_digest(&self) -> Result<u64, NodeError> {
+        let mut text = format!("{} {} {}", self.vehicle, oil_learn::FEATURE_VERSION, json(&self.sim));
+        for k in 1..=NUM_TEACHERS {
+            let gains = teacher_gains(&self.file, &self.overrides, k)?;
+            text += &match self.vehicle {
+                VehicleKind::Car => json(&gains.deserialize::<CarTeacherConfig>()?),
+                VehicleKind::Uav => json(&gains.deserialize::<UavTeacherConfig>()?),
+            };
+        }
+        Ok(text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)))
     }
 
     /// Teacher `k` of this node's vehicle.

@@ -42,6 +42,12 @@ impl NodeParams for ControlParams {}
 
 /// Checks a ControlModel's header fields and loads its network.
 pub fn load_model(m: &ControlModel, vehicle: VehicleKind) -> Result<OnnxPolicy, String> {
+    check_model(m, vehicle)?;
+    OnnxPolicy::from_bytes(format!("model v{}", m.version), vehicle, &m.data, oil_learn::feature_len(vehicle)).map_err(|e| e.to_string())
+}
+
+/// Whether a ControlModel is an ONNX network for `vehicle` on this build's features.
+pub fn check_model(m: &ControlModel, vehicle: VehicleKind) -> Result<(), String> {
     if m.format != "onnx" {
         return Err(format!("format `{}`, this node runs `onnx`", m.format));
     }
@@ -51,7 +57,7 @@ pub fn load_model(m: &ControlModel, vehicle: VehicleKind) -> Result<OnnxPolicy, 
     if m.feature_version != FEATURE_VERSION {
         return Err(format!("feature version {}, this build uses {FEATURE_VERSION}", m.feature_version));
     }
-    OnnxPolicy::from_bytes(format!("model v{}", m.version), vehicle, &m.data, oil_learn::feature_len(vehicle)).map_err(|e| e.to_string())
+    Ok(())
 }
 
 /// The controller's logic, without DDS.

@@ -21,6 +21,7 @@
 //! can never be taken for one of this rollout.
 
 use crate::command_topics::{CommandPub, CommandSub};
+use crate::publish_model::ModelRelease;
 use oil_core::{Command, Observation, VehicleKind};
 use oil_learn::MlpPolicy;
 use oil_msgs::builtin_interfaces::Time;
@@ -400,16 +401,9 @@ impl OilWorld for GraphWorld {
     }
 
     fn set_learner(&mut self, policy: &MlpPolicy, version: u32) -> Result<(), WorldError> {
-        let data = oil_learn::onnx::to_onnx(policy.weights(), &format!("OIL {} v{version}", self.vehicle))
-            .map_err(|e| WorldError::Failed(format!("exporting the network: {e}")))?;
-        let model = ControlModel {
-            header: Header::default(),
-            format: "onnx".into(),
-            version,
-            vehicle: self.vehicle.as_str().into(),
-            feature_version: oil_learn::FEATURE_VERSION,
-            data,
-        };
+        let model = ModelRelease::trained(policy.weights(), self.vehicle, version)
+            .map_err(|e| WorldError::Failed(format!("exporting the network: {e}")))?
+            .message(version, Time::default());
         (self.on_model)(&model);
         if let Err(e) = self.topics.models.publish(model) {
             return Err(WorldError::Failed(format!("publishing the model: {e}")));

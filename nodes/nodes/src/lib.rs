@@ -9,8 +9,10 @@
 //! Nodes here: [`simulator`], [`teacher`] (`teacher_pid`), [`control`],
 //! [`perception`], [`publish_model`], the bag [`recorder`] and [`player`];
 //! with the `supervisor` feature (it trains: burn and oil-train come with
-//! it) the OIL `supervisor` and the `graph_world` it rolls out in over the
-//! graph; with the `foxglove` feature the `foxglove_bridge` (the graph live
+//! it) the OIL `supervisor`, the `graph_world` it rolls out in over the
+//! graph, and the `rollout_worker` it sends rollouts to with
+//! `rollouts:=workers` (`rollout_messages`: the jobs as messages;
+//! `worker_transport`: the supervisor's side over DDS); with the `foxglove` feature the `foxglove_bridge` (the graph live
 //! in the Foxglove app, over its WebSocket protocol). The committed [`tracks`] are compiled in; [`markers`] draws the
 //! track and the waypoints for a 3D view.
 //!
@@ -43,6 +45,10 @@ pub mod perception;
 pub mod player;
 pub mod publish_model;
 pub mod recorder;
+#[cfg(feature = "supervisor")]
+pub mod rollout_messages;
+#[cfg(feature = "supervisor")]
+pub mod rollout_worker;
 pub mod sim_services;
 pub mod simulator;
 pub mod simulator_params;
@@ -52,6 +58,8 @@ pub mod teacher;
 #[cfg(test)]
 mod testing;
 pub mod tracks;
+#[cfg(feature = "supervisor")]
+pub mod worker_transport;
 
 use oil_msgs::builtin_interfaces::Time;
 

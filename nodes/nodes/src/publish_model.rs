@@ -49,6 +49,12 @@ pub struct ModelRelease {
 }
 
 impl ModelRelease {
+    /// The network of `weights`, OIL's `version`-th for `vehicle` (the ONNX file's doc string says so).
+    pub fn trained(weights: &oil_learn::MlpWeights, vehicle: VehicleKind, version: u32) -> Result<ModelRelease, oil_learn::LearnError> {
+        let onnx = oil_learn::onnx::to_onnx(weights, &format!("OIL {vehicle} v{version}"))?;
+        Ok(ModelRelease { vehicle, feature_version: oil_learn::FEATURE_VERSION, onnx })
+    }
+
     /// The message that carries it as `version`, stamped `now`.
     pub fn message(&self, version: u32, now: Time) -> ControlModel {
         ControlModel {

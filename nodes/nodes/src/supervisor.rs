@@ -11,6 +11,11 @@
 //!   frame, and the supervisor decides whose command reaches `/cmd` (see
 //!   `graph_world`); a status per phase (observe, rehearse, act), a model
 //!   after every rehearsal. `oil launch --driver oil` starts this graph.
+//! * `-p rollouts:=workers`: every rollout is a job for the
+//!   `rollout_worker` nodes it discovers on `/oil/rollout/workers` (on this
+//!   host or others); s1 and the act phase stay here, so a run trains
+//!   exactly as in process (see `oil_train::workers`); a network after every
+//!   rehearsal, a status per phase.
 //! * `-p rollouts:=in_process` (default): the rollouts run on the
 //!   supervisor's own in-process simulator copies (fast); every
 //!   `publish_every` environment steps the network and the latest round's
@@ -21,7 +26,11 @@
 //! `publish_every` (default 50000, in_process), `hold_s` (in_process: how
 //! long to wait at the end for a control node to answer the last model on
 //! `/control/model_status`, default 5), `timeout_s` (graph: how long
-//! to wait for a node's answer, default 30), `seed`, `bag` (a ROS 2 MCAP file
+//! to wait for a node's answer, default 30; workers: how long to go on
+//! without any worker), `worker_timeout_s` (workers: a rollout unanswered
+//! this long goes elsewhere, default 10), `worker_lost_s` (a worker not
+//! heard from this long has left, default 3), `in_flight` (rollouts a
+//! worker holds at once, default 2), `seed`, `bag` (a ROS 2 MCAP file
 //! that gets every model and status it publishes, flushed as it goes,
 //! finished on exit: the training's history, which `oil bag play` can push to
 //! a controller again).
@@ -29,7 +38,9 @@
 use crate::config::{node_params, NodeConfig, NUM_TEACHERS};
 use crate::graph_world::{GraphCounts, GraphPlan, GraphWorld};
 use crate::params::NodeParams;
+use crate::publish_model::ModelRelease;
 use crate::tracks::{load_tracks, Split};
+use crate::worker_transport::{DdsWorkers, TransportCounts};
 use crate::NodeError;
 use oil_bag::{BagOptions, BagWriter, QosDescription};
 use oil_core::{BoxedPolicy, VehicleKind};
@@ -42,7 +53,8 @@ use oil_ros::executor::print_summary;
 use oil_ros::Executor;
 use oil_ros::{NodeClock, ParameterServices, ParameterTable, RosNode};
 use oil_sim::{SimConfig, Track};
-use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
+use oil_train::workers::{DispatchConfig, WorkerCounts, WorkerPlan, WorkerWorld};
+use oil_train::{InProcessWorld, Learner, OilRun, OilWorld, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -62,6 +74,8 @@ pub enum Rollouts {
     InProcess,
     /// Over the graph: the simulator, teacher and control nodes.
     Graph,
+    /// On the rollout worker nodes it discovers, here or on other hosts.
+    Workers,
 }
 
 /// The supervisor's own parameters (the rest of its section is OIL's `RunConfig`).
@@ -79,8 +93,14 @@ pub struct SupervisorParams {
     pub publish_every: u64,
     /// in_process: how long to wait at the end for a control node to answer the last model, seconds.
     pub hold_s: f64,
-    /// graph: how long to wait for a node's answer, seconds.
+    /// graph: how long to wait for a node's answer, seconds; workers: how long to go on without any worker.
     pub timeout_s: f64,
+    /// workers: a rollout unanswered this long goes to another worker, seconds.
+    pub worker_timeout_s: f64,
+    /// workers: a worker not heard from this long has left (its rollouts go elsewhere at once), seconds.
+    pub worker_lost_s: f64,
+    /// workers: rollouts a worker holds at once.
+    pub in_flight: usize,
     /// The training's seed.
     pub seed: u64,
     /// A ROS 2 MCAP file that gets every model and status published.
@@ -96,6 +116,9 @@ impl Default for SupervisorParams {
             publish_every: 50_000,
             hold_s: 5.0,
             timeout_s: 30.0,
+            worker_timeout_s: 10.0,
+            worker_lost_s: 3.0,
+            in_flight: 2,
             seed: 0,
             bag: None,
         }
@@ -198,15 +221,7 @@ impl InProcessSupervisor {
     pub fn publication(&mut self, stamp: Time) -> Result<Publication, NodeError> {
         let weights = self.run.learner.trainer.weights();
         self.version += 1;
-        let data = oil_learn::onnx::to_onnx(&weights, &format!("OIL {} v{}", self.vehicle, self.version))?;
-        let model = ControlModel {
-            header: Header::new(stamp, ""),
-            format: "onnx".into(),
-            version: self.version,
-            vehicle: self.vehicle.as_str().into(),
-            feature_version: oil_learn::FEATURE_VERSION,
-            data,
-        };
+        let model = ModelRelease::trained(&weights, self.vehicle, self.version)?.message(self.version, stamp);
         let status = self.run.metrics.rows.last().map(|row| {
             self.advantages.push(row.advantage);
             OilStatus {
@@ -312,25 +327,45 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     }));
     let parameters = (ParameterServices::new(&mut node, &mut exec)?, config.parameter_table("supervisor", &params, &|_| false)?);
     let mut shell = Shell { node, status, clock, history, stop, names };
-    let summary = if params.rollouts == Rollouts::Graph {
-        if vehicle == VehicleKind::Uav && cfg.oil.missed_gate_terminal {
-            // The simulator node's rollouts end only where its own state says so.
-            tracing::warn!("rollouts:=graph: a missed gate does not end a rollout over the graph (supervisor.oil.missed_gate_terminal applies to in_process rollouts)");
+    let summary = match params.rollouts {
+        Rollouts::Graph => {
+            if vehicle == VehicleKind::Uav && cfg.oil.missed_gate_terminal {
+                // The simulator node's rollouts end only where its own state says so.
+                tracing::warn!("rollouts:=graph: a missed gate does not end a rollout over the graph (supervisor.oil.missed_gate_terminal applies to in_process and workers rollouts)");
+            }
+            let timeout = Duration::from_secs_f64(params.timeout_s.max(0.1));
+            let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
+            over_graph(&mut shell, exec, vehicle, cfg, plan, parameters)
         }
-        let timeout = Duration::from_secs_f64(params.timeout_s.max(0.1));
-        let plan = GraphPlan { teacher_ids: numbers, tracks: tracks.iter().map(|t| t.name().to_string()).collect(), timeout };
-        over_graph(&mut shell, exec, vehicle, cfg, plan, parameters)
-    } else {
-        let run = OilRun::new(vehicle, cfg, config.sim.clone(), tracks, teachers);
-        let logic = InProcessSupervisor::new(run, vehicle, params.publish_every, shell.names.clone());
-        in_process(&mut shell, exec, parameters, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
+        Rollouts::Workers => {
+            let local = InProcessWorld::new(config.sim.clone(), tracks, teachers, Learner::new(vehicle, cfg.train.clone()).policy())
+                .with_missed_gates_terminal(cfg.oil.missed_gate_terminal);
+            let plan = WorkerPlan {
+                vehicle,
+                teacher_ids: numbers,
+                config_digest: config.rollout_digest()?,
+                dispatch: DispatchConfig {
+                    job_timeout: Duration::from_secs_f64(params.worker_timeout_s.max(0.01)),
+                    worker_lost_after: Duration::from_secs_f64(params.worker_lost_s.max(0.01)),
+                    in_flight: params.in_flight.max(1),
+                    max_attempts: 5,
+                },
+                alone_timeout: Duration::from_secs_f64(params.timeout_s.max(0.1)),
+            };
+            on_workers(&mut shell, exec, vehicle, cfg, (local, plan), parameters)
+        }
+        Rollouts::InProcess => {
+            let run = OilRun::new(vehicle, cfg, config.sim.clone(), tracks, teachers);
+            let logic = InProcessSupervisor::new(run, vehicle, params.publish_every, shell.names.clone());
+            in_process(&mut shell, exec, parameters, logic, Duration::from_secs_f64(params.hold_s.max(0.0)))
+        }
     };
     // The bag is finished whether the run succeeded or not: what it holds stays readable.
     if let Some(h) = shell.history.borrow_mut().take() {
         h.writer.finish()?;
     }
     let summary = summary?;
-    if params.rollouts == Rollouts::Graph {
+    if params.rollouts != Rollouts::InProcess {
         // Give late subscribers of the latched model a moment before leaving.
         std::thread::sleep(Duration::from_millis(500));
     }
@@ -338,26 +373,29 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     Ok(())
 }
 
-/// OIL over the graph: the simulator, the teachers and the control node are other nodes.
-fn over_graph(
-    shell: &mut Shell,
-    exec: Executor,
-    vehicle: VehicleKind,
-    cfg: RunConfig,
-    plan: GraphPlan,
-    (services, table): (ParameterServices, ParameterTable),
-) -> Result<serde_json::Value, NodeError> {
-    let started = Instant::now();
-    let counts = Rc::new(RefCell::new(GraphCounts::default()));
+/// A network's callback that records it in the supervisor's bag.
+fn recording_models(shell: &Shell) -> Box<dyn FnMut(&ControlModel)> {
     let h = Rc::clone(&shell.history);
-    let on_model = Box::new(move |m: &ControlModel| {
+    Box::new(move |m: &ControlModel| {
         let t = crate::wall_clock_ns();
         if let Err(e) = record(&h, &mut |h| Ok(h.writer.write(h.models, m, t, t)?)) {
             tracing::warn!(error = %e, "model not recorded");
         }
-    });
-    let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?.serving(services, table);
-    let mut run = OilRun::with_world(vehicle, cfg, Box::new(world));
+    })
+}
+
+/// What a run in another world reports.
+struct Trained {
+    run: OilRun,
+    /// A per observe phase.
+    advantages: Vec<f64>,
+    seconds: f64,
+}
+
+/// Trains `cfg` in `world`, publishing a status per phase; `how` names the world in errors.
+fn train_in(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, world: Box<dyn OilWorld>, how: &str) -> Result<Trained, NodeError> {
+    let started = Instant::now();
+    let mut run = OilRun::with_world(vehicle, cfg, world);
     let mut advantages = Vec::new();
     let mut on_phase = |r: &PhaseReport| {
         if r.phase == Phase::Observe {
@@ -373,15 +411,55 @@ fn over_graph(
     };
     match run.run(&mut on_phase) {
         Ok(()) | Err(WorldError::Stopped) => {}
-        Err(WorldError::Failed(e)) => return Err(NodeError::Training(format!("OIL over the graph: {e}"))),
+        Err(WorldError::Failed(e)) => return Err(NodeError::Training(format!("OIL {how}: {e}"))),
     }
+    Ok(Trained { run, advantages, seconds: started.elapsed().as_secs_f64() })
+}
+
+/// OIL over the graph: the simulator, the teachers and the control node are other nodes.
+fn over_graph(
+    shell: &mut Shell,
+    exec: Executor,
+    vehicle: VehicleKind,
+    cfg: RunConfig,
+    plan: GraphPlan,
+    (services, table): (ParameterServices, ParameterTable),
+) -> Result<serde_json::Value, NodeError> {
+    let counts = Rc::new(RefCell::new(GraphCounts::default()));
+    let on_model = recording_models(shell);
+    let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?.serving(services, table);
+    let Trained { run, advantages, seconds } = train_in(shell, vehicle, cfg, Box::new(world), "over the graph")?;
     let counts = counts.borrow().clone();
-    let seconds = started.elapsed().as_secs_f64();
     Ok(serde_json::json!({
         "node": shell.node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
         "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "graph_steps": counts.steps,
         "graph_steps_per_s": counts.steps as f64 / seconds.max(1e-9), "sim_requests": counts.requests,
         "graph_wait_s": counts.wait_s, "models_swapped": counts.models, "seconds": seconds,
+    }))
+}
+
+/// OIL on rollout workers: every rollout a job, s1 kept here.
+fn on_workers(
+    shell: &mut Shell,
+    exec: Executor,
+    vehicle: VehicleKind,
+    cfg: RunConfig,
+    (local, plan): (InProcessWorld, WorkerPlan),
+    (services, table): (ParameterServices, ParameterTable),
+) -> Result<serde_json::Value, NodeError> {
+    let traffic = Rc::new(RefCell::new(TransportCounts::default()));
+    let on_model = recording_models(shell);
+    let transport = DdsWorkers::new(&mut shell.node, vehicle, exec, on_model, Rc::clone(&traffic))?.serving(services, table);
+    let counts = Rc::new(RefCell::new(WorkerCounts::default()));
+    let world = WorkerWorld::new(local, plan, transport, Rc::clone(&counts));
+    let Trained { run, advantages, seconds } = train_in(shell, vehicle, cfg, Box::new(world), "on rollout workers")?;
+    let counts = counts.borrow().clone();
+    let traffic = traffic.borrow().clone();
+    Ok(serde_json::json!({
+        "node": shell.node.name(), "rollouts": "workers", "models_published": run.model_version, "env_steps": run.env_steps,
+        "rounds": run.rounds, "advantages": advantages, "chosen": run.chosen, "workers": counts.workers, "ignored_workers": counts.ignored,
+        "worker_steps": counts.worker_steps, "dispatch": counts.dispatch, "traffic": traffic, "wait_s": counts.wait_s,
+        "env_steps_per_s": run.env_steps as f64 / seconds.max(1e-9), "seconds": seconds,
     }))
 }
 

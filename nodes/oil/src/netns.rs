@@ -24,13 +24,18 @@ fn run(program: &str, args: &[&str]) -> Result<()> {
     Ok(())
 }
 
-/// Whether this process may make namespaces, and the tools are there; the reason if not.
+/// Whether this process may make lossy namespaces, and the tools are there; the reason if not.
 pub fn unavailable() -> Option<String> {
+    unavailable_with(&[("ip", "-V", "iproute2"), ("nft", "--version", "nftables")])
+}
+
+/// Whether this process is root and has `tools` (name, version flag, Debian package); the reason if not.
+fn unavailable_with(tools: &[(&str, &str, &str)]) -> Option<String> {
     // SAFETY: geteuid(2) has no preconditions and touches no memory.
     if unsafe { libc::geteuid() } != 0 {
         return Some("network namespaces need root (ip netns add)".into());
     }
-    for (tool, flag, package) in [("ip", "-V", "iproute2"), ("nft", "--version", "nftables")] {
+    for &(tool, flag, package) in tools {
         let found = Command::new(tool).arg(flag).output().is_ok_and(|o| o.status.success());
         if !found {
             return Some(format!("`{tool}` not found: install Debian's {package} (tests/setup.sh does, as root)"));
@@ -103,5 +108,75 @@ impl LossyNamespace {
 impl Drop for LossyNamespace {
     fn drop(&mut self) {
         let _ = Command::new("ip").args(["netns", "del", &self.name]).output();
+    }
+}
+
+/// Namespaces on one private LAN; see the module doc. Removed on drop.
+pub struct SimulatedHosts {
+    bridge: String,
+    hosts: Vec<String>,
+}
+
+impl SimulatedHosts {
+    /// `n` hosts named `{prefix}{k}` (k from 0; at most 200) on a bridge in `{prefix}br`.
+    pub fn create(prefix: &str, n: usize) -> Result<SimulatedHosts> {
+        if let Some(why) = unavailable_with(&[("ip", "-V", "iproute2")]) {
+            bail!("{why}");
+        }
+        if n > 200 {
+            bail!("{n} hosts: at most 200");
+        }
+        let bridge = format!("{prefix}br");
+        let hosts: Vec<String> = (0..n).map(|k| format!("{prefix}{k}")).collect();
+        for ns in std::iter::once(&bridge).chain(&hosts) {
+            let _ = Command::new("ip").args(["netns", "del", ns]).output();
+        }
+        run("ip", &["netns", "add", &bridge])?;
+        // From here on, dropping `lan` removes whatever was made.
+        let mut lan = SimulatedHosts { bridge, hosts: Vec::new() };
+        let b = lan.bridge.clone();
+        run("ip", &["-n", &b, "link", "add", "br0", "type", "bridge"])?;
+        run("ip", &["-n", &b, "link", "set", "br0", "up"])?;
+        for (k, host) in hosts.iter().enumerate() {
+            run("ip", &["netns", "add", host])?;
+            lan.hosts.push(host.clone());
+            let port = format!("p{k}");
+            run("ip", &["link", "add", "eth0", "netns", host, "type", "veth", "peer", "name", &port, "netns", &b])?;
+            run("ip", &["-n", &b, "link", "set", &port, "master", "br0"])?;
+            run("ip", &["-n", &b, "link", "set", &port, "up"])?;
+            run("ip", &["-n", host, "link", "set", "lo", "up"])?;
+            run("ip", &["-n", host, "addr", "add", &format!("10.77.0.{}/24", k + 1), "dev", "eth0"])?;
+            run("ip", &["-n", host, "link", "set", "eth0", "up"])?;
+            // DDS discovery multicasts (239.255.0.1): onto the LAN.
+            run("ip", &["-n", host, "route", "add", "224.0.0.0/4", "dev", "eth0"])?;
+        }
+        Ok(lan)
+    }
+
+    /// `program` to be run on host `k`.
+    pub fn command(&self, k: usize, program: &std::path::Path) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.hosts[k]]).arg(program);
+        c
+    }
+
+    /// The bytes host `k` sent onto the LAN and received from it so far (its bridge port's counters).
+    pub fn traffic(&self, k: usize) -> Result<(u64, u64)> {
+        let stat = |what: &str| -> Result<u64> {
+            let path = format!("/sys/class/net/p{k}/statistics/{what}");
+            let out =
+                Command::new("ip").args(["netns", "exec", &self.bridge, "cat", &path]).output().context("reading the bridge's counters")?;
+            String::from_utf8_lossy(&out.stdout).trim().parse().with_context(|| format!("{path} in {}", self.bridge))
+        };
+        // The bridge port receives what the host sends.
+        Ok((stat("rx_bytes")?, stat("tx_bytes")?))
+    }
+}
+
+impl Drop for SimulatedHosts {
+    fn drop(&mut self) {
+        for ns in self.hosts.iter().chain(std::iter::once(&self.bridge)) {
+            let _ = Command::new("ip").args(["netns", "del", ns]).output();
+        }
     }
 }

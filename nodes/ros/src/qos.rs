@@ -14,6 +14,7 @@ pub fn of(class: QosClass) -> QosProfile {
         QosClass::Commands => commands(),
         QosClass::Latched => latched(),
         QosClass::Clock => clock(),
+        QosClass::Jobs => jobs(),
     }
 }
 
@@ -28,6 +29,11 @@ pub fn commands() -> QosProfile {
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
+}
+
+/// Work handed out and its results: reliable, keep last 100, volatile.
+pub fn jobs() -> QosProfile {
+    commands().history(History::KeepLast { depth: QosClass::Jobs.depth() as usize })
 }
 
 /// Lockstep exchange (observations and commands of a simulator stepping on

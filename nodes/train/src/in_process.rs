@@ -4,6 +4,7 @@
 //! by shadowing them: reset at s1, fed the learner's observations in order.
 //! Laps run over the training tracks in turn.
 
+use crate::workers::shadow;
 use crate::world::{Drive, Driver, OilWorld, WorldError};
 use oil_core::{BoxedPolicy, Policy};
 use oil_learn::MlpPolicy;
@@ -39,7 +40,8 @@ impl InProcessWorld {
         self
     }
 
-    fn s1(&self) -> Result<&Simulator, WorldError> {
+    /// The state s1 of the current round (an error before the first round).
+    pub fn s1(&self) -> Result<&Simulator, WorldError> {
         self.s1.as_ref().ok_or_else(|| WorldError::Failed("no round begun".into()))
     }
 }
@@ -79,16 +81,8 @@ impl OilWorld for InProcessWorld {
         let mut labels = Vec::new();
         if let Some(k) = label_with {
             let mut teacher = self.teachers.get(k).ok_or_else(|| WorldError::Failed(format!("no teacher {k}")))?.boxed_clone();
-            teacher.reset();
-            let dt = s1.dt();
-            labels = r
-                .observations
-                .into_iter()
-                .map(|o| {
-                    let a = teacher.act(&o, dt);
-                    (o, a)
-                })
-                .collect();
+            let commands = shadow(teacher.as_mut(), &r.observations, s1.dt());
+            labels = r.observations.into_iter().zip(commands).collect();
         }
         Ok(Drive { stats: r.stats, labels })
     }

@@ -27,6 +27,7 @@ pub mod in_process;
 pub mod learner;
 pub mod oil;
 pub mod progress;
+pub mod workers;
 pub mod world;
 
 pub use baselines::{behaviour_cloning, best_index, dagger, rank_teachers, BaselineRun};

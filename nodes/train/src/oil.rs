@@ -33,7 +33,7 @@ use crate::learner::Learner;
 use crate::progress::{Metrics, MetricsRow};
 use crate::world::{Driver, OilWorld, WorldError};
 use oil_core::{BoxedPolicy, Observation as Obs, Policy, VehicleKind};
-use oil_sim::reward::{oil_return, RewardConfig};
+use oil_sim::reward::{oil_return, RewardConfig, TrajectoryStats};
 use oil_sim::rollout::{parallel_rollouts, rollout, Rollout};
 use oil_sim::{SimConfig, Simulator, Track};
 
@@ -218,11 +218,10 @@ impl OilRun {
         let vehicle = self.learner.vehicle;
         let reward = self.cfg.reward.clone();
         self.world.begin_round()?;
-        let teacher_stats = self.world.teacher_rollouts(c.rollout_steps)?;
-        let teacher_values: Vec<f64> = teacher_stats.iter().map(|s| oil_return(vehicle, s, &reward)).collect();
-        let best = best_index(&teacher_values);
         // The learner's rollout measures A and, labelled by t*, is what a rehearsal trains on.
-        let mut drive = self.world.rollout(Driver::Learner, c.rollout_steps, Some(best))?;
+        let choose = |stats: &[TrajectoryStats]| best_index(&stats.iter().map(|s| oil_return(vehicle, s, &reward)).collect::<Vec<_>>());
+        let (teacher_stats, best, mut drive) = self.world.observe(c.rollout_steps, &choose)?;
+        let teacher_values: Vec<f64> = teacher_stats.iter().map(|s| oil_return(vehicle, s, &reward)).collect();
         self.env_steps += teacher_stats.iter().map(|s| s.steps as u64).sum::<u64>() + drive.stats.steps as u64;
         let mut learner_value = oil_return(vehicle, &drive.stats, &reward);
         self.rounds += 1;

@@ -65,6 +65,21 @@ pub trait OilWorld {
         (0..self.teachers()).map(|k| self.rollout(Driver::Teacher(k), steps, None).map(|d| d.stats)).collect()
     }
 
+    /// The observe phase: every teacher's rollout from s1 (in teacher order),
+    /// t* = `choose` of their trajectories, and the learner's rollout from s1
+    /// labelled by t*. The default runs the teachers, then the learner; a
+    /// world may run all of them at once.
+    fn observe(
+        &mut self,
+        steps: usize,
+        choose: &dyn Fn(&[TrajectoryStats]) -> usize,
+    ) -> Result<(Vec<TrajectoryStats>, usize, Drive), WorldError> {
+        let teachers = self.teacher_rollouts(steps)?;
+        let best = choose(&teachers);
+        let learner = self.rollout(Driver::Learner, steps, Some(best))?;
+        Ok((teachers, best, learner))
+    }
+
     /// The learner drives up to `steps` steps from s1 and the state reached
     /// is the new s1; a terminal state puts the vehicle back on the track
     /// where it left and ends the phase. Returns the steps driven.

@@ -32,6 +32,11 @@ pub enum BenchCommand {
     Perception(super::bench_perception::PerceptionBenchArgs),
     /// Lockstep steps/s over DDS (teacher; camera; camera + perception; OIL) against the same loops in process.
     Lockstep(super::bench_lockstep::LockstepBenchArgs),
+    /// OIL's rollouts on 1, 2, ... rollout worker processes (simulated hosts) against in process: rollouts/s, bytes, overhead.
+    Rollouts(super::bench_rollouts::RolloutsBenchArgs),
+    /// The supervisor's side of `oil bench rollouts`, as a process of its own.
+    #[command(hide = true)]
+    RolloutsDriver(super::bench_rollouts::RolloutsDriverArgs),
     /// The realtime graph on a lossy link (network namespace, root): control cycles answered, watchdog stops, lap score per loss level.
     Loss(super::bench_loss::LossBenchArgs),
 }
@@ -74,6 +79,8 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
         BenchCommand::Perception(p) => return super::bench_perception::run(p),
         BenchCommand::Lockstep(l) => return super::bench_lockstep::run(l),
         BenchCommand::Loss(l) => return super::bench_loss::run(l),
+        BenchCommand::Rollouts(r) => return super::bench_rollouts::run(r),
+        BenchCommand::RolloutsDriver(d) => return super::bench_rollouts::driver(d),
     };
     sim_bench(a)
 }

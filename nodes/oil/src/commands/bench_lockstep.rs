@@ -46,18 +46,23 @@ pub struct LockstepBenchArgs {
 /// One `oil` process on `domain`, loopback only, output captured.
 fn spawn(domain: u16, args: &[String]) -> Result<std::process::Child> {
     let exe = std::env::current_exe().context("finding the oil binary")?;
-    Command::new(exe)
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .with_context(|| format!("starting oil {}", args.join(" ")))
+    spawn_in(Command::new(exe), domain, true, args)
+}
+
+/// `command` (the oil binary, or what runs it in a namespace) with `args` on
+/// `domain`, loopback only or on every interface it has, output captured.
+pub(super) fn spawn_in(mut command: Command, domain: u16, loopback: bool, args: &[String]) -> Result<std::process::Child> {
+    command.args(args).env("ROS_DOMAIN_ID", domain.to_string()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    if loopback {
+        command.env("ROS_LOCALHOST_ONLY", "1");
+    } else {
+        command.env_remove("ROS_LOCALHOST_ONLY").env("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET");
+    }
+    command.spawn().with_context(|| format!("starting oil {}", args.join(" ")))
 }
 
 /// Waits for `child` and returns its last JSON line.
-fn summary(child: std::process::Child, what: &str) -> Result<Value> {
+pub(super) fn summary(child: std::process::Child, what: &str) -> Result<Value> {
     let out = child.wait_with_output()?;
     let text = String::from_utf8_lossy(&out.stdout);
     if !out.status.success() {

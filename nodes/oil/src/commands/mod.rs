@@ -8,6 +8,7 @@ pub mod bench_lockstep;
 pub mod bench_loss;
 pub mod bench_perception;
 pub mod bench_race;
+pub mod bench_rollouts;
 pub mod eval;
 pub mod launch;
 pub mod perception;

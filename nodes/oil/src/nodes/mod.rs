@@ -16,7 +16,7 @@ use std::sync::Arc;
 
 #[derive(Args)]
 pub struct NodeArgs {
-    /// simulator, teacher_pid, control, publish_model, supervisor, perception or foxglove_bridge.
+    /// simulator, teacher_pid, control, publish_model, supervisor, rollout_worker, perception or foxglove_bridge.
     pub name: String,
     /// `--ros-args -r from:=to -p name:=value --params-file FILE ...`
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
@@ -42,8 +42,9 @@ pub fn run(a: NodeArgs) -> Result<()> {
         "control" => Ok(oil_nodes::control::main(&a.args)?),
         "publish_model" => Ok(oil_nodes::publish_model::main(&a.args)?),
         "supervisor" => Ok(oil_nodes::supervisor::main(&a.args)?),
+        "rollout_worker" => Ok(oil_nodes::rollout_worker::main(&a.args)?),
         "perception" => Ok(oil_nodes::perception::main(&a.args)?),
         "foxglove_bridge" => Ok(oil_nodes::foxglove_bridge::main(&a.args)?),
-        other => bail!("unknown node `{other}`: simulator, teacher_pid, control, publish_model, supervisor, perception or foxglove_bridge"),
+        other => bail!("unknown node `{other}`: simulator, teacher_pid, control, publish_model, supervisor, rollout_worker, perception or foxglove_bridge"),
     }
 }
