@@ -15,7 +15,11 @@ float64 error_sum_m
 float64 forward_speed_sum
 bool terminal
 
-# With label_with: the visited states and, per labelling teacher, its command
-# for each, as MessagePack [[Observation, ...], [[Command, ...], ...]]
-# (oil_core's types); empty otherwise.
-uint8[] labels
+# With label_with: every visited state as 26 floats (oil_core's
+# Observation::to_array: the five waypoints' x, y, z in the heading frame,
+# speed, velocity (3), roll, pitch, yaw, angular rate (3), altitude) and, per
+# labelling teacher in the request's order, its command for each state (car:
+# throttle, steering; uav: throttle, aileron, elevator, rudder); both empty
+# otherwise.
+float32[] states
+float32[] labels

@@ -232,9 +232,10 @@ pub struct RolloutResult {
     pub forward_speed_sum: f64,
     /// Ended in a terminal state.
     pub terminal: bool,
-    /// The visited states and their labels, MessagePack (empty without labellers).
-    #[serde(with = "serde_bytes")]
-    pub labels: Vec<u8>,
+    /// The visited states, 26 floats each (empty without labellers).
+    pub states: Vec<f32>,
+    /// Per labelling teacher, its command for each state.
+    pub labels: Vec<f32>,
 }
 
 /// A rollout worker's announcement (`oil_msgs/msg/RolloutWorker`, topic `/oil/rollout/workers`).

@@ -74,6 +74,43 @@ impl Waypoints {
 }
 
 impl Observation {
+    /// Floats in [`Observation::to_array`]: the waypoints' x, y, z, then
+    /// speed, velocity (3), roll, pitch, yaw, angular rate (3), altitude.
+    pub const LEN: usize = 3 * NUM_WAYPOINTS + 11;
+
+    /// Every field as one array, in the order of [`Observation::LEN`]: what a
+    /// message carries when it sends observations (exact: each float as is).
+    pub fn to_array(&self) -> [f32; Observation::LEN] {
+        let mut out = [0.0; Observation::LEN];
+        for (k, w) in self.waypoints.0.iter().enumerate() {
+            out[3 * k..3 * k + 3].copy_from_slice(&[w.x, w.y, w.z]);
+        }
+        let s = &self.state;
+        let o = &s.orientation;
+        let rest = [s.speed, s.velocity[0], s.velocity[1], s.velocity[2], o.roll, o.pitch, o.yaw];
+        out[3 * NUM_WAYPOINTS..3 * NUM_WAYPOINTS + 7].copy_from_slice(&rest);
+        out[3 * NUM_WAYPOINTS + 7..3 * NUM_WAYPOINTS + 10].copy_from_slice(&s.angular_rate);
+        out[3 * NUM_WAYPOINTS + 10] = s.altitude;
+        out
+    }
+
+    /// The observation [`Observation::to_array`] gave.
+    pub fn from_array(a: &[f32; Observation::LEN]) -> Observation {
+        let mut waypoints = Waypoints::default();
+        for (k, w) in waypoints.0.iter_mut().enumerate() {
+            *w = Waypoint { x: a[3 * k], y: a[3 * k + 1], z: a[3 * k + 2] };
+        }
+        let r = &a[3 * NUM_WAYPOINTS..];
+        let state = VehicleState {
+            speed: r[0],
+            velocity: [r[1], r[2], r[3]],
+            orientation: Orientation { roll: r[4], pitch: r[5], yaw: r[6] },
+            angular_rate: [r[7], r[8], r[9]],
+            altitude: r[10],
+        };
+        Observation { waypoints, state }
+    }
+
     /// True when every field is finite, so that a policy can use it.
     pub fn is_finite(&self) -> bool {
         let s = &self.state;
@@ -89,6 +126,24 @@ impl Observation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_observation_survives_its_array_exactly() {
+        let mut o = Observation::default();
+        for (k, w) in o.waypoints.0.iter_mut().enumerate() {
+            *w = Waypoint { x: k as f32 + 0.1, y: -(k as f32) * 1e-7, z: f32::MIN_POSITIVE };
+        }
+        o.state = VehicleState {
+            speed: 12.5,
+            velocity: [1.0, -2.0, 3.0],
+            orientation: Orientation { roll: 0.1, pitch: -0.2, yaw: 3.1 },
+            angular_rate: [4.0, 5.0, -6.0],
+            altitude: 7.25,
+        };
+        let a = o.to_array();
+        assert_eq!((a[15], a[22], a[25]), (12.5, 4.0, 7.25));
+        assert_eq!(Observation::from_array(&a), o);
+    }
 
     #[test]
     fn flat_order_and_finiteness() {

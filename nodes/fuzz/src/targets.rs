@@ -458,7 +458,7 @@ fn rollout_worker() -> Result<oil_nodes::rollout_worker::WorkerNode, String> {
 /// A request as a worker takes it (at most 120 steps of it run), then its
 /// answer as the supervisor takes it; the bytes also as a result.
 fn rollout(input: &[u8]) -> Result<(), String> {
-    let as_result = oil_msgs::decode::<RolloutResult>(input).map(|r| oil_nodes::rollout_messages::outcome(&r));
+    let as_result = oil_msgs::decode::<RolloutResult>(input).map(|r| oil_nodes::rollout_messages::outcome(&r, VehicleKind::Car));
     let mut req: RolloutRequest = match oil_msgs::decode(input) {
         Ok(r) => r,
         Err(e) => return as_result.map(|_| ()).map_err(|_| e.to_string()),
@@ -478,7 +478,7 @@ fn rollout(input: &[u8]) -> Result<(), String> {
         };
         // What a worker answers, the supervisor reads: a result or the worker's reason.
         let back: RolloutResult = oil_msgs::decode(&oil_msgs::encode(&answer).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
-        match oil_nodes::rollout_messages::outcome(&back) {
+        match oil_nodes::rollout_messages::outcome(&back, VehicleKind::Car) {
             Ok(_) => Ok(()),
             Err(e) if !back.ok => Err(e.to_string()),
             Err(e) => panic!("the supervisor cannot read a worker's own result: {e}"),

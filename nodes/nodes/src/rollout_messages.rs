@@ -1,10 +1,10 @@
 //! The rollout workers' messages and the jobs they carry: an
 //! `oil_train::workers` job as an oil_msgs/RolloutRequest and back, a
 //! result as an oil_msgs/RolloutResult and back, an announcement as an
-//! oil_msgs/RolloutWorker. s1 and the labelled states travel as MessagePack
-//! (the simulator's state has no ROS message); everything OIL's return is
-//! computed from is in typed fields. Decoding checks what came from outside
-//! and says what is wrong.
+//! oil_msgs/RolloutWorker. s1 travels as MessagePack (the simulator's state
+//! has no ROS message); the labelled states and commands as float arrays, and
+//! everything OIL's return is computed from in typed fields. Decoding checks
+//! what came from outside and says what is wrong.
 
 use oil_core::{Command, Observation, VehicleKind};
 use oil_msgs::oil_msgs::{RolloutRequest, RolloutResult, RolloutWorker};
@@ -58,28 +58,25 @@ pub fn result(worker: &str, job_id: u64, outcome: &Result<RolloutOutcome, JobErr
         Err(e) => return RolloutResult { ok: false, message: e.to_string(), ..base },
         Ok(o) => o,
     };
-    let labels = if o.labels.is_empty() {
-        Ok(Vec::new())
-    } else {
-        rmp_serde::to_vec(&(&o.observations, &o.labels)).map_err(|e| format!("labels: {e}"))
-    };
-    match labels {
-        Err(message) => RolloutResult { ok: false, message, ..base },
-        Ok(labels) => RolloutResult {
-            ok: true,
-            steps: o.stats.steps as u32,
-            progress_m: o.stats.progress_m,
-            error_sum_m: o.stats.error_sum_m,
-            forward_speed_sum: o.stats.forward_speed_sum,
-            terminal: o.stats.terminal,
-            labels,
-            ..base
-        },
+    // The states travel only with their labels.
+    let states = if o.labels.is_empty() { Vec::new() } else { o.observations.iter().flat_map(|s| s.to_array()).collect() };
+    let labels = o.labels.iter().flatten().flat_map(|c| c.to_vec()).collect();
+    RolloutResult {
+        ok: true,
+        steps: o.stats.steps as u32,
+        progress_m: o.stats.progress_m,
+        error_sum_m: o.stats.error_sum_m,
+        forward_speed_sum: o.stats.forward_speed_sum,
+        terminal: o.stats.terminal,
+        states,
+        labels,
+        ..base
     }
 }
 
-/// The outcome a result carries, checked (a worker's refusal is a [`JobError::Refused`]).
-pub fn outcome(r: &RolloutResult) -> Result<RolloutOutcome, JobError> {
+/// The outcome a result for a `vehicle` job carries, checked (a worker's refusal is a [`JobError::Refused`]).
+pub fn outcome(r: &RolloutResult, vehicle: VehicleKind) -> Result<RolloutOutcome, JobError> {
+    let refused = |why: String| JobError::Refused(format!("job {}: {why}", r.job_id));
     if !r.ok {
         return Err(JobError::Refused(r.message.clone()));
     }
@@ -91,22 +88,28 @@ pub fn outcome(r: &RolloutResult) -> Result<RolloutOutcome, JobError> {
         terminal: r.terminal,
     };
     if ![stats.progress_m, stats.error_sum_m, stats.forward_speed_sum].iter().all(|v| v.is_finite()) {
-        return Err(JobError::Refused(format!("job {}: non-finite trajectory statistics", r.job_id)));
+        return Err(refused("non-finite trajectory statistics".into()));
     }
-    let (observations, labels): (Vec<Observation>, Vec<Vec<Command>>) = if r.labels.is_empty() {
-        (Vec::new(), Vec::new())
-    } else {
-        rmp_serde::from_slice(&r.labels).map_err(|e| JobError::Refused(format!("job {}: unreadable labels: {e}", r.job_id)))?
-    };
-    if labels.iter().any(|l| l.len() != observations.len()) || (!labels.is_empty() && observations.len() != stats.steps) {
-        let sets: Vec<usize> = labels.iter().map(|l| l.len()).collect();
-        return Err(JobError::Refused(format!(
-            "job {}: label sets of {sets:?} commands for {} states of {} steps",
-            r.job_id,
-            observations.len(),
-            stats.steps
-        )));
+    if r.states.is_empty() && r.labels.is_empty() {
+        return Ok(RolloutOutcome { stats, observations: Vec::new(), labels: Vec::new() });
     }
+    let (n, per_command) = (stats.steps, vehicle.command_len());
+    if r.states.len() != n * Observation::LEN {
+        return Err(refused(format!("{} state values for {n} steps of {} each", r.states.len(), Observation::LEN)));
+    }
+    if n == 0 || r.labels.is_empty() || !r.labels.len().is_multiple_of(n * per_command) {
+        return Err(refused(format!("{} label values for {n} states of {per_command}-value {vehicle} commands", r.labels.len())));
+    }
+    let observations = r
+        .states
+        .chunks_exact(Observation::LEN)
+        .map(|c| c.try_into().map(Observation::from_array).map_err(|_| refused("a short state".into())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let labels = r
+        .labels
+        .chunks_exact(n * per_command)
+        .map(|set| set.chunks_exact(per_command).map(|c| Command::from_slice(vehicle, c).map_err(|e| refused(e.to_string()))).collect())
+        .collect::<Result<Vec<Vec<Command>>, _>>()?;
     Ok(RolloutOutcome { stats, observations, labels })
 }
 
@@ -130,6 +133,10 @@ impl CdrLen {
     }
     fn bytes(&mut self, n: usize) -> &mut Self {
         self.prim(4).0 += n;
+        self
+    }
+    fn floats(&mut self, n: usize) -> &mut Self {
+        self.prim(4).0 += 4 * n;
         self
     }
     fn header(&mut self, h: &Header) -> &mut Self {
@@ -159,7 +166,7 @@ pub fn request_len(r: &RolloutRequest) -> usize {
 pub fn result_len(r: &RolloutResult) -> usize {
     let mut n = CdrLen::default();
     n.header(&r.header).string(&r.worker).prim(8).prim(1).string(&r.message).prim(4);
-    n.prim(8).prim(8).prim(8).prim(1).bytes(r.labels.len());
+    n.prim(8).prim(8).prim(8).prim(1).floats(r.states.len()).floats(r.labels.len());
     n.total()
 }
 
@@ -196,9 +203,9 @@ mod tests {
             labels: vec![vec![Command::safe(VehicleKind::Car); 2]; 2],
         };
         let m = result("w1", 9, &Ok(o.clone()), Header::default());
-        assert_eq!(outcome(&oil_msgs::decode(&oil_msgs::encode(&m).unwrap()).unwrap()).unwrap(), o);
+        assert_eq!(outcome(&oil_msgs::decode(&oil_msgs::encode(&m).unwrap()).unwrap(), VehicleKind::Car).unwrap(), o);
         let refused = result("w1", 9, &Err(JobError::ModelNotHeld { wanted: 4, held: None }), Header::default());
-        assert_eq!(outcome(&refused).unwrap_err(), JobError::Refused("learner v4 not received (holding none)".into()));
+        assert_eq!(outcome(&refused, VehicleKind::Car).unwrap_err(), JobError::Refused("learner v4 not received (holding none)".into()));
     }
 
     #[test]
@@ -234,15 +241,15 @@ mod tests {
         let o = RolloutOutcome {
             stats: TrajectoryStats { steps: 3, ..Default::default() },
             observations: vec![Observation::default(); 3],
-            labels: vec![vec![]],
+            labels: vec![vec![Command::safe(VehicleKind::Car); 3]],
         };
-        let err = outcome(&result("w", 1, &Ok(o), Header::default())).unwrap_err().to_string();
-        assert!(err.contains("label sets of [0] commands for 3 states of 3 steps"), "{err}");
-        let mut m = result("w", 1, &Ok(RolloutOutcome::default()), Header::default());
-        m.progress_m = f64::NAN;
-        assert!(outcome(&m).unwrap_err().to_string().contains("non-finite"));
-        m.progress_m = 0.0;
-        m.labels = vec![0xc1];
-        assert!(outcome(&m).unwrap_err().to_string().contains("unreadable labels"));
+        let good = result("w", 1, &Ok(o), Header::default());
+        let err = outcome(&good, VehicleKind::Uav).unwrap_err().to_string();
+        assert!(err.contains("job 1: 6 label values for 3 states of 4-value uav commands"), "{err}");
+        let short = RolloutResult { states: good.states[1..].to_vec(), ..good.clone() };
+        let err = outcome(&short, VehicleKind::Car).unwrap_err().to_string();
+        assert!(err.contains("77 state values for 3 steps of 26 each"), "{err}");
+        let nan = RolloutResult { progress_m: f64::NAN, ..good };
+        assert!(outcome(&nan, VehicleKind::Car).unwrap_err().to_string().contains("non-finite"));
     }
 }

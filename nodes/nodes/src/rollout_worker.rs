@@ -355,7 +355,7 @@ mod tests {
         assert_eq!(w.next_expiry(), Some(t + Duration::from_millis(50)));
         w.on_model(&model(3)).unwrap();
         let r = w.next_result(t, Time::default()).unwrap();
-        let o = rollout_messages::outcome(&r).unwrap();
+        let o = rollout_messages::outcome(&r, VehicleKind::Car).unwrap();
         assert_eq!((o.observations.len(), o.labels.len()), (o.stats.steps, 2));
         // Version 4 never comes.
         let later = RolloutJob { id: 5, driver: JobDriver::Learner(4), ..job };

@@ -94,6 +94,7 @@ impl DdsWorkers {
             services.serve(table, &mut |_| Err("the supervisor's parameters take effect when it starts".into()));
         }
         let mut out = Vec::new();
+        let vehicle = self.vehicle;
         let mut counts = self.counts.borrow_mut();
         let mut bad = 0;
         drain(
@@ -109,7 +110,7 @@ impl DdsWorkers {
             |(r, _)| {
                 counts.results += 1;
                 counts.result_bytes += rollout_messages::result_len(&r) as u64;
-                let outcome: Result<_, JobError> = rollout_messages::outcome(&r);
+                let outcome: Result<_, JobError> = rollout_messages::outcome(&r, vehicle);
                 out.push(WorkerMessage::Result { worker: r.worker, job: r.job_id, outcome });
             },
             &mut bad,

@@ -218,7 +218,9 @@ impl<T: WorkerTransport> WorkerWorld<T> {
 /// A learner outcome as a [`Drive`] labelled by its `k`-th labeller.
 fn drive(outcome: RolloutOutcome, k: Option<usize>) -> Result<Drive, WorldError> {
     let labels = match k {
+        // A rollout of no steps has no states to label.
         None => Vec::new(),
+        Some(_) if outcome.observations.is_empty() && outcome.stats.steps == 0 => Vec::new(),
         Some(k) => {
             let commands =
                 outcome.labels.into_iter().nth(k).ok_or_else(|| WorldError::Failed(format!("a result without label set {k}")))?;
