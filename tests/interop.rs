@@ -126,7 +126,8 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
     use oil_msgs::geometry_msgs::*;
     use oil_msgs::nav_msgs::{Odometry, Path};
     use oil_msgs::oil_msgs::{
-        CarControl, ControlModel, ModelStatus, OilStatus, SimControl, SimControlResult, SimStep, TrackInfo, UavControl,
+        CarControl, ControlModel, ModelStatus, OilStatus, RolloutRequest, RolloutResult, RolloutWorker, SimControl, SimControlResult,
+        SimStep, TrackInfo, UavControl,
     };
     use oil_msgs::rosgraph_msgs::Clock;
     use oil_msgs::sensor_msgs::{CameraInfo, Image};
@@ -222,6 +223,56 @@ fn ros2_readers_decode_every_message_with_our_definitions() {
         &mut index,
     );
     write_case(&dir, "model_status", &ModelStatus { header: h.clone(), version: 9, active: true, message: String::new() }, &mut index);
+    // The rollout workers' messages, as a ROS 2 tool on the same LAN would read them.
+    write_case(
+        &dir,
+        "rollout_request",
+        &RolloutRequest {
+            header: h.clone(),
+            worker: "/rollout_worker_2@lab-7:4711".into(),
+            job_id: 1 << 40,
+            track: "car_train_3".into(),
+            snapshot: (0..=255).collect(),
+            teacher: 0,
+            model_version: 17,
+            steps: 300,
+            label_with: vec![1, 3, 5],
+        },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "rollout_result",
+        &RolloutResult {
+            header: h.clone(),
+            worker: "/rollout_worker_2@lab-7:4711".into(),
+            job_id: 1 << 40,
+            ok: true,
+            message: String::new(),
+            steps: 2,
+            progress_m: 0.75,
+            error_sum_m: 0.125,
+            forward_speed_sum: 24.5,
+            terminal: false,
+            states: (0..52).map(|k| k as f32 * 0.5).collect(),
+            labels: vec![0.25, -0.5, 1.0, 0.0],
+        },
+        &mut index,
+    );
+    write_case(
+        &dir,
+        "rollout_worker",
+        &RolloutWorker {
+            header: h.clone(),
+            worker: "/rollout_worker_2@lab-7:4711".into(),
+            vehicle: "car".into(),
+            config_digest: 0x8000_0000_0000_0001,
+            model_version: 17,
+            queued: 2,
+            done: 1234,
+        },
+        &mut index,
+    );
     write_case(
         &dir,
         "oil_status",

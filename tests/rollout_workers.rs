@@ -162,11 +162,13 @@ fn workers_on_two_simulated_hosts_train_exactly_as_in_process() {
     let (phases, run) = in_process(budget, &[1, 2, 3, 4, 5]);
     assert_trained_as_in_process(&s, &history, &phases, &run);
     assert_eq!(s["workers"].as_array().unwrap().len(), 2, "{s}");
+    let mut sent = 0;
     for (k, w) in summaries.iter().enumerate() {
         assert!(w["rollouts"].as_u64().unwrap() > 0 && w["refused"] == 0, "{w}");
-        // What the worker sent crossed the bridge: at least its results.
-        let (sent, _) = hosts.traffic(k + 1).unwrap();
-        assert!(sent > 100_000, "host {}: {sent} bytes onto the LAN", k + 1);
+        sent += hosts.traffic(k + 1).unwrap().0;
     }
+    // Every result the supervisor took crossed the bridge from a worker's host.
+    let results = s["traffic"]["result_bytes"].as_u64().unwrap();
+    assert!(results > 100_000 && sent >= results, "the worker hosts put {sent} bytes on the LAN for {results} bytes of results");
     std::fs::remove_file(&history).ok();
 }

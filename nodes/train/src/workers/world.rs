@@ -3,8 +3,8 @@
 //! run checkpoints as in process) and sends every rollout to the workers as
 //! a [`RolloutJob`] through a [`WorkerTransport`] (DDS in the supervisor
 //! node, an in-memory one in tests). An observe phase is six jobs at once —
-//! every teacher's, and the learner's labelled by every teacher, since t* is
-//! known only when the teachers' returns are — spread over the workers by the
+//! the learner's, labelled by every teacher since t* is known only when the
+//! teachers' returns are, and every teacher's — spread over the workers by the
 //! [`Dispatcher`]. Rollouts are deterministic from their snapshot, so the
 //! run trains exactly as in process, whichever worker ran what.
 
@@ -266,11 +266,14 @@ impl<T: WorkerTransport> OilWorld for WorkerWorld<T> {
         steps: usize,
         choose: &dyn Fn(&[TrajectoryStats]) -> usize,
     ) -> Result<(Vec<TrajectoryStats>, usize, Drive), WorldError> {
-        let mut jobs = (0..self.teachers()).map(|k| self.job(Driver::Teacher(k), steps, Vec::new())).collect::<Result<Vec<_>, _>>()?;
-        jobs.push(self.job(Driver::Learner, steps, self.plan.teacher_ids.clone())?);
-        let mut outcomes = self.run_jobs(jobs)?;
-        let learner = outcomes.pop().ok_or_else(|| WorldError::Failed("no learner result".into()))?;
-        let stats: Vec<TrajectoryStats> = outcomes.into_iter().map(|o| o.stats).collect();
+        // The learner's job first: its result is the large one, and it travels while the teachers' run.
+        let mut jobs = vec![self.job(Driver::Learner, steps, self.plan.teacher_ids.clone())?];
+        for k in 0..self.teachers() {
+            jobs.push(self.job(Driver::Teacher(k), steps, Vec::new())?);
+        }
+        let mut outcomes = self.run_jobs(jobs)?.into_iter();
+        let learner = outcomes.next().ok_or_else(|| WorldError::Failed("no learner result".into()))?;
+        let stats: Vec<TrajectoryStats> = outcomes.map(|o| o.stats).collect();
         let best = choose(&stats);
         Ok((stats, best, drive(learner, Some(best))?))
     }
