@@ -383,4 +383,18 @@ mod tests {
         w.on_request(&request(&job, "w@h:1"), Instant::now(), Time::default());
         assert!(w.next_result(Instant::now(), Time::default()).unwrap().ok);
     }
+
+    #[test]
+    fn a_state_that_rolls_out_to_non_finite_statistics_is_refused_by_the_worker() {
+        // oil-fuzz's rollout target, seed 3, input 126570: a damaged s1 that the simulator rolled out to NaN
+        // statistics. The worker answered it as a result, which the supervisor refused (and would have sent
+        // again, to the same end); now the worker refuses it with the reason.
+        let mut r: RolloutRequest = oil_msgs::decode(include_bytes!("../tests/fixtures/rollout_request_nan_state.cdr")).unwrap();
+        r.worker = "w@h:1".into();
+        let (mut w, _) = worker();
+        let t = Instant::now();
+        assert!(w.on_request(&r, t, Time::default()).is_none(), "the request decodes and is queued");
+        let answer = w.next_result(t, Time::default()).unwrap();
+        assert!(!answer.ok && answer.message.contains("rolls out to non-finite statistics"), "{answer:?}");
+    }
 }

@@ -139,10 +139,16 @@ impl RolloutRunner {
             let labels = labellers.iter_mut().map(|t| shadow(t.as_mut(), &r.observations, dt)).collect();
             RolloutOutcome { stats: r.stats, observations: r.observations, labels }
         });
-        ran.map_err(|e| {
+        let outcome = ran.map_err(|e| {
             self.sims.remove(&job.track);
             JobError::Refused(e)
-        })
+        })?;
+        // A damaged s1 can also roll out to NaN (oil-fuzz's rollout target, seed 3, input 126570): that is no result.
+        let s = &outcome.stats;
+        if ![s.progress_m, s.error_sum_m, s.forward_speed_sum].iter().all(|v| v.is_finite()) {
+            return Err(JobError::Refused(format!("s1 on `{}` rolls out to non-finite statistics: not a state to go on from", job.track)));
+        }
+        Ok(outcome)
     }
 
     fn teacher(&self, k: usize) -> Result<&BoxedPolicy, JobError> {
