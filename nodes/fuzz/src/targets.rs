@@ -435,13 +435,9 @@ thread_local! {
 }
 
 fn rollout_worker() -> Result<oil_nodes::rollout_worker::WorkerNode, String> {
-    use oil_train::workers::RolloutRunner;
-    let file = oil_nodes::config::read_param_file(None, VehicleKind::Car).map_err(|e| e.to_string())?;
-    let sim = oil_nodes::config::sim_config(&file, &[], VehicleKind::Car).map_err(|e| e.to_string())?;
-    let teachers =
-        (1..=5).map(|k| oil_nodes::config::teacher(&file, &[], VehicleKind::Car, k).map(|t| (k, t))).collect::<Result<Vec<_>, _>>();
-    let tracks = oil_nodes::tracks::load_tracks(VehicleKind::Car, &[], oil_nodes::tracks::Split::Train).map_err(|e| e.to_string())?;
-    let runner = RolloutRunner::new(sim, tracks, teachers.map_err(|e| e.to_string())?);
+    use oil_nodes::rollout_worker::{runner, RolloutWorkerParams};
+    let config = oil_nodes::config::NodeConfig::for_node::<RolloutWorkerParams>(&[]).map_err(|e| e.to_string())?;
+    let runner = runner(&config).map_err(|e| e.to_string())?;
     let mut w = oil_nodes::rollout_worker::WorkerNode::new("fuzz".into(), VehicleKind::Car, 0, runner, std::time::Duration::ZERO);
     let model = ControlModel {
         format: "onnx".into(),

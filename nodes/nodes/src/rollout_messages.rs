@@ -87,7 +87,7 @@ pub fn outcome(r: &RolloutResult, vehicle: VehicleKind) -> Result<RolloutOutcome
         forward_speed_sum: r.forward_speed_sum,
         terminal: r.terminal,
     };
-    if ![stats.progress_m, stats.error_sum_m, stats.forward_speed_sum].iter().all(|v| v.is_finite()) {
+    if !stats.is_finite() {
         return Err(refused("non-finite trajectory statistics".into()));
     }
     if r.states.is_empty() && r.labels.is_empty() {

@@ -190,14 +190,16 @@ impl WorkerNode {
     }
 }
 
+/// The runner of a worker with `config`: its simulator, all five teachers, the committed training tracks.
+pub fn runner(config: &NodeConfig) -> Result<RolloutRunner, NodeError> {
+    let teachers: Vec<(usize, BoxedPolicy)> = (1..=NUM_TEACHERS).map(|k| config.teacher(k).map(|t| (k, t))).collect::<Result<_, _>>()?;
+    Ok(RolloutRunner::new(config.sim.clone(), load_tracks(config.vehicle, &[], Split::Train)?, teachers))
+}
+
 /// A name no other worker has: the node's, the host's and the process's.
 pub fn worker_name(node: &str) -> String {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_else(|_| "host".into());
     format!("{node}@{host}:{}", std::process::id())
-}
-
-fn now_stamp() -> Time {
-    Time::from_nanos(crate::wall_clock_ns() as i64)
 }
 
 /// Runs `logic` on the graph until stopped (or idle for `max_idle_s`).
@@ -224,7 +226,7 @@ pub fn spin(
     loop {
         let now = Instant::now();
         if now >= next_announce {
-            if let Err(e) = announce.publish(logic.announcement(now_stamp())) {
+            if let Err(e) = announce.publish(logic.announcement(crate::wall_clock())) {
                 tracing::warn!(error = %e, "announcement not sent");
             }
             next_announce = now + ANNOUNCE_PERIOD;
@@ -248,8 +250,8 @@ pub fn spin(
             &mut bad,
         );
         let mut answers = Vec::new();
-        drain(|| requests.take(), |(r, _)| answers.extend(logic.on_request(&r, Instant::now(), now_stamp())), &mut bad);
-        if let Some(r) = logic.next_result(Instant::now(), now_stamp()) {
+        drain(|| requests.take(), |(r, _)| answers.extend(logic.on_request(&r, Instant::now(), crate::wall_clock())), &mut bad);
+        if let Some(r) = logic.next_result(Instant::now(), crate::wall_clock()) {
             answers.push(r);
         }
         for r in answers {
@@ -272,9 +274,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
     let config = NodeConfig::for_node::<RolloutWorkerParams>(args)?;
     let params: RolloutWorkerParams = config.params("rollout_worker")?;
     let vehicle = config.vehicle;
-    let teachers: Vec<(usize, BoxedPolicy)> = (1..=NUM_TEACHERS).map(|k| config.teacher(k).map(|t| (k, t))).collect::<Result<_, _>>()?;
-    let tracks = load_tracks(vehicle, &[], Split::Train)?;
-    let runner = RolloutRunner::new(config.sim.clone(), tracks, teachers);
+    let runner = runner(&config)?;
     let node = RosNode::new("rollout_worker", config.ros_for("rollout_worker")?)?;
     let logic = WorkerNode::new(
         worker_name(&node.fully_qualified_name()),
@@ -295,7 +295,6 @@ mod tests {
     fn worker() -> (WorkerNode, RolloutJob) {
         let args: Vec<String> = vec![];
         let config = NodeConfig::for_node::<RolloutWorkerParams>(&args).unwrap();
-        let teachers = (1..=NUM_TEACHERS).map(|k| (k, config.teacher(k).unwrap())).collect();
         let tracks = load_tracks(VehicleKind::Car, &[], Split::Train).unwrap();
         let sim = Simulator::new(&tracks[0], config.sim.clone());
         let job = RolloutJob {
@@ -306,8 +305,7 @@ mod tests {
             steps: 30,
             label_with: vec![],
         };
-        let runner = RolloutRunner::new(config.sim.clone(), tracks, teachers);
-        (WorkerNode::new("w@h:1".into(), VehicleKind::Car, 42, runner, Duration::from_millis(50)), job)
+        (WorkerNode::new("w@h:1".into(), VehicleKind::Car, 42, runner(&config).unwrap(), Duration::from_millis(50)), job)
     }
 
     fn request(job: &RolloutJob, worker: &str) -> RolloutRequest {

@@ -54,7 +54,7 @@ use oil_ros::Executor;
 use oil_ros::{NodeClock, ParameterServices, ParameterTable, RosNode};
 use oil_sim::{SimConfig, Track};
 use oil_train::workers::{DispatchConfig, WorkerCounts, WorkerPlan, WorkerWorld};
-use oil_train::{InProcessWorld, Learner, OilRun, OilWorld, Phase, PhaseReport, RunConfig, WorldError};
+use oil_train::{OilRun, Phase, PhaseReport, RunConfig, WorldError};
 use ros2_client::{Publisher, Subscription};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -338,8 +338,6 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
             over_graph(&mut shell, exec, vehicle, cfg, plan, parameters)
         }
         Rollouts::Workers => {
-            let local = InProcessWorld::new(config.sim.clone(), tracks, teachers, Learner::new(vehicle, cfg.train.clone()).policy())
-                .with_missed_gates_terminal(cfg.oil.missed_gate_terminal);
             let plan = WorkerPlan {
                 vehicle,
                 teacher_ids: numbers,
@@ -352,7 +350,7 @@ pub fn main(args: &[String]) -> Result<(), NodeError> {
                 },
                 alone_timeout: Duration::from_secs_f64(params.timeout_s.max(0.1)),
             };
-            on_workers(&mut shell, exec, vehicle, cfg, (local, plan), parameters)
+            on_workers(&mut shell, exec, vehicle, (cfg, config.sim.clone(), tracks, teachers), plan, parameters)
         }
         Rollouts::InProcess => {
             let run = OilRun::new(vehicle, cfg, config.sim.clone(), tracks, teachers);
@@ -392,10 +390,9 @@ struct Trained {
     seconds: f64,
 }
 
-/// Trains `cfg` in `world`, publishing a status per phase; `how` names the world in errors.
-fn train_in(shell: &mut Shell, vehicle: VehicleKind, cfg: RunConfig, world: Box<dyn OilWorld>, how: &str) -> Result<Trained, NodeError> {
+/// Trains `run`, publishing a status per phase; `how` names its world in errors.
+fn train_in(shell: &mut Shell, mut run: OilRun, how: &str) -> Result<Trained, NodeError> {
     let started = Instant::now();
-    let mut run = OilRun::with_world(vehicle, cfg, world);
     let mut advantages = Vec::new();
     let mut on_phase = |r: &PhaseReport| {
         if r.phase == Phase::Observe {
@@ -428,7 +425,7 @@ fn over_graph(
     let counts = Rc::new(RefCell::new(GraphCounts::default()));
     let on_model = recording_models(shell);
     let world = GraphWorld::new(&mut shell.node, vehicle, plan, exec, on_model, Rc::clone(&counts))?.serving(services, table);
-    let Trained { run, advantages, seconds } = train_in(shell, vehicle, cfg, Box::new(world), "over the graph")?;
+    let Trained { run, advantages, seconds } = train_in(shell, OilRun::with_world(vehicle, cfg, Box::new(world)), "over the graph")?;
     let counts = counts.borrow().clone();
     Ok(serde_json::json!({
         "node": shell.node.name(), "rollouts": "graph", "models_published": run.model_version, "env_steps": run.env_steps,
@@ -443,16 +440,18 @@ fn on_workers(
     shell: &mut Shell,
     exec: Executor,
     vehicle: VehicleKind,
-    cfg: RunConfig,
-    (local, plan): (InProcessWorld, WorkerPlan),
+    (cfg, sim, tracks, teachers): (RunConfig, SimConfig, Vec<Track>, Vec<BoxedPolicy>),
+    plan: WorkerPlan,
     (services, table): (ParameterServices, ParameterTable),
 ) -> Result<serde_json::Value, NodeError> {
     let traffic = Rc::new(RefCell::new(TransportCounts::default()));
     let on_model = recording_models(shell);
     let transport = DdsWorkers::new(&mut shell.node, vehicle, exec, on_model, Rc::clone(&traffic))?.serving(services, table);
     let counts = Rc::new(RefCell::new(WorkerCounts::default()));
-    let world = WorkerWorld::new(local, plan, transport, Rc::clone(&counts));
-    let Trained { run, advantages, seconds } = train_in(shell, vehicle, cfg, Box::new(world), "on rollout workers")?;
+    let shared = Rc::clone(&counts);
+    let run =
+        OilRun::around_local_world(vehicle, cfg, sim, tracks, teachers, |local| Box::new(WorkerWorld::new(local, plan, transport, shared)));
+    let Trained { run, advantages, seconds } = train_in(shell, run, "on rollout workers")?;
     let counts = counts.borrow().clone();
     let traffic = traffic.borrow().clone();
     Ok(serde_json::json!({

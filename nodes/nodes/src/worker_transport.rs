@@ -10,7 +10,6 @@ use crate::publish_model::ModelRelease;
 use crate::rollout_messages;
 use oil_core::VehicleKind;
 use oil_learn::MlpPolicy;
-use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::oil_msgs::{ControlModel, RolloutRequest, RolloutResult, RolloutWorker};
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
@@ -51,10 +50,6 @@ pub struct DdsWorkers {
     on_model: Box<dyn FnMut(&ControlModel)>,
     parameters: Option<(ParameterServices, ParameterTable)>,
     counts: Rc<RefCell<TransportCounts>>,
-}
-
-fn stamp() -> Time {
-    Time::from_nanos(crate::wall_clock_ns() as i64)
 }
 
 impl DdsWorkers {
@@ -124,13 +119,13 @@ impl WorkerTransport for DdsWorkers {
     fn publish_model(&mut self, policy: &MlpPolicy, version: u32) -> Result<(), WorldError> {
         let model = ModelRelease::trained(policy.weights(), self.vehicle, version)
             .map_err(|e| WorldError::Failed(format!("exporting the network: {e}")))?
-            .message(version, stamp());
+            .message(version, crate::wall_clock());
         (self.on_model)(&model);
         self.models.publish(model).map_err(|e| WorldError::Failed(format!("publishing the model: {e}")))
     }
 
     fn send(&mut self, worker: &str, job: &RolloutJob) -> Result<(), WorldError> {
-        let r = rollout_messages::request(job, worker, Header::new(stamp(), "")).map_err(WorldError::Failed)?;
+        let r = rollout_messages::request(job, worker, Header::new(crate::wall_clock(), "")).map_err(WorldError::Failed)?;
         let mut counts = self.counts.borrow_mut();
         counts.requests += 1;
         counts.request_bytes += rollout_messages::request_len(&r) as u64;

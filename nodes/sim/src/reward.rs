@@ -75,6 +75,11 @@ impl TrajectoryStats {
         self.terminal |= info.terminal;
     }
 
+    /// True when every sum is finite (a damaged state can roll out to NaN).
+    pub fn is_finite(&self) -> bool {
+        [self.progress_m, self.error_sum_m, self.forward_speed_sum].iter().all(|v| v.is_finite())
+    }
+
     /// Mean distance to the centre, metres.
     pub fn mean_error_m(&self) -> f64 {
         if self.steps == 0 {

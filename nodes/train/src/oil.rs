@@ -165,10 +165,23 @@ pub struct OilRun {
 impl OilRun {
     /// A run learning from `teachers` on in-process copies of the simulator, lap after lap over `tracks`.
     pub fn new(vehicle: VehicleKind, cfg: RunConfig, sim_cfg: SimConfig, tracks: Vec<Track>, teachers: Vec<BoxedPolicy>) -> OilRun {
+        OilRun::around_local_world(vehicle, cfg, sim_cfg, tracks, teachers, |world| Box::new(world))
+    }
+
+    /// A run whose s1 and laps live in process as in [`OilRun::new`], in the
+    /// world `wrap` makes around that one (rollout workers: `workers::WorkerWorld`).
+    pub fn around_local_world(
+        vehicle: VehicleKind,
+        cfg: RunConfig,
+        sim_cfg: SimConfig,
+        tracks: Vec<Track>,
+        teachers: Vec<BoxedPolicy>,
+        wrap: impl FnOnce(InProcessWorld) -> Box<dyn OilWorld>,
+    ) -> OilRun {
         let learner = Learner::new(vehicle, cfg.train.clone());
         let world =
             InProcessWorld::new(sim_cfg, tracks, teachers, learner.policy()).with_missed_gates_terminal(cfg.oil.missed_gate_terminal);
-        OilRun::on(learner, cfg, Box::new(world))
+        OilRun::on(learner, cfg, wrap(world))
     }
 
     /// A run in `world` (whose teachers it learns from).

@@ -10,7 +10,7 @@ use oil_sim::{SimConfig, Track};
 use oil_train::workers::{
     Announcement, DispatchConfig, JobError, RolloutJob, RolloutRunner, WorkerMessage, WorkerPlan, WorkerTransport, WorkerWorld,
 };
-use oil_train::{InProcessWorld, OilRun, RunConfig, WorldError};
+use oil_train::{OilRun, RunConfig, WorldError};
 use std::cell::RefCell;
 use std::collections::{BTreeSet, VecDeque};
 use std::rc::Rc;
@@ -164,18 +164,15 @@ type Sends = Rc<RefCell<Vec<(String, u64)>>>;
 
 fn worker_run(teachers: &[usize], workers: Vec<FakeWorker>) -> (OilRun, Result<(), WorldError>, Sends) {
     let cfg = run_config();
-    let local = InProcessWorld::new(sim_config(), tracks(), teachers.iter().map(|k| teacher(*k)).collect(), dummy_learner());
     let sends = Sends::default();
     let transport = FakeTransport { workers, model: None, calls: 0, sends: Rc::clone(&sends) };
-    let world = WorkerWorld::new(local, plan(teachers), transport, Rc::default());
-    let mut run = OilRun::with_world(VehicleKind::Car, cfg, Box::new(world));
+    let plan = plan(teachers);
+    let teachers = teachers.iter().map(|k| teacher(*k)).collect();
+    let mut run = OilRun::around_local_world(VehicleKind::Car, cfg, sim_config(), tracks(), teachers, |local| {
+        Box::new(WorkerWorld::new(local, plan, transport, Rc::default()))
+    });
     let result = run.run(&mut |_| {});
     (run, result, sends)
-}
-
-/// The learner the local world starts with: replaced by the run's first network before any rollout.
-fn dummy_learner() -> MlpPolicy {
-    oil_train::Learner::new(VehicleKind::Car, oil_learn::TrainConfig::default()).policy()
 }
 
 #[test]

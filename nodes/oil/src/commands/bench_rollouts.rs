@@ -16,6 +16,7 @@ use crate::netns::SimulatedHosts;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
+use oil_learn::MlpPolicy;
 use oil_nodes::config::NodeConfig;
 use oil_nodes::supervisor::SupervisorParams;
 use oil_nodes::tracks::{load_tracks, Split};
@@ -97,12 +98,12 @@ fn node_config(vehicle: VehicleKind) -> Result<NodeConfig> {
     Ok(NodeConfig::for_node::<SupervisorParams>(&args)?)
 }
 
-/// The local world of a run with all five teachers.
-fn local_world(config: &NodeConfig) -> Result<InProcessWorld> {
+/// The local world of a run with all five teachers, and the learner network it drives with.
+fn local_world(config: &NodeConfig) -> Result<(InProcessWorld, MlpPolicy)> {
     let teachers = (1..=5).map(|k| config.teacher(k)).collect::<Result<Vec<_>, _>>()?;
     let tracks = load_tracks(config.vehicle, &[], Split::Train)?;
     let learner = Learner::new(config.vehicle, oil_learn::TrainConfig::default()).policy();
-    Ok(InProcessWorld::new(config.sim.clone(), tracks, teachers, learner))
+    Ok((InProcessWorld::new(config.sim.clone(), tracks, teachers, learner.clone()), learner))
 }
 
 /// The driver (hidden `oil bench rollouts-driver`): observe phases on the workers; prints its JSON line.
@@ -120,8 +121,9 @@ pub fn driver(a: RolloutsDriverArgs) -> Result<()> {
         alone_timeout: Duration::from_secs(30),
     };
     let counts = Rc::new(RefCell::new(WorkerCounts::default()));
-    let mut world = WorkerWorld::new(local_world(&config)?, plan, transport, Rc::clone(&counts));
-    world.set_learner(&Learner::new(a.vehicle, oil_learn::TrainConfig::default()).policy(), 1)?;
+    let (local, learner) = local_world(&config)?;
+    let mut world = WorkerWorld::new(local, plan, transport, Rc::clone(&counts));
+    world.set_learner(&learner, 1)?;
     world.wait_for_workers(a.workers, Duration::from_secs(30))?;
     // One phase to warm up (the workers' simulators, the learner network taken), then the measurement.
     observe_phases(&mut world, 1, a.steps)?;
@@ -201,8 +203,7 @@ pub fn run(a: RolloutsBenchArgs) -> Result<()> {
         "oil bench rollouts: {} observe phases of 6 rollouts x {} steps ({}), workers on {where_}, {cores} cores",
         a.phases, a.steps, a.vehicle
     );
-    let mut local = local_world(&config)?;
-    local.set_learner(&Learner::new(a.vehicle, oil_learn::TrainConfig::default()).policy(), 1)?;
+    let (mut local, _) = local_world(&config)?;
     let (secs, rollouts, steps) = observe_phases(&mut local, a.phases, a.steps)?;
     let base = steps as f64 / secs;
     println!("{:<34} {:>11} {:>13} {:>14} {:>12}", "configuration", "rollouts/s", "env steps/s", "vs in process", "vs 1 worker");

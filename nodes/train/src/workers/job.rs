@@ -144,8 +144,7 @@ impl RolloutRunner {
             JobError::Refused(e)
         })?;
         // A damaged s1 can also roll out to NaN (oil-fuzz's rollout target, seed 3, input 126570): that is no result.
-        let s = &outcome.stats;
-        if ![s.progress_m, s.error_sum_m, s.forward_speed_sum].iter().all(|v| v.is_finite()) {
+        if !outcome.stats.is_finite() {
             return Err(JobError::Refused(format!("s1 on `{}` rolls out to non-finite statistics: not a state to go on from", job.track)));
         }
         Ok(outcome)

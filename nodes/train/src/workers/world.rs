@@ -135,6 +135,11 @@ impl<T: WorkerTransport> WorkerWorld<T> {
         Ok(RolloutJob { id, track: s1.track_name().to_string(), s1: s1.state(), driver, steps, label_with })
     }
 
+    /// One job per teacher, in the run's order.
+    fn teacher_jobs(&mut self, steps: usize) -> Result<Vec<RolloutJob>, WorldError> {
+        (0..self.teachers()).map(|k| self.job(Driver::Teacher(k), steps, Vec::new())).collect()
+    }
+
     fn teacher_number(&self, k: usize) -> Result<usize, WorldError> {
         self.plan.teacher_ids.get(k).copied().ok_or_else(|| WorldError::Failed(format!("no teacher {k}")))
     }
@@ -171,8 +176,9 @@ impl<T: WorkerTransport> WorkerWorld<T> {
                 alone_since = None;
             }
             // Wake for the next timeout, and at least every 100 ms (workers without work come and go).
-            let until = self.dispatcher.wake_at().unwrap_or(now + Duration::from_millis(100)).min(now + Duration::from_millis(100));
-            for message in self.transport.receive(until.max(now))? {
+            let poll = now + Duration::from_millis(100);
+            let until = self.dispatcher.wake_at().map_or(poll, |t| t.clamp(now, poll));
+            for message in self.transport.receive(until)? {
                 self.handle(message);
             }
         }
@@ -257,7 +263,7 @@ impl<T: WorkerTransport> OilWorld for WorkerWorld<T> {
     }
 
     fn teacher_rollouts(&mut self, steps: usize) -> Result<Vec<TrajectoryStats>, WorldError> {
-        let jobs = (0..self.teachers()).map(|k| self.job(Driver::Teacher(k), steps, Vec::new())).collect::<Result<Vec<_>, _>>()?;
+        let jobs = self.teacher_jobs(steps)?;
         Ok(self.run_jobs(jobs)?.into_iter().map(|o| o.stats).collect())
     }
 
@@ -268,9 +274,7 @@ impl<T: WorkerTransport> OilWorld for WorkerWorld<T> {
     ) -> Result<(Vec<TrajectoryStats>, usize, Drive), WorldError> {
         // The learner's job first: its result is the large one, and it travels while the teachers' run.
         let mut jobs = vec![self.job(Driver::Learner, steps, self.plan.teacher_ids.clone())?];
-        for k in 0..self.teachers() {
-            jobs.push(self.job(Driver::Teacher(k), steps, Vec::new())?);
-        }
+        jobs.extend(self.teacher_jobs(steps)?);
         let mut outcomes = self.run_jobs(jobs)?.into_iter();
         let learner = outcomes.next().ok_or_else(|| WorldError::Failed("no learner result".into()))?;
         let stats: Vec<TrajectoryStats> = outcomes.map(|o| o.stats).collect();
