@@ -217,6 +217,11 @@ fn benchmarks_run_and_report_rates() {
     let out = common::oil_ok(&["bench", "sim", "--steps", "2000", "--frames", "5", "--rollout-reps", "1"]);
     assert!(out.contains("steps/s") && out.contains("frames/s") && out.contains("speed-up"), "{out}");
     assert_eq!(out.matches("x one core)").count(), 2, "frames/s on every core against one, each vehicle: {out}");
+    // The renderer's kernels: the portable ones against this CPU's best, each vehicle.
+    let best = oil_sim::render::Kernels::detect().name();
+    assert_eq!(out.matches("camera frames, portable").count(), 2, "{out}");
+    assert_eq!(out.matches(&format!("camera frames, {best} ")).count(), if best == "portable" { 4 } else { 2 }, "{out}");
+    assert_eq!(out.matches("x portable)").count(), 2, "{out}");
     // 61x260: wide enough for the first convolution one colour channel at a time on tract's kernels;
     // with AVX-512 or AVX2 both sizes run layers on ours, each timed against the file's graph
     let out = common::oil_ok(&["bench", "perception", "--sizes", "64x96,61x260", "--runs", "5", "--steps", "1"]);

@@ -7,7 +7,7 @@ use crate::setup::{load_tracks, VehicleArgs};
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use oil_core::{BoxedPolicy, Command, VehicleKind};
-use oil_sim::render::{RgbImage, SceneRenderer};
+use oil_sim::render::{Kernels, RgbImage, SceneRenderer};
 use oil_sim::rollout::{parallel_rollouts, sequential_rollouts};
 use oil_sim::Simulator;
 use std::hint::black_box;
@@ -102,21 +102,30 @@ fn sim_bench(a: SimBenchArgs) -> Result<()> {
         let mut sim = start.clone();
         teacher.reset();
         let with_camera = rate(a.frames, drive(&mut sim, &mut teacher, a.frames, Some((&renderer, &mut img))));
-        let t = Instant::now();
-        for _ in 0..a.frames {
-            renderer.render_into(&sim, &mut img);
-            black_box(&img);
+        // Frames alone, from 200 places along the teacher's drive (gates
+        // near and far, straights and turns): the portable kernels, then the
+        // CPU's best (the same images: tested), then those on every core,
+        // in bands of rows (eight a core, since sky rows cost less).
+        let mut places = Vec::with_capacity(200);
+        let mut along = start.clone();
+        teacher.reset();
+        for _ in 0..200 {
+            drive(&mut along, &mut teacher, 10, None);
+            places.push(along.clone());
         }
-        let frames = rate(a.frames, t.elapsed().as_secs_f64());
-        // The same frames in bands of rows on every core (the same image:
-        // tested); eight bands a core, since sky rows cost less than ground.
+        let best = Kernels::detect();
+        let frames_at = |renderer: &SceneRenderer, bands: usize, img: &mut RgbImage| {
+            let t = Instant::now();
+            for k in 0..a.frames {
+                renderer.render_into_parallel(&places[k % places.len()], img, bands);
+                black_box(&*img);
+            }
+            rate(a.frames, t.elapsed().as_secs_f64())
+        };
+        let portable = frames_at(&renderer.clone().with_kernels(Kernels::Portable), 1, &mut img);
+        let frames = frames_at(&renderer, 1, &mut img);
         let cores = rayon::current_num_threads();
-        let t = Instant::now();
-        for _ in 0..a.frames {
-            renderer.render_into_parallel(&sim, &mut img, 8 * cores);
-            black_box(&img);
-        }
-        let frames_all = rate(a.frames, t.elapsed().as_secs_f64());
+        let frames_all = frames_at(&renderer, 8 * cores, &mut img);
         let mut policies = setup.teachers()?;
         policies.push(setup.teacher(1)?);
         let (steps, seq, par) = rollout_times(&start, &mut teacher, &mut policies, a.rollout_reps);
@@ -130,7 +139,8 @@ fn sim_bench(a: SimBenchArgs) -> Result<()> {
             cam.height,
             with_camera / physics
         );
-        println!("  camera frames alone        {frames:>12.0} frames/s on one core");
+        println!("  camera frames, portable    {portable:>12.0} frames/s on one core");
+        println!("  camera frames, {:<11} {frames:>12.0} frames/s on one core   ({:.2}x portable)", best.name(), frames / portable);
         println!("  camera frames, {cores} cores     {frames_all:>12.0} frames/s   ({:.2}x one core)", frames_all / frames);
         println!("  6 x {steps} rollouts sequential {:>9.2} ms", seq * 1e3);
         println!("  6 x {steps} rollouts parallel   {:>9.2} ms   ({:.2}x speed-up)", par * 1e3, seq / par);

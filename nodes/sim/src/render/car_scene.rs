@@ -2,27 +2,93 @@
 //! exact signed distance to the lane centre, looked up through a grid that
 //! stores each cell's nearest centre-line segment.
 
-use super::{cell_noise, haze, sky, RgbImage};
+use super::{cell_noise, floor_i32, haze, sky, Haze, Kernels, RayPlanes, RgbImage};
 use crate::camera::CameraConfig;
 use crate::car::CarPose;
 use crate::track::CarTrack;
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use std::sync::Arc;
 
-const CELL_M: f32 = 0.5;
-const NONE: u32 = u32::MAX;
+pub(super) const CELL_M: f32 = 0.5;
+pub(super) const NONE: u32 = u32::MAX;
 const FOG_M: f32 = 350.0;
+
+/// The centre line's segments, a plane per field, with what every ground
+/// pixel near one needs computed once: from its start `a`, the vector to its
+/// end (`ab`, in the plane), its squared length, its length (at least 1e-6)
+/// and the arc length where it starts. `road_coords` reads these instead of
+/// the path's points and gives the same numbers.
+#[derive(Clone, Default)]
+pub(super) struct Segments {
+    pub(super) ax: Vec<f32>,
+    pub(super) ay: Vec<f32>,
+    pub(super) abx: Vec<f32>,
+    pub(super) aby: Vec<f32>,
+    pub(super) len2: Vec<f32>,
+    pub(super) len: Vec<f32>,
+    pub(super) s0: Vec<f32>,
+    /// The same, a record of eight floats per segment (ax, ay, abx, aby,
+    /// len2, len, s0, 0), for the eight-wide kernels to load a lane's whole.
+    pub(super) records: Vec<[f32; 8]>,
+}
+
+/// What each pixel sees while the car only turns about the vertical (every
+/// ray keeps its height, and so does the camera): the distance `t` along
+/// the ray to the ground (NaN for the sky), the haze there as the factor
+/// that keeps a colour and the horizon's share added to each channel, and
+/// the sky's colour.
+#[derive(Clone, Default)]
+pub(super) struct GroundView {
+    pub(super) t: Vec<f32>,
+    pub(super) keep: Vec<f32>,
+    pub(super) add: [Vec<f32>; 3],
+    pub(super) sky: Vec<[u8; 3]>,
+}
+
+impl GroundView {
+    /// The view of rays `rays` (vehicle frame) from `height` above the road.
+    fn new(rays: &[Vector3<f32>], height: f32) -> GroundView {
+        let mut view = GroundView::default();
+        for ray in rays {
+            let (t, fog, sky) = if ray.z < -1e-4 {
+                let t = -height / ray.z;
+                (t, Haze::at(t / FOG_M), [0; 3])
+            } else {
+                (f32::NAN, Haze::at(0.0), sky(ray.z))
+            };
+            view.t.push(t);
+            view.keep.push(fog.keep);
+            for (plane, add) in view.add.iter_mut().zip(fog.add) {
+                plane.push(add);
+            }
+            view.sky.push(sky);
+        }
+        view
+    }
+
+    /// Pixel `i`'s haze.
+    #[inline]
+    fn haze(&self, i: usize) -> Haze {
+        Haze { keep: self.keep[i], add: [self.add[0][i], self.add[1][i], self.add[2][i]] }
+    }
+}
 
 /// A renderer for one car track and one camera.
 #[derive(Clone)]
 pub struct CarScene {
-    track: Arc<CarTrack>,
     camera: CameraConfig,
     rays: Vec<Vector3<f32>>,
-    origin: [f32; 2],
-    cols: usize,
-    rows: usize,
-    nearest: Vec<u32>,
+    pub(super) planes: RayPlanes,
+    /// The grid: its corner, columns and rows of `CELL_M`, and each cell's
+    /// nearest segment (`NONE` far from the road).
+    pub(super) origin: [f32; 2],
+    pub(super) cols: usize,
+    pub(super) rows: usize,
+    pub(super) nearest: Vec<u32>,
+    pub(super) segments: Segments,
+    pub(super) view: GroundView,
+    pub(super) half_width: f32,
+    kernels: Kernels,
 }
 
 impl CarScene {
@@ -61,8 +127,38 @@ impl CarScene {
                 }
             }
         }
+        let n = cl.len();
+        let step = cl.length() / n as f32;
+        let mut segments = Segments::default();
+        for i in 0..n {
+            let (a, b) = (cl.points()[i], cl.points()[(i + 1) % n]);
+            let ab = Vector2::new(b.x - a.x, b.y - a.y);
+            segments.ax.push(a.x);
+            segments.ay.push(a.y);
+            segments.abx.push(ab.x);
+            segments.aby.push(ab.y);
+            segments.len2.push(ab.norm_squared());
+            segments.len.push((b - a).norm().max(1e-6));
+            segments.s0.push(i as f32 * step);
+        }
+        let g = &segments;
+        segments.records = (0..n).map(|i| [g.ax[i], g.ay[i], g.abx[i], g.aby[i], g.len2[i], g.len[i], g.s0[i], 0.0]).collect();
         let rays = camera.pixel_rays();
-        CarScene { track, camera, rays, origin, cols, rows, nearest }
+        let view = GroundView::new(&rays, camera.mount_position[2]);
+        let half_width = track.width_m * 0.5;
+        CarScene {
+            planes: RayPlanes::of(&rays),
+            camera,
+            rays,
+            origin,
+            cols,
+            rows,
+            nearest,
+            segments,
+            view,
+            half_width,
+            kernels: Kernels::detect(),
+        }
     }
 
     /// The camera this scene renders for.
@@ -70,43 +166,55 @@ impl CarScene {
         &self.camera
     }
 
+    /// The same scene drawn with `kernels` (the portable ones on any CPU;
+    /// AVX2 ones where the CPU has them, else the portable ones).
+    pub fn with_kernels(mut self, kernels: Kernels) -> CarScene {
+        self.kernels = kernels;
+        self
+    }
+
     /// Signed lateral offset and arc length of a ground point, if it is near the road.
+    #[inline]
     fn road_coords(&self, x: f32, y: f32) -> Option<(f32, f32)> {
-        let ci = ((x - self.origin[0]) / CELL_M).floor();
-        let cj = ((y - self.origin[1]) / CELL_M).floor();
-        if ci < 0.0 || cj < 0.0 || ci as usize >= self.cols || cj as usize >= self.rows {
+        let ci = floor_i32((x - self.origin[0]) / CELL_M);
+        let cj = floor_i32((y - self.origin[1]) / CELL_M);
+        if ci < 0 || cj < 0 || ci as usize >= self.cols || cj as usize >= self.rows {
             return None;
         }
         let seg = self.nearest[cj as usize * self.cols + ci as usize];
         if seg == NONE {
             return None;
         }
-        let cl = self.track.centerline();
-        let n = cl.len();
-        let p = Vector3::new(x, y, 0.0);
-        let mut best = (0usize, 0.0f32, f32::INFINITY);
+        let (g, n, seg) = (&self.segments, self.segments.len.len(), seg as usize);
         // A point is within half a cell diagonal (0.35 m) of its cell's centre, so
         // its nearest segment is the cell's or one of its two neighbours.
-        for k in 0..3 {
-            let i = (seg as usize + n + k - 1) % n;
-            let (t, d2) = cl.project_on_segment(i, &p);
-            if d2 < best.2 {
-                best = (i, t, d2);
-            }
-        }
-        let (i, t, _) = best;
-        let a = cl.points()[i];
-        let b = cl.points()[(i + 1) % n];
-        let dir = b - a;
-        let len = dir.norm().max(1e-6);
-        let rel = p - (a + dir * t);
-        let lateral = (dir.x * rel.y - dir.y * rel.x) / len;
-        let s = i as f32 * (cl.length() / n as f32) + t * len;
-        Some((lateral, s))
+        let (prev, next) = (if seg == 0 { n - 1 } else { seg - 1 }, if seg + 1 == n { 0 } else { seg + 1 });
+        // ClosedPath::project_on_segment, on the stored planes: (t, squared distance).
+        let project = |i: usize| {
+            let (apx, apy) = (x - g.ax[i], y - g.ay[i]);
+            let t = if g.len2[i] > 0.0 { ((apx * g.abx[i] + apy * g.aby[i]) / g.len2[i]).clamp(0.0, 1.0) } else { 0.0 };
+            let (ex, ey) = (apx - g.abx[i] * t, apy - g.aby[i] * t);
+            (t, ex * ex + ey * ey)
+        };
+        let ((t0, d0), (t1, d1), (t2, d2)) = (project(prev), project(seg), project(next));
+        // The first strictly nearest of the three, as a loop from an infinite
+        // best would pick it, without a branch the data decide.
+        let first = d0 < f32::INFINITY;
+        let (mut i, mut t, mut best) = (if first { prev } else { 0 }, if first { t0 } else { 0.0 }, if first { d0 } else { f32::INFINITY });
+        let second = d1 < best;
+        (i, t, best) = (if second { seg } else { i }, if second { t1 } else { t }, if second { d1 } else { best });
+        let third = d2 < best;
+        let (i, t) = (if third { next } else { i }, if third { t2 } else { t });
+        // The offset from the nearest point, across the segment's direction.
+        let (rx, ry) = (x - (g.ax[i] + g.abx[i] * t), y - (g.ay[i] + g.aby[i] * t));
+        let lateral = (g.abx[i] * ry - g.aby[i] * rx) / g.len[i];
+        Some((lateral, g.s0[i] + t * g.len[i]))
     }
 
-    fn ground_colour(&self, x: f32, y: f32) -> [u8; 3] {
-        let half = self.track.width_m * 0.5;
+    /// The ground's colour at (x, y), before the haze.
+    #[inline]
+    pub(super) fn ground_colour(&self, x: f32, y: f32) -> [u8; 3] {
+        let half = self.half_width;
         if let Some((e, s)) = self.road_coords(x, y) {
             let a = e.abs();
             if a <= half {
@@ -123,8 +231,10 @@ impl CarScene {
                 return if s.rem_euclid(2.0) < 1.0 { [200, 30, 30] } else { [240, 240, 240] };
             }
         }
-        let n = cell_noise(x.floor() as i32, y.floor() as i32);
-        let fine = cell_noise((x * 4.0) as i32 + 7, (y * 4.0) as i32 - 3);
+        let n = cell_noise(floor_i32(x), floor_i32(y));
+        // Wrapping, as a release build always did: far off the track the
+        // cell's index saturates, and a debug build would panic on the add.
+        let fine = cell_noise(((x * 4.0) as i32).wrapping_add(7), ((y * 4.0) as i32).wrapping_sub(3));
         [(52.0 + 18.0 * n) as u8, (118.0 + 30.0 * n + 10.0 * fine) as u8, (44.0 + 10.0 * fine) as u8]
     }
 
@@ -147,17 +257,54 @@ impl CarScene {
         let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), pose.yaw);
         let origin = Vector3::new(pose.x, pose.y, 0.0) + rot * Vector3::from(self.camera.mount_position);
         let start = first_row * self.camera.width as usize;
-        for (px, ray) in band.chunks_exact_mut(3).zip(&self.rays[start..]) {
-            let d = rot * ray;
-            let c = if d.z < -1e-4 {
-                let t = -origin.z / d.z;
-                let x = origin.x + d.x * t;
-                let y = origin.y + d.y * t;
-                haze(self.ground_colour(x, y), t / FOG_M)
-            } else {
-                sky(d.z)
-            };
-            px.copy_from_slice(&c);
+        let m = rot.matrix();
+        if (m[(2, 0)], m[(2, 1)], m[(2, 2)]) != (0.0, 0.0, 1.0) || origin.z.to_bits() != self.camera.mount_position[2].to_bits() {
+            // A yaw that is not finite: no pixel's ray keeps its height, so
+            // the view's constants do not hold.
+            for (px, ray) in band.chunks_exact_mut(3).zip(&self.rays[start..]) {
+                let d = rot * ray;
+                let c = if d.z < -1e-4 {
+                    let t = -origin.z / d.z;
+                    haze(self.ground_colour(origin.x + d.x * t, origin.y + d.y * t), t / FOG_M)
+                } else {
+                    sky(d.z)
+                };
+                px.copy_from_slice(&c);
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.kernels == Kernels::Avx2 && Kernels::Avx2.available() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { super::avx2::car_ground(self, m, &origin, start, band) };
+            return;
+        }
+        self.turned_pixels(m, &origin, start, 0..band.len() / 3, band);
+    }
+
+    /// The band's pixels `pixels` of a car that has only turned about the
+    /// vertical (rotation `m`, camera at `origin`): where each ray meets the
+    /// ground, its haze and the sky are the frame's constants, in `view`.
+    pub(super) fn turned_pixels(
+        &self,
+        m: &Matrix3<f32>,
+        origin: &Vector3<f32>,
+        start: usize,
+        pixels: std::ops::Range<usize>,
+        band: &mut [u8],
+    ) {
+        for k in pixels {
+            let (i, px) = (start + k, &mut band[k * 3..k * 3 + 3]);
+            let t = self.view.t[i];
+            if t.is_nan() {
+                px.copy_from_slice(&self.view.sky[i]);
+                continue;
+            }
+            let (rx, ry, rz) = (self.planes.x[i], self.planes.y[i], self.planes.z[i]);
+            // `m * ray` as nalgebra sums it, x and y.
+            let dx = m[(0, 0)] * rx + m[(0, 1)] * ry + m[(0, 2)] * rz;
+            let dy = m[(1, 0)] * rx + m[(1, 1)] * ry + m[(1, 2)] * rz;
+            px.copy_from_slice(&self.view.haze(i).apply(self.ground_colour(origin.x + dx * t, origin.y + dy * t)));
         }
     }
 }
@@ -202,6 +349,17 @@ mod tests {
         assert!(whites.iter().any(|u| *u < w / 2) && whites.iter().any(|u| *u >= w / 2), "{whites:?}");
         // Sky on top.
         assert!(img.pixel(0, 0)[2] > 200);
+    }
+
+    #[test]
+    fn a_car_far_off_the_track_renders_without_an_integer_overflow() {
+        // The grass's fine noise took `(x * 4.0) as i32 + 7`: saturated there,
+        // and a debug build panicked on the add.
+        let scene = CarScene::new(straight_track(), CameraConfig::car()).with_kernels(Kernels::Portable);
+        for (x, y) in [(3e9, -2e9), (-3e9, 2e9), (f32::MAX, f32::MIN)] {
+            let img = scene.render(&CarPose { x, y, yaw: 0.3 });
+            assert!(img.pixel(0, 0)[2] > 200, "sky on top at ({x}, {y})");
+        }
     }
 
     #[test]
