@@ -6,10 +6,12 @@
 mod avx2;
 mod car_scene;
 mod image;
+mod kernels;
 mod uav_scene;
 
 pub use car_scene::CarScene;
 pub use image::RgbImage;
+pub use kernels::Kernels;
 pub use uav_scene::UavScene;
 
 /// Sky colour for a ray with vertical component `dz` (horizon to zenith).
@@ -19,6 +21,7 @@ pub(crate) fn sky(dz: f32) -> [u8; 3] {
     [(200.0 - 80.0 * t) as u8, (222.0 - 50.0 * t) as u8, (245.0 - 10.0 * t) as u8]
 }
 
+/// The horizon haze's colour (the sky's at the horizon).
 pub(crate) const HORIZON: [f32; 3] = [200.0, 222.0, 245.0];
 
 /// Blends `c` toward the horizon haze with weight `f` in [0, 1].
@@ -36,12 +39,14 @@ pub(crate) struct Haze {
 }
 
 impl Haze {
+    /// The haze of weight `f` (clamped to [0, 1]).
     #[inline(always)]
     pub(crate) fn at(f: f32) -> Haze {
         let f = f.clamp(0.0, 1.0);
         Haze { keep: 1.0 - f, add: [HORIZON[0] * f, HORIZON[1] * f, HORIZON[2] * f] }
     }
 
+    /// `c` blended toward the horizon.
     #[inline(always)]
     pub(crate) fn apply(&self, c: [u8; 3]) -> [u8; 3] {
         [
@@ -49,46 +54,6 @@ impl Haze {
             (c[1] as f32 * self.keep + self.add[1]) as u8,
             (c[2] as f32 * self.keep + self.add[2]) as u8,
         ]
-    }
-}
-
-/// Which instructions draw the frames. Both draw the same pixels (tested):
-/// the AVX2 kernels are the portable ones compiled for eight pixels at a time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kernels {
-    /// Any CPU.
-    Portable,
-    /// x86-64 with AVX2.
-    Avx2,
-}
-
-impl Kernels {
-    /// The fastest this CPU runs.
-    pub fn detect() -> Kernels {
-        if Kernels::Avx2.available() {
-            Kernels::Avx2
-        } else {
-            Kernels::Portable
-        }
-    }
-
-    /// Whether this CPU runs them.
-    pub fn available(self) -> bool {
-        match self {
-            Kernels::Portable => true,
-            #[cfg(target_arch = "x86_64")]
-            Kernels::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
-            #[cfg(not(target_arch = "x86_64"))]
-            Kernels::Avx2 => false,
-        }
-    }
-
-    /// The name `oil bench sim` prints.
-    pub fn name(self) -> &'static str {
-        match self {
-            Kernels::Portable => "portable",
-            Kernels::Avx2 => "avx2",
-        }
     }
 }
 
