@@ -5,7 +5,7 @@
 //! range the vector conversions share with the scalar ones (beyond ±2^30,
 //! or not finite), its eight pixels are drawn by the portable code instead.
 
-use super::car_scene::CarScene;
+use super::car_scene::{neighbours, CarScene, Segment};
 use super::uav_scene::{
     cone_pixels, gate_pixels, ground_pixels, ConeInView, PartInView, Pixels, CONE_HEIGHT_M, CONE_RADIUS_M, FOG_M as UAV_FOG_M, GROUND,
 };
@@ -403,16 +403,17 @@ fn select(mask: __m256, yes: __m256, no: __m256) -> __m256 {
     _mm256_blendv_ps(no, yes, mask)
 }
 
-/// The records (`Segments::records`) of each lane's segment, as eight
+/// The fields of each lane's segment (`car_scene::Segment`), as eight
 /// planes: ax, ay, abx, aby, len2, len, s0 and padding. Eight loads and a
 /// transpose, which on these CPUs costs less than a gather per field.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn segment_fields(records: &[[f32; 8]], i: [u32; W]) -> [__m256; 8] {
+fn segment_fields(segments: &[Segment], i: [u32; W]) -> [__m256; 8] {
     let mut r = [splat(0.0); W];
     for (r, i) in r.iter_mut().zip(i) {
-        // SAFETY: a record is eight floats.
-        *r = unsafe { _mm256_loadu_ps(records[i as usize].as_ptr()) };
+        let segment: *const Segment = &segments[i as usize];
+        // SAFETY: a segment is eight floats (`repr(C)`, its size asserted).
+        *r = unsafe { _mm256_loadu_ps(segment.cast()) };
     }
     // The classic 8x8 transpose: pairs, then quads, then halves.
     let (t0, t1, t2, t3) =
@@ -457,7 +458,7 @@ fn project(f: &[__m256; 8], x: __m256, y: __m256) -> (__m256, __m256) {
 pub(super) fn car_ground(scene: &CarScene, m: &Matrix3<f32>, origin: &Vector3<f32>, start: usize, band: &mut [u8]) {
     let len = band.len() / 3;
     let (view, g) = (&scene.view, &scene.segments);
-    let n = g.len.len() as i32;
+    let n = g.len() as u32;
     let half = scene.half_width;
     let mut k = 0;
     while k + W <= len {
@@ -496,24 +497,22 @@ pub(super) fn car_ground(scene: &CarScene, m: &Matrix3<f32>, origin: &Vector3<f3
         let (cells, inside) = (lanes_u32(cell), lanes_u32(in_grid));
         let mut segs = [[0u32; W]; 3];
         let mut near = [0i32; W];
-        let n = n as u32;
         for lane in 0..W {
             let seg = if inside[lane] != 0 { scene.nearest[cells[lane] as usize] } else { super::car_scene::NONE };
             if seg != super::car_scene::NONE {
                 near[lane] = -1;
-                segs[0][lane] = if seg == 0 { n - 1 } else { seg - 1 };
+                (segs[0][lane], segs[2][lane]) = neighbours(seg, n);
                 segs[1][lane] = seg;
-                segs[2][lane] = if seg + 1 == n { 0 } else { seg + 1 };
             }
         }
         // SAFETY: `near` is eight i32s.
         let near = _mm256_castsi256_ps(unsafe { _mm256_loadu_si256(near.as_ptr().cast()) });
-        let fields = [segment_fields(&g.records, segs[0]), segment_fields(&g.records, segs[1]), segment_fields(&g.records, segs[2])];
+        let fields = [segment_fields(g, segs[0]), segment_fields(g, segs[1]), segment_fields(g, segs[2])];
         let ((t0, d0), (t1, d1), (t2, d2)) = (project(&fields[0], x, y), project(&fields[1], x, y), project(&fields[2], x, y));
         // The first strictly nearest, as `road_coords` picks it (a lane whose
         // first distance is not finite starts from segment 0).
         let first = _mm256_cmp_ps::<_CMP_LT_OQ>(d0, splat(f32::INFINITY));
-        let zero_fields = segment_fields(&g.records, [0; W]);
+        let zero_fields = segment_fields(g, [0; W]);
         let (bt, bd) = (select(first, t0, splat(0.0)), select(first, d0, splat(f32::INFINITY)));
         let second = _mm256_cmp_ps::<_CMP_LT_OQ>(d1, bd);
         let (bt, bd) = (select(second, t1, bt), select(second, d1, bd));

@@ -2,7 +2,7 @@
 //! exact signed distance to the lane centre, looked up through a grid that
 //! stores each cell's nearest centre-line segment.
 
-use super::{cell_noise, floor_i32, haze, sky, Haze, Kernels, RayPlanes, RgbImage};
+use super::{cell_noise, floor_i32, haze, sky, turn, Haze, Kernels, RayPlanes, RgbImage};
 use crate::camera::CameraConfig;
 use crate::car::CarPose;
 use crate::track::CarTrack;
@@ -13,23 +13,31 @@ pub(super) const CELL_M: f32 = 0.5;
 pub(super) const NONE: u32 = u32::MAX;
 const FOG_M: f32 = 350.0;
 
-/// The centre line's segments, a plane per field, with what every ground
-/// pixel near one needs computed once: from its start `a`, the vector to its
-/// end (`ab`, in the plane), its squared length, its length (at least 1e-6)
-/// and the arc length where it starts. `road_coords` reads these instead of
-/// the path's points and gives the same numbers.
-#[derive(Clone, Default)]
-pub(super) struct Segments {
-    pub(super) ax: Vec<f32>,
-    pub(super) ay: Vec<f32>,
-    pub(super) abx: Vec<f32>,
-    pub(super) aby: Vec<f32>,
-    pub(super) len2: Vec<f32>,
-    pub(super) len: Vec<f32>,
-    pub(super) s0: Vec<f32>,
-    /// The same, a record of eight floats per segment (ax, ay, abx, aby,
-    /// len2, len, s0, 0), for the eight-wide kernels to load a lane's whole.
-    pub(super) records: Vec<[f32; 8]>,
+/// A centre-line segment with what every ground pixel near it needs,
+/// computed once: its start `a`, the vector to its end (`ab`, in the plane),
+/// its squared length, its length (at least 1e-6) and the arc length where
+/// it starts. `road_coords` reads these instead of the path's points and
+/// gives the same numbers. Eight floats in this order (`repr(C)`), so the
+/// eight-wide kernels load a lane's segment whole.
+#[derive(Clone, Copy, Default)]
+#[repr(C)]
+pub(super) struct Segment {
+    pub(super) ax: f32,
+    pub(super) ay: f32,
+    pub(super) abx: f32,
+    pub(super) aby: f32,
+    pub(super) len2: f32,
+    pub(super) len: f32,
+    pub(super) s0: f32,
+    pad: f32,
+}
+
+const _: () = assert!(std::mem::size_of::<Segment>() == 8 * std::mem::size_of::<f32>());
+
+/// The segments before and after segment `seg` of a closed line of `n`.
+#[inline]
+pub(super) fn neighbours(seg: u32, n: u32) -> (u32, u32) {
+    (if seg == 0 { n - 1 } else { seg - 1 }, if seg + 1 == n { 0 } else { seg + 1 })
 }
 
 /// What each pixel sees while the car only turns about the vertical (every
@@ -77,7 +85,7 @@ impl GroundView {
 #[derive(Clone)]
 pub struct CarScene {
     camera: CameraConfig,
-    rays: Vec<Vector3<f32>>,
+    /// The camera's rays, vehicle frame.
     pub(super) planes: RayPlanes,
     /// The grid: its corner, columns and rows of `CELL_M`, and each cell's
     /// nearest segment (`NONE` far from the road).
@@ -85,7 +93,7 @@ pub struct CarScene {
     pub(super) cols: usize,
     pub(super) rows: usize,
     pub(super) nearest: Vec<u32>,
-    pub(super) segments: Segments,
+    pub(super) segments: Vec<Segment>,
     pub(super) view: GroundView,
     pub(super) half_width: f32,
     kernels: Kernels,
@@ -129,27 +137,20 @@ impl CarScene {
         }
         let n = cl.len();
         let step = cl.length() / n as f32;
-        let mut segments = Segments::default();
-        for i in 0..n {
-            let (a, b) = (cl.points()[i], cl.points()[(i + 1) % n]);
-            let ab = Vector2::new(b.x - a.x, b.y - a.y);
-            segments.ax.push(a.x);
-            segments.ay.push(a.y);
-            segments.abx.push(ab.x);
-            segments.aby.push(ab.y);
-            segments.len2.push(ab.norm_squared());
-            segments.len.push((b - a).norm().max(1e-6));
-            segments.s0.push(i as f32 * step);
-        }
-        let g = &segments;
-        segments.records = (0..n).map(|i| [g.ax[i], g.ay[i], g.abx[i], g.aby[i], g.len2[i], g.len[i], g.s0[i], 0.0]).collect();
+        let segments = (0..n)
+            .map(|i| {
+                let (a, b) = (cl.points()[i], cl.points()[(i + 1) % n]);
+                let ab = Vector2::new(b.x - a.x, b.y - a.y);
+                let (len2, len) = (ab.norm_squared(), (b - a).norm().max(1e-6));
+                Segment { ax: a.x, ay: a.y, abx: ab.x, aby: ab.y, len2, len, s0: i as f32 * step, pad: 0.0 }
+            })
+            .collect();
         let rays = camera.pixel_rays();
         let view = GroundView::new(&rays, camera.mount_position[2]);
         let half_width = track.width_m * 0.5;
         CarScene {
             planes: RayPlanes::of(&rays),
             camera,
-            rays,
             origin,
             cols,
             rows,
@@ -185,15 +186,16 @@ impl CarScene {
         if seg == NONE {
             return None;
         }
-        let (g, n, seg) = (&self.segments, self.segments.len.len(), seg as usize);
         // A point is within half a cell diagonal (0.35 m) of its cell's centre, so
         // its nearest segment is the cell's or one of its two neighbours.
-        let (prev, next) = (if seg == 0 { n - 1 } else { seg - 1 }, if seg + 1 == n { 0 } else { seg + 1 });
-        // ClosedPath::project_on_segment, on the stored planes: (t, squared distance).
+        let (prev, next) = neighbours(seg, self.segments.len() as u32);
+        let (prev, seg, next) = (prev as usize, seg as usize, next as usize);
+        // ClosedPath::project_on_segment, on the stored segment: (t, squared distance).
         let project = |i: usize| {
-            let (apx, apy) = (x - g.ax[i], y - g.ay[i]);
-            let t = if g.len2[i] > 0.0 { ((apx * g.abx[i] + apy * g.aby[i]) / g.len2[i]).clamp(0.0, 1.0) } else { 0.0 };
-            let (ex, ey) = (apx - g.abx[i] * t, apy - g.aby[i] * t);
+            let g = &self.segments[i];
+            let (apx, apy) = (x - g.ax, y - g.ay);
+            let t = if g.len2 > 0.0 { ((apx * g.abx + apy * g.aby) / g.len2).clamp(0.0, 1.0) } else { 0.0 };
+            let (ex, ey) = (apx - g.abx * t, apy - g.aby * t);
             (t, ex * ex + ey * ey)
         };
         let ((t0, d0), (t1, d1), (t2, d2)) = (project(prev), project(seg), project(next));
@@ -206,9 +208,10 @@ impl CarScene {
         let third = d2 < best;
         let (i, t) = (if third { next } else { i }, if third { t2 } else { t });
         // The offset from the nearest point, across the segment's direction.
-        let (rx, ry) = (x - (g.ax[i] + g.abx[i] * t), y - (g.ay[i] + g.aby[i] * t));
-        let lateral = (g.abx[i] * ry - g.aby[i] * rx) / g.len[i];
-        Some((lateral, g.s0[i] + t * g.len[i]))
+        let g = &self.segments[i];
+        let (rx, ry) = (x - (g.ax + g.abx * t), y - (g.ay + g.aby * t));
+        let lateral = (g.abx * ry - g.aby * rx) / g.len;
+        Some((lateral, g.s0 + t * g.len))
     }
 
     /// The ground's colour at (x, y), before the haze.
@@ -261,8 +264,8 @@ impl CarScene {
         if (m[(2, 0)], m[(2, 1)], m[(2, 2)]) != (0.0, 0.0, 1.0) || origin.z.to_bits() != self.camera.mount_position[2].to_bits() {
             // A yaw that is not finite: no pixel's ray keeps its height, so
             // the view's constants do not hold.
-            for (px, ray) in band.chunks_exact_mut(3).zip(&self.rays[start..]) {
-                let d = rot * ray;
+            for (k, px) in band.chunks_exact_mut(3).enumerate() {
+                let d = rot * self.planes.get(start + k);
                 let c = if d.z < -1e-4 {
                     let t = -origin.z / d.z;
                     haze(self.ground_colour(origin.x + d.x * t, origin.y + d.y * t), t / FOG_M)
@@ -274,7 +277,7 @@ impl CarScene {
             return;
         }
         #[cfg(target_arch = "x86_64")]
-        if self.kernels == Kernels::Avx2 && Kernels::Avx2.available() {
+        if self.kernels.avx2_here() {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { super::avx2::car_ground(self, m, &origin, start, band) };
             return;
@@ -300,11 +303,8 @@ impl CarScene {
                 px.copy_from_slice(&self.view.sky[i]);
                 continue;
             }
-            let (rx, ry, rz) = (self.planes.x[i], self.planes.y[i], self.planes.z[i]);
-            // `m * ray` as nalgebra sums it, x and y.
-            let dx = m[(0, 0)] * rx + m[(0, 1)] * ry + m[(0, 2)] * rz;
-            let dy = m[(1, 0)] * rx + m[(1, 1)] * ry + m[(1, 2)] * rz;
-            px.copy_from_slice(&self.view.haze(i).apply(self.ground_colour(origin.x + dx * t, origin.y + dy * t)));
+            let d = turn(m, &self.planes.get(i));
+            px.copy_from_slice(&self.view.haze(i).apply(self.ground_colour(origin.x + d.x * t, origin.y + d.y * t)));
         }
     }
 }

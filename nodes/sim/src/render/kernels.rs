@@ -33,6 +33,12 @@ impl Kernels {
         }
     }
 
+    /// Whether a scene asking for these kernels runs the AVX2 ones here:
+    /// asked for them, on a CPU that has them.
+    pub(crate) fn avx2_here(self) -> bool {
+        self == Kernels::Avx2 && Kernels::Avx2.available()
+    }
+
     /// The name `oil bench sim` prints.
     pub fn name(self) -> &'static str {
         match self {

@@ -89,6 +89,18 @@ impl RayPlanes {
     }
 }
 
+/// `m * v` summed as nalgebra sums a matrix times a vector (column by
+/// column), written out so that the scalar kernels inline it and the AVX2
+/// ones can follow it operation for operation.
+#[inline(always)]
+pub(crate) fn turn(m: &nalgebra::Matrix3<f32>, v: &nalgebra::Vector3<f32>) -> nalgebra::Vector3<f32> {
+    nalgebra::Vector3::new(
+        m[(0, 0)] * v.x + m[(0, 1)] * v.y + m[(0, 2)] * v.z,
+        m[(1, 0)] * v.x + m[(1, 1)] * v.y + m[(1, 2)] * v.z,
+        m[(2, 0)] * v.x + m[(2, 1)] * v.y + m[(2, 2)] * v.z,
+    )
+}
+
 /// `x.floor() as i32`, without the call into libm that `floor` is on
 /// x86-64 without SSE4.1: the same value for every input (NaN gives 0 and
 /// values beyond i32's range saturate, as `as` does).

@@ -4,7 +4,7 @@
 //! Cones are coloured by what they mark (blue left edge, yellow right edge,
 //! orange scenery) with a contrasting band.
 
-use super::{cell_noise, floor_i32, haze, sky, Kernels, RayPlanes, RgbImage};
+use super::{cell_noise, floor_i32, haze, sky, turn, Kernels, RayPlanes, RgbImage};
 use crate::camera::CameraConfig;
 use crate::track::{ConeColour, UavTrack};
 use crate::uav::UavPose;
@@ -85,7 +85,7 @@ impl UavScene {
                         [1.0f32, -1.0].map(|sign| {
                             let mut n = Vector3::zeros();
                             n[axis] = sign;
-                            let lit = 0.7 + 0.3 * (inv_rot.inverse() * n).dot(&sun).abs();
+                            let lit = 0.7 + 0.3 * (rot * n).dot(&sun).abs();
                             colour.map(|c| (c as f32 * lit) as u8)
                         })
                     });
@@ -139,8 +139,8 @@ impl UavScene {
         let mut gates = Vec::new();
         for g in &self.gates {
             let mut parts = Vec::new();
+            let box_to_world = g.inv_rot.inverse();
             for b in &g.parts {
-                let box_to_world = g.inv_rot.inverse();
                 let corners = CORNERS.map(|s| b.center + box_to_world * b.half.component_mul(&Vector3::from(s)));
                 if let Some(rect) = self.object_rect(&origin, &world_to_cam, &b.center, b.half.norm(), &corners) {
                     parts.push(PartInView {
@@ -278,7 +278,7 @@ impl UavScene {
 /// each, so it draws the same image.
 fn ground_pass(kernels: Kernels, m: &Matrix3<f32>, origin: &Vector3<f32>, rays: &RayPlanes, px: &mut Pixels) {
     #[cfg(target_arch = "x86_64")]
-    if kernels == Kernels::Avx2 && Kernels::Avx2.available() {
+    if kernels.avx2_here() {
         // SAFETY: the CPU has AVX2 (checked just above).
         unsafe { super::avx2::uav_ground(m, origin, rays, px) };
         return;
@@ -291,13 +291,7 @@ fn ground_pass(kernels: Kernels, m: &Matrix3<f32>, origin: &Vector3<f32>, rays: 
 pub(super) fn ground_pixels(m: &Matrix3<f32>, origin: &Vector3<f32>, rays: &RayPlanes, pixels: std::ops::Range<usize>, px: &mut Pixels) {
     let Pixels { start, band, depth, dirs, .. } = px;
     for k in pixels {
-        let ray = rays.get(*start + k);
-        // `m * ray` as nalgebra sums it: column by column.
-        let d = Vector3::new(
-            m[(0, 0)] * ray.x + m[(0, 1)] * ray.y + m[(0, 2)] * ray.z,
-            m[(1, 0)] * ray.x + m[(1, 1)] * ray.y + m[(1, 2)] * ray.z,
-            m[(2, 0)] * ray.x + m[(2, 1)] * ray.y + m[(2, 2)] * ray.z,
-        );
+        let d = turn(m, &rays.get(*start + k));
         dirs.set(k, &d);
         let c = if d.z < -1e-4 && origin.z > 0.0 {
             let t = -origin.z / d.z;
@@ -370,7 +364,7 @@ pub(super) struct ConeInView {
 /// farther ones); `m` turns world rays into the gate's frame.
 fn gate_row(kernels: Kernels, m: &Matrix3<f32>, parts: &[PartInView], v: usize, us: std::ops::Range<usize>, px: &mut Pixels) {
     #[cfg(target_arch = "x86_64")]
-    if kernels == Kernels::Avx2 && Kernels::Avx2.available() {
+    if kernels.avx2_here() {
         // SAFETY: the CPU has AVX2 (checked just above).
         unsafe { super::avx2::gate_row(m, parts, v, us, px) };
         return;
@@ -390,13 +384,7 @@ pub(super) fn gate_pixels(m: &Matrix3<f32>, parts: &[PartInView], v: usize, us: 
                 continue;
             }
             let (d, inv) = ray.get_or_insert_with(|| {
-                let w = px.dirs.get(k);
-                // `m * w` as nalgebra sums it.
-                let d = Vector3::new(
-                    m[(0, 0)] * w.x + m[(0, 1)] * w.y + m[(0, 2)] * w.z,
-                    m[(1, 0)] * w.x + m[(1, 1)] * w.y + m[(1, 2)] * w.z,
-                    m[(2, 0)] * w.x + m[(2, 1)] * w.y + m[(2, 2)] * w.z,
-                );
+                let d = turn(m, &px.dirs.get(k));
                 (d, d.map(|x| 1.0 / x))
             });
             if let Some((t, axis)) = ray_box(&p.origin, d, inv, &p.part.half) {
@@ -412,7 +400,7 @@ pub(super) fn gate_pixels(m: &Matrix3<f32>, parts: &[PartInView], v: usize, us: 
 /// One row's pixels `us` of a cone.
 fn cone_row(kernels: Kernels, cone: &ConeInView, v: usize, us: std::ops::Range<usize>, px: &mut Pixels) {
     #[cfg(target_arch = "x86_64")]
-    if kernels == Kernels::Avx2 && Kernels::Avx2.available() {
+    if kernels.avx2_here() {
         // SAFETY: the CPU has AVX2 (checked just above).
         unsafe { super::avx2::cone_row(cone, v, us, px) };
         return;
