@@ -236,7 +236,12 @@ fn benchmarks_run_and_report_rates() {
     let (as_written, per_channel) = if direct { (2, 1) } else { (1, 0) };
     assert_eq!(out.matches("the graph as written (im2col)").count(), as_written, "{out}");
     assert_eq!(out.matches("tract's kernels alone, first convolution per colour channel").count(), per_channel, "{out}");
-    assert_eq!(out.matches("on our kernels)").count(), if direct { 2 } else { 0 }, "{out}");
+    assert_eq!(out.matches("on our kernels, AVX").count(), if direct { 2 } else { 0 }, "{out}");
+    // On a CPU with AVX-512 the AVX2 plan (as an AVX2-only CPU runs) is timed too, each plan against onnxruntime.
+    let avx512 = oil_perception::direct_conv::Isa::detect() == Some(oil_perception::direct_conv::Isa::Avx512);
+    assert_eq!(out.matches("our kernels on AVX2+FMA alone").count(), if avx512 { 2 } else { 0 }, "{out}");
+    assert_eq!(out.matches("tract / onnxruntime = ").count(), if avx512 { 4 } else { 2 }, "{out}");
+    assert_eq!(out.matches("in turns with tract)").count(), 2, "{out}");
     assert_eq!(out.matches("fit_frames:").count(), 2, "a camera frame fitted to each size (or why not): {out}");
     for layer in ["conv0", "conv4", "fc0", "out"] {
         let timed = |l: &str| {

@@ -58,7 +58,7 @@ fn onnxruntime_agrees_with_tract_on_a_trained_model() {
 
 #[test]
 fn onnxruntime_agrees_with_tract_on_the_perception_network() {
-    use oil_perception::{InputSize, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
+    use oil_perception::{InputSize, Kernels, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer};
     let py = python();
     assert!(py.exists(), "the interop peer is missing: {} (run .ci/run, or set OIL_PYTHON)", py.display());
     // 61x260: wide enough that tract's kernels run the first convolution one colour channel at a time
@@ -72,43 +72,53 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
         )
         .unwrap();
         let bytes = t.to_onnx(vehicle, "interop").unwrap();
-        let model = PerceptionModel::from_bytes(&bytes).unwrap();
-        // with AVX-512 or AVX2 the layers run on our kernels (checked here against onnxruntime);
-        // without, the wide image's first convolution per colour channel on tract's
-        match oil_perception::direct_conv::Isa::detect() {
-            Some(_) => {
-                assert!(["conv0", "fc0", "out"].iter().all(|l| model.direct_layers().iter().any(|d| d == l)), "{:?}", model.direct_layers())
+        // with AVX-512 or AVX2 the layers run on our kernels (checked here against onnxruntime),
+        // and on a CPU with AVX-512 the AVX2 kernels too, as an AVX2-only CPU runs them;
+        // without either, the wide image's first convolution per colour channel on tract's
+        use oil_perception::direct_conv::Isa;
+        let plans = [Kernels::Fastest].into_iter().chain((Isa::detect() == Some(Isa::Avx512)).then_some(Kernels::Avx2));
+        for kernels in plans {
+            let model = PerceptionModel::from_bytes_with(&bytes, kernels).unwrap();
+            match Isa::detect() {
+                Some(best) => {
+                    assert!(
+                        ["conv0", "fc0", "out"].iter().all(|l| model.direct_layers().iter().any(|d| d == l)),
+                        "{:?}",
+                        model.direct_layers()
+                    );
+                    assert_eq!(model.isa(), Some(if kernels == Kernels::Avx2 { Isa::Avx2 } else { best }));
+                }
+                None => assert_eq!(model.first_conv_per_channel(), input == wide),
             }
-            None => assert_eq!(model.first_conv_per_channel(), input == wide),
+            let (h, w) = (input.height, input.width);
+            let mut images = Vec::new();
+            let mut outputs = Vec::new();
+            for i in 0..3 {
+                let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 31 + i * 17) % 255) as f32 / 255.0).collect();
+                outputs.push(model.run(&x).unwrap());
+                let nested: Vec<Vec<Vec<f32>>> =
+                    (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect();
+                images.push(nested);
+            }
+            let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}-{input}-{kernels:?}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
+            std::fs::write(dir.join("cases.json"), serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
+            let out = std::process::Command::new(&py)
+                .arg(common::root().join("tests/interop/onnx_check.py"))
+                .arg(dir.join("perception.onnx"))
+                .arg(dir.join("cases.json"))
+                .arg("1e-4")
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "onnxruntime disagrees with tract ({kernels:?}) on the {vehicle} perception model at {input}: {}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            std::fs::remove_dir_all(&dir).ok();
         }
-        let (h, w) = (input.height, input.width);
-        let mut images = Vec::new();
-        let mut outputs = Vec::new();
-        for i in 0..3 {
-            let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 31 + i * 17) % 255) as f32 / 255.0).collect();
-            outputs.push(model.run(&x).unwrap());
-            let nested: Vec<Vec<Vec<f32>>> =
-                (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect();
-            images.push(nested);
-        }
-        let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}-{input}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
-        std::fs::write(dir.join("cases.json"), serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
-        let out = std::process::Command::new(&py)
-            .arg(common::root().join("tests/interop/onnx_check.py"))
-            .arg(dir.join("perception.onnx"))
-            .arg(dir.join("cases.json"))
-            .arg("1e-4")
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "onnxruntime disagrees with tract on the {vehicle} perception model at {input}: {}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-        std::fs::remove_dir_all(&dir).ok();
     }
 }
 

@@ -29,6 +29,8 @@ pub enum KernelChoice {
     /// Our AVX-512 / AVX2 kernels where the CPU has them, tract's for the rest.
     #[default]
     Fastest,
+    /// Ours on AVX2 + FMA even where the CPU has AVX-512 (as an AVX2-only CPU runs).
+    Avx2,
     /// tract's alone, to rule ours out.
     Tract,
     /// tract's alone on the file's graph as written.
@@ -39,6 +41,7 @@ impl From<KernelChoice> for oil_perception::Kernels {
     fn from(k: KernelChoice) -> Self {
         match k {
             KernelChoice::Fastest => oil_perception::Kernels::Fastest,
+            KernelChoice::Avx2 => oil_perception::Kernels::Avx2,
             KernelChoice::Tract => oil_perception::Kernels::Tract,
             KernelChoice::TractAsWritten => oil_perception::Kernels::TractAsWritten,
         }
@@ -240,6 +243,9 @@ mod tests {
         let mut p = oil_params::Params::new("test");
         p.apply_override("kernels:=tract_as_written").unwrap();
         assert_eq!(p.deserialize::<PerceptionParams>().unwrap().kernels, KernelChoice::TractAsWritten);
+        let mut p = oil_params::Params::new("test");
+        p.apply_override("kernels:=avx2").unwrap();
+        assert_eq!(p.deserialize::<PerceptionParams>().unwrap().kernels, KernelChoice::Avx2);
         let mut p = oil_params::Params::new("test");
         p.apply_override("kernels:=fast").unwrap();
         let err = p.deserialize::<PerceptionParams>().unwrap_err().to_string();

@@ -10,16 +10,20 @@
 //! more of the vector lanes for the layer's shape:
 //!
 //! * [`Tile::Rows`], for wide rows and few filters: a few filters by a few
-//!   vectors of one output row. Each input row is split by column into its
-//!   `stride` phases, so the inputs of consecutive outputs lie next to each
-//!   other: one load of a row's inputs serves every filter of the tile, one
-//!   broadcast weight every vector.
+//!   vectors of output positions. The input is split by column and by row
+//!   into its stride's phases, so the inputs of consecutive outputs lie next
+//!   to each other: one load of a row's inputs serves every filter of the
+//!   tile, one broadcast weight every vector. A tile covers part of one
+//!   output row, or, where that fills more lanes, runs on across the ends of
+//!   rows (the rows laid end to end, each padded by the kernel's reach: an
+//!   output row of 78 takes 80 lanes, not 96).
 //! * [`Tile::Filters`], for narrow rows: a few outputs of one row by a few
 //!   vectors of filters. One broadcast input serves every filter vector, one
 //!   load of the tap's weights every output.
 //!
 //! Sums run in the order bias, then taps by channel, kernel row and
-//! column, each a fused multiply-add.
+//! column, each a fused multiply-add; a fused ReLU clips them in the
+//! registers.
 
 use crate::PerceptionError;
 
@@ -66,7 +70,9 @@ impl Isa {
 
     /// [`Tile::Rows`]: the most vectors of a row a tile holds, and its
     /// filters for each count of vectors (the accumulators, filters x
-    /// vectors, leave registers for a row's inputs and a weight).
+    /// vectors, leave registers for a row's inputs and a weight; AVX2's 3 by
+    /// 4 takes all 16, and its tap loop is laid out by hand,
+    /// `x86::taps_avx2_3x4`).
     fn row_blocks(self) -> &'static [usize] {
         match self {
             Isa::Avx512 => &[8, 8, 6, 5, 5],
@@ -75,30 +81,34 @@ impl Isa {
     }
 
     /// [`Tile::Filters`]: vectors of filters, and the outputs of a row a tile
-    /// holds at most and at least.
+    /// holds at most and at least. At most 10: with 11 or 12 the compiler
+    /// kept more values live than there are registers and spilled
+    /// accumulators to the stack inside the tap loop (seen in the
+    /// disassembly, on both instruction sets).
     fn filter_tile(self) -> (usize, usize, usize) {
         match self {
-            Isa::Avx512 => (2, 12, 6),
-            Isa::Avx2 => (1, 12, 6),
+            Isa::Avx512 => (2, 10, 6),
+            Isa::Avx2 => (1, 10, 6),
         }
     }
 
-    /// The tile for `outputs` filters over rows of `row` outputs, with the
-    /// share of its lanes that hold outputs. Each candidate is scored by that
-    /// share times the share of its per-tap instructions that are
-    /// multiply-adds (a rows tile of V vectors by B filters loads V vectors
-    /// and broadcasts B weights for V x B of them; a filters tile of X
-    /// columns by C vectors broadcasts X inputs and loads C weight vectors
-    /// for X x C): a tile of few accumulators spends its time on loads. A
-    /// tie goes to [`Tile::Rows`], and within a layout to the larger tile.
-    fn tile(self, outputs: usize, row: usize) -> (Tile, f32) {
+    /// The tile for `shape`, with the share of its lanes that hold outputs.
+    /// Each candidate is scored by that share times the share of its
+    /// per-tap instructions that are multiply-adds (a rows tile of V vectors
+    /// by B filters loads V vectors and broadcasts B weights for V x B of
+    /// them; a filters tile of X columns by C vectors broadcasts X inputs and
+    /// loads C weight vectors for X x C): a tile of few accumulators spends
+    /// its time on loads. A tie goes to [`Tile::Rows`], and within a layout
+    /// to the larger tile.
+    fn tile(self, shape: &ConvShape) -> (Tile, f32) {
+        let (outputs, (_, row)) = (shape.outputs, shape.output());
         let lanes = self.lanes();
         let fill = |used: usize, step: usize| used as f32 / (used.div_ceil(step) * step) as f32;
         let work = |fmas: usize, moves: usize| fmas as f32 / (fmas + moves) as f32;
         let blocks = self.row_blocks();
         let rows = (1..=blocks.len()).rev().map(|v| {
             let b = blocks[v - 1];
-            let used = fill(row, v * lanes) * fill(outputs, b);
+            let used = RowLayout::new(shape, v * lanes).lane_use * fill(outputs, b);
             (Tile::Rows { vectors: v, filters: b }, used, used * work(v * b, v + b))
         });
         let (c, most, least) = self.filter_tile();
@@ -110,6 +120,49 @@ impl Isa {
             rows.chain(filters)
                 .fold((Tile::Rows { vectors: 1, filters: blocks[0] }, 0.0, f32::MIN), |best, t| if t.2 > best.2 { t } else { best });
         (tile, used)
+    }
+}
+
+/// Where the tiles of a [`Tile::Rows`] layout lie: output position `(y, x)`
+/// is lane `y * row_len + x` of the output plane, and a tile of `span`
+/// lanes starts at each of `starts`. Per row, each row's tiles start at its
+/// first output and `row_len` is a whole number of tiles plus the kernel's
+/// reach; across rows, the tiles run on from one row into the next and
+/// `row_len` is the row plus the kernel's reach. Whichever leaves fewer
+/// lanes empty.
+#[derive(Debug, Clone, PartialEq)]
+struct RowLayout {
+    across_rows: bool,
+    row_len: usize,
+    starts: Vec<usize>,
+    /// Output positions over the lanes the tiles cover.
+    lane_use: f32,
+}
+
+impl RowLayout {
+    fn new(shape: &ConvShape, span: usize) -> RowLayout {
+        let (oh, ow) = shape.output();
+        let reach = (shape.kernel.1 - 1) / shape.stride.1;
+        let row_tiles = ow.div_ceil(span);
+        let per_row = RowLayout {
+            across_rows: false,
+            row_len: row_tiles * span + reach,
+            starts: (0..oh).flat_map(|y| (0..row_tiles).map(move |t| y * (row_tiles * span + reach) + t * span)).collect(),
+            lane_use: ow as f32 / (row_tiles * span) as f32,
+        };
+        let row_len = ow + reach;
+        let tiles = ((oh - 1) * row_len + ow).div_ceil(span);
+        let across = RowLayout {
+            across_rows: true,
+            row_len,
+            starts: (0..tiles).map(|t| t * span).collect(),
+            lane_use: (oh * ow) as f32 / (tiles * span) as f32,
+        };
+        if across.lane_use > per_row.lane_use {
+            across
+        } else {
+            per_row
+        }
     }
 }
 
@@ -172,6 +225,12 @@ pub struct DirectConv {
     taps: Vec<usize>,
     /// Length of one row of the prepared input.
     row_len: usize,
+    /// [`Tile::Rows`]: the first lane of each tile in a phase plane, and
+    /// whether tiles run on across the ends of rows; the length of one
+    /// phase plane of the prepared input.
+    starts: Vec<usize>,
+    across_rows: bool,
+    plane_len: usize,
     /// Whether negative sums are clipped to zero (a following ReLU, fused).
     relu: bool,
 }
@@ -199,14 +258,25 @@ impl DirectConv {
                 bias.len()
             )));
         }
-        let (_, ow) = shape.output();
+        let (oh, ow) = shape.output();
         let lanes = isa.lanes();
-        let (tile, lane_use) = isa.tile(outputs, ow);
-        let (block, row_len) = match tile {
-            // each input row as its stride's column phases, each as long as the tiles plus the kernel's reach
-            Tile::Rows { vectors, filters } => (filters, ow.div_ceil(vectors * lanes) * vectors * lanes + (kw - 1) / sw + 1),
+        let (tile, lane_use) = isa.tile(&shape);
+        let (block, row_len, starts, across_rows, plane_len) = match tile {
+            // each input plane as its stride's column and row phases: phase
+            // plane (px, py) holds inputs (y * sh + py, x * sw + px) at y * row_len + x
+            Tile::Rows { vectors, filters } => {
+                let span = vectors * lanes;
+                let RowLayout { across_rows, row_len, starts, .. } = RowLayout::new(&shape, span);
+                let reach = ((kh - 1) / sh) * row_len + (kw - 1) / sw;
+                let last = starts.last().copied().unwrap_or(0);
+                let plane_len = (last + span + reach).max((oh + (kh - 1) / sh) * row_len);
+                (filters, row_len, starts, across_rows, plane_len)
+            }
             // each input row as it is, with room for the last tile's outputs past the row's end
-            Tile::Filters { columns, vectors } => (vectors * lanes, sw * (ow.div_ceil(columns) * columns - 1) + kw),
+            Tile::Filters { columns, vectors } => {
+                let row_len = sw * (ow.div_ceil(columns) * columns - 1) + kw;
+                (vectors * lanes, row_len, Vec::new(), false, h * row_len)
+            }
         };
         let blocks = outputs.div_ceil(block);
         let mut packed = vec![0.0; blocks * tap_count * block];
@@ -222,13 +292,13 @@ impl DirectConv {
             for ky in 0..kh {
                 for kx in 0..kw {
                     taps.push(match tile {
-                        Tile::Rows { .. } => ((c * sw + kx % sw) * h + ky) * row_len + kx / sw,
+                        Tile::Rows { .. } => ((c * sw + kx % sw) * sh + ky % sh) * plane_len + (ky / sh) * row_len + kx / sw,
                         Tile::Filters { .. } => (c * h + ky) * row_len + kx,
                     });
                 }
             }
         }
-        Ok(DirectConv { shape, isa, tile, lane_use, packed, bias: padded_bias, taps, row_len, relu: false })
+        Ok(DirectConv { shape, isa, tile, lane_use, packed, bias: padded_bias, taps, row_len, starts, across_rows, plane_len, relu: false })
     }
 
     /// The same convolution followed by a ReLU, in one pass.
@@ -254,6 +324,11 @@ impl DirectConv {
     /// How its tiles are laid out.
     pub fn tile(&self) -> Tile {
         self.tile
+    }
+
+    /// Whether its [`Tile::Rows`] tiles run on across the ends of output rows.
+    pub fn across_rows(&self) -> bool {
+        self.across_rows
     }
 
     /// The share of the tiles' lanes that hold outputs (the rest is padding
@@ -291,15 +366,11 @@ impl DirectConv {
                 (Isa::Avx2, Tile::Rows { vectors: 3, filters: 4 }) => rows_avx2::<3, 4>(self, p, out),
                 (Isa::Avx2, Tile::Rows { vectors: 2, filters: 6 }) => rows_avx2::<2, 6>(self, p, out),
                 (Isa::Avx2, Tile::Rows { vectors: 1, filters: 6 }) => rows_avx2::<1, 6>(self, p, out),
-                (Isa::Avx512, Tile::Filters { columns: 12, vectors: 2 }) => filters_avx512::<12, 2>(self, p, out),
-                (Isa::Avx512, Tile::Filters { columns: 11, vectors: 2 }) => filters_avx512::<11, 2>(self, p, out),
                 (Isa::Avx512, Tile::Filters { columns: 10, vectors: 2 }) => filters_avx512::<10, 2>(self, p, out),
                 (Isa::Avx512, Tile::Filters { columns: 9, vectors: 2 }) => filters_avx512::<9, 2>(self, p, out),
                 (Isa::Avx512, Tile::Filters { columns: 8, vectors: 2 }) => filters_avx512::<8, 2>(self, p, out),
                 (Isa::Avx512, Tile::Filters { columns: 7, vectors: 2 }) => filters_avx512::<7, 2>(self, p, out),
                 (Isa::Avx512, Tile::Filters { columns: 6, vectors: 2 }) => filters_avx512::<6, 2>(self, p, out),
-                (Isa::Avx2, Tile::Filters { columns: 12, vectors: 1 }) => filters_avx2::<12, 1>(self, p, out),
-                (Isa::Avx2, Tile::Filters { columns: 11, vectors: 1 }) => filters_avx2::<11, 1>(self, p, out),
                 (Isa::Avx2, Tile::Filters { columns: 10, vectors: 1 }) => filters_avx2::<10, 1>(self, p, out),
                 (Isa::Avx2, Tile::Filters { columns: 9, vectors: 1 }) => filters_avx2::<9, 1>(self, p, out),
                 (Isa::Avx2, Tile::Filters { columns: 8, vectors: 1 }) => filters_avx2::<8, 1>(self, p, out),
@@ -316,21 +387,35 @@ impl DirectConv {
         Ok(())
     }
 
-    /// The input as the tiles read it, zero-padded to `row_len`:
-    /// [`Tile::Rows`] each row as its stride's column phases,
-    /// [channel][phase][row][row_len]; [`Tile::Filters`] the rows as they
-    /// are, [channel][row][row_len].
+    /// The input as the tiles read it, zero-padded: [`Tile::Rows`] as its
+    /// stride's column and row phases, [channel][column phase][row
+    /// phase][plane_len], row y of a phase plane at y * row_len;
+    /// [`Tile::Filters`] the rows as they are, [channel][row][row_len].
     fn prepare(&self, x: &[f32]) -> Vec<f32> {
-        let ConvShape { channels, stride: (_, sw), input: (h, w), .. } = self.shape;
-        let phases = if matches!(self.tile, Tile::Rows { .. }) { sw } else { 1 };
-        let mut prepared = vec![0.0; channels * phases * h * self.row_len];
+        let ConvShape { channels, kernel: (kh, _), stride: (sh, sw), input: (h, w), .. } = self.shape;
+        let l = self.row_len;
+        if matches!(self.tile, Tile::Filters { .. }) {
+            let mut prepared = vec![0.0; channels * h * l];
+            // a row may be longer than what its outputs read (stride past the last)
+            let n = l.min(w);
+            for (dst, src) in prepared.chunks_exact_mut(l).zip(x.chunks_exact(w)) {
+                dst[..n].copy_from_slice(&src[..n]);
+            }
+            return prepared;
+        }
+        let (oh, _) = self.shape.output();
+        // the rows any output reads: past them a phase plane only pads the last tile
+        let rows = oh + (kh - 1) / sh;
+        let mut prepared = vec![0.0; channels * sw * sh * self.plane_len];
         for c in 0..channels {
-            for y in 0..h {
-                let src = &x[(c * h + y) * w..][..w];
-                for p in 0..phases {
-                    let dst = &mut prepared[((c * phases + p) * h + y) * self.row_len..][..self.row_len];
-                    for (d, s) in dst.iter_mut().zip(src.iter().skip(p).step_by(phases)) {
-                        *d = *s;
+            for px in 0..sw {
+                for py in 0..sh {
+                    let plane = &mut prepared[((c * sw + px) * sh + py) * self.plane_len..][..self.plane_len];
+                    for (r, y) in (py..h).step_by(sh).take(rows).enumerate() {
+                        let src = &x[(c * h + y) * w..][..w];
+                        for (d, s) in plane[r * l..][..l].iter_mut().zip(src.iter().skip(px).step_by(sw)) {
+                            *d = *s;
+                        }
                     }
                 }
             }
@@ -338,23 +423,26 @@ impl DirectConv {
         prepared
     }
 
-    fn put(&self, v: f32) -> f32 {
-        if self.relu {
-            v.max(0.0)
-        } else {
-            v
-        }
-    }
-
-    /// Writes a [`Tile::Rows`] tile (`spill`: a row of `span` outputs per
-    /// filter from `o0`, from column `x0` of row `y`) into `out`, dropping
-    /// the padding.
-    fn store_rows(&self, spill: &[f32], span: usize, o0: usize, y: usize, x0: usize, out: &mut [f32]) {
+    /// Writes a [`Tile::Rows`] tile (`spill`: `span` lanes from `start` per
+    /// filter from `o0`) into `out`, dropping the lanes that are not outputs.
+    fn store_rows(&self, spill: &[f32], span: usize, o0: usize, start: usize, out: &mut [f32]) {
         let (oh, ow) = self.shape.output();
-        let n = (ow - x0).min(span);
-        for (q, acc) in spill.chunks_exact(span).enumerate().take(self.shape.outputs.saturating_sub(o0)) {
-            let dst = &mut out[((o0 + q) * oh + y) * ow + x0..][..n];
-            dst.iter_mut().zip(acc).for_each(|(d, a)| *d = self.put(*a));
+        let l = self.row_len;
+        let filters = self.shape.outputs.saturating_sub(o0).min(spill.len() / span);
+        let (mut lane, end) = (start, start + span);
+        while lane < end {
+            let (y, x) = (lane / l, lane % l);
+            if y >= oh {
+                break;
+            }
+            let n = (l - x).min(end - lane);
+            if x < ow {
+                let m = (ow - x).min(n);
+                for q in 0..filters {
+                    out[((o0 + q) * oh + y) * ow + x..][..m].copy_from_slice(&spill[q * span + lane - start..][..m]);
+                }
+            }
+            lane += n;
         }
     }
 
@@ -368,7 +456,7 @@ impl DirectConv {
         for q in 0..filters {
             let dst = &mut out[((o0 + q) * oh + y) * ow + x0..][..n];
             for (i, d) in dst.iter_mut().enumerate() {
-                *d = self.put(spill[i * block + q]);
+                *d = spill[i * block + q];
             }
         }
     }
@@ -380,7 +468,7 @@ mod x86 {
     use std::arch::x86_64::*;
 
     macro_rules! kernels {
-        ($rows:ident, $filters:ident, $feature:literal, $lanes:literal, $vec:ty, $zero:ident, $set1:ident, $load:ident, $store:ident, $fmadd:ident) => {
+        ($rows:ident, $filters:ident, $feature:literal, $lanes:literal, $vec:ty, $zero:ident, $set1:ident, $load:ident, $store:ident, $fmadd:ident, $max:ident) => {
             /// [`super::Tile::Rows`] with `V` vectors by `B` filters.
             ///
             /// # Safety
@@ -388,22 +476,23 @@ mod x86 {
             /// and `out` the output's length (`DirectConv::run` checks).
             #[target_feature(enable = $feature)]
             pub(super) unsafe fn $rows<const V: usize, const B: usize>(conv: &DirectConv, input: &[f32], out: &mut [f32]) {
-                let (oh, ow) = conv.shape.output();
-                let (sh, _) = conv.shape.stride;
                 let taps = conv.taps.len();
                 let span = V * $lanes;
                 let mut spill = vec![0.0f32; B * span];
-                for y in 0..oh {
+                for &start in &conv.starts {
+                    // in bounds: start + span + a tap's offset within its plane <= plane_len
+                    let base = input.as_ptr().add(start);
                     for (block, weights) in conv.packed.chunks_exact(taps * B).enumerate() {
                         let o0 = block * B;
-                        for x0 in (0..ow).step_by(span) {
-                            let mut acc: [[$vec; V]; B] = [[$zero(); V]; B];
-                            for (q, row) in acc.iter_mut().enumerate() {
-                                row.iter_mut().for_each(|a| *a = $set1(conv.bias[o0 + q]));
-                            }
-                            let base = input.as_ptr().add(sh * y * conv.row_len + x0);
+                        let mut acc: [[$vec; V]; B] = [[$zero(); V]; B];
+                        for (q, row) in acc.iter_mut().enumerate() {
+                            row.iter_mut().for_each(|a| *a = $set1(conv.bias[o0 + q]));
+                        }
+                        if $lanes == 8 && V == 3 && B == 4 {
+                            // same sums, the registers allocated by hand
+                            taps_avx2_3x4(base, &conv.taps, weights.as_ptr(), acc.as_mut_ptr().cast());
+                        } else {
                             for (tap, &offset) in conv.taps.iter().enumerate() {
-                                // in bounds: offset + x0 + span <= a phase row's end
                                 let src = base.add(offset);
                                 let mut xs: [$vec; V] = [$zero(); V];
                                 for (v, xv) in xs.iter_mut().enumerate() {
@@ -417,13 +506,15 @@ mod x86 {
                                     }
                                 }
                             }
-                            for (q, row) in acc.iter().enumerate() {
-                                for (v, a) in row.iter().enumerate() {
-                                    $store(spill.as_mut_ptr().add(q * span + v * $lanes), *a);
-                                }
-                            }
-                            conv.store_rows(&spill, span, o0, y, x0, out);
                         }
+                        for (q, row) in acc.iter().enumerate() {
+                            for (v, a) in row.iter().enumerate() {
+                                // max(NaN, 0) is 0, as f32::max
+                                let a = if conv.relu { $max(*a, $zero()) } else { *a };
+                                $store(spill.as_mut_ptr().add(q * span + v * $lanes), a);
+                            }
+                        }
+                        conv.store_rows(&spill, span, o0, start, out);
                     }
                 }
             }
@@ -466,7 +557,8 @@ mod x86 {
                             }
                             for (i, column) in acc.iter().enumerate() {
                                 for (c, a) in column.iter().enumerate() {
-                                    $store(spill.as_mut_ptr().add(i * block + c * $lanes), *a);
+                                    let a = if conv.relu { $max(*a, $zero()) } else { *a };
+                                    $store(spill.as_mut_ptr().add(i * block + c * $lanes), a);
                                 }
                             }
                             conv.store_filters(&spill, block, o0, y, x0, out);
@@ -475,6 +567,72 @@ mod x86 {
                 }
             }
         };
+    }
+
+    /// The taps of an AVX2 [`super::Tile::Rows`] tile of 3 vectors by 4
+    /// filters: `acc` += each tap's 4 weights (from `weights`, 4 a tap) by
+    /// its 3 vectors of inputs (from `base` + the tap's offset), one fused
+    /// multiply-add each, in tap order — what the rows kernel's loop does,
+    /// with the 16 registers laid out by hand: 12 accumulators, 3 input
+    /// vectors, 1 broadcast weight. The compiler's own schedule of that loop
+    /// kept a 17th value live and spilled an accumulator to the stack every
+    /// tap (a store and a reload in its dependency chain: half the speed).
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; `taps` is not empty; every tap's 24 inputs
+    /// and 4 weights are in bounds; `acc` points at 12 accumulators [filter][vector].
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn taps_avx2_3x4(base: *const f32, taps: &[usize], weights: *const f32, acc: *mut __m256) {
+        let a: &mut [__m256; 12] = &mut *acc.cast();
+        std::arch::asm!(
+            "2:",
+            "mov {off}, qword ptr [{taps}]",
+            "vmovups ymm12, ymmword ptr [{base} + 4*{off}]",
+            "vmovups ymm13, ymmword ptr [{base} + 4*{off} + 32]",
+            "vmovups ymm14, ymmword ptr [{base} + 4*{off} + 64]",
+            "vbroadcastss ymm15, dword ptr [{w}]",
+            "vfmadd231ps ymm0, ymm15, ymm12",
+            "vfmadd231ps ymm1, ymm15, ymm13",
+            "vfmadd231ps ymm2, ymm15, ymm14",
+            "vbroadcastss ymm15, dword ptr [{w} + 4]",
+            "vfmadd231ps ymm3, ymm15, ymm12",
+            "vfmadd231ps ymm4, ymm15, ymm13",
+            "vfmadd231ps ymm5, ymm15, ymm14",
+            "vbroadcastss ymm15, dword ptr [{w} + 8]",
+            "vfmadd231ps ymm6, ymm15, ymm12",
+            "vfmadd231ps ymm7, ymm15, ymm13",
+            "vfmadd231ps ymm8, ymm15, ymm14",
+            "vbroadcastss ymm15, dword ptr [{w} + 12]",
+            "vfmadd231ps ymm9, ymm15, ymm12",
+            "vfmadd231ps ymm10, ymm15, ymm13",
+            "vfmadd231ps ymm11, ymm15, ymm14",
+            "add {taps}, 8",
+            "add {w}, 16",
+            "dec {n}",
+            "jnz 2b",
+            taps = inout(reg) taps.as_ptr() => _,
+            w = inout(reg) weights => _,
+            n = inout(reg) taps.len() => _,
+            off = out(reg) _,
+            base = in(reg) base,
+            inout("ymm0") a[0],
+            inout("ymm1") a[1],
+            inout("ymm2") a[2],
+            inout("ymm3") a[3],
+            inout("ymm4") a[4],
+            inout("ymm5") a[5],
+            inout("ymm6") a[6],
+            inout("ymm7") a[7],
+            inout("ymm8") a[8],
+            inout("ymm9") a[9],
+            inout("ymm10") a[10],
+            inout("ymm11") a[11],
+            out("ymm12") _,
+            out("ymm13") _,
+            out("ymm14") _,
+            out("ymm15") _,
+            options(nostack, readonly),
+        );
     }
 
     kernels!(
@@ -487,7 +645,8 @@ mod x86 {
         _mm512_set1_ps,
         _mm512_loadu_ps,
         _mm512_storeu_ps,
-        _mm512_fmadd_ps
+        _mm512_fmadd_ps,
+        _mm512_max_ps
     );
     kernels!(
         rows_avx2,
@@ -499,7 +658,8 @@ mod x86 {
         _mm256_set1_ps,
         _mm256_loadu_ps,
         _mm256_storeu_ps,
-        _mm256_fmadd_ps
+        _mm256_fmadd_ps,
+        _mm256_max_ps
     );
 }
 
@@ -559,8 +719,14 @@ pub(crate) mod tests {
             ConvShape { outputs: 9, channels: 4, kernel: (2, 5), stride: (3, 3), input: (11, 40) },
             ConvShape { outputs: 3, channels: 1, kernel: (1, 1), stride: (1, 1), input: (1, 1) },
             ConvShape { outputs: 28, channels: 24, kernel: (5, 5), stride: (2, 2), input: (20, 37) },
+            ConvShape { outputs: 30, channels: 28, kernel: (3, 3), stride: (1, 1), input: (8, 17) },
             ConvShape { outputs: 32, channels: 30, kernel: (3, 3), stride: (1, 1), input: (6, 15) },
             ConvShape { outputs: 40, channels: 5, kernel: (3, 2), stride: (2, 3), input: (9, 50) },
+            // one output row of three: the filters tile
+            ConvShape { outputs: 16, channels: 8, kernel: (3, 3), stride: (1, 1), input: (3, 5) },
+            // rows of exactly three vectors: the rows tile, row by row
+            ConvShape { outputs: 8, channels: 2, kernel: (3, 3), stride: (1, 1), input: (5, 26) },
+            ConvShape { outputs: 12, channels: 3, kernel: (5, 5), stride: (2, 2), input: (13, 51) },
         ];
         let mut layouts = std::collections::HashSet::new();
         for (k, s) in shapes.iter().enumerate() {
@@ -571,7 +737,7 @@ pub(crate) mod tests {
             let want = reference(s, &w, &b, &x);
             for &isa in &isas {
                 let conv = DirectConv::new(*s, &w, &b, isa).unwrap();
-                layouts.insert((isa, std::mem::discriminant(&conv.tile())));
+                layouts.insert((isa, std::mem::discriminant(&conv.tile()), conv.across_rows()));
                 let mut got = vec![f32::NAN; want.len()];
                 conv.run(&x, &mut got).unwrap();
                 let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0f32, f32::max);
@@ -582,7 +748,8 @@ pub(crate) mod tests {
                 assert!(worst < 1e-5, "{isa:?} {s:?} with ReLU: off by {worst}");
             }
         }
-        assert_eq!(layouts.len(), 2 * isas.len(), "both tile layouts ran on each instruction set: {layouts:?}");
+        // rows tiles row by row and across rows, filters tiles
+        assert_eq!(layouts.len(), 3 * isas.len(), "every tile layout ran on each instruction set: {layouts:?}");
     }
 
     #[test]

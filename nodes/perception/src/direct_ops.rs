@@ -47,7 +47,8 @@ impl Op for DirectConvOp {
     fn info(&self) -> TractResult<Vec<String>> {
         let c = &self.conv;
         let relu = if c.relu() { " + ReLU" } else { "" };
-        Ok(vec![format!("{:?}{relu} on {:?} in {:?}, lanes used {:.0}%", c.shape(), c.isa(), c.tile(), 100.0 * c.lane_use())])
+        let across = if c.across_rows() { " across rows" } else { "" };
+        Ok(vec![format!("{:?}{relu} on {:?} in {:?}{across}, lanes used {:.0}%", c.shape(), c.isa(), c.tile(), 100.0 * c.lane_use())])
     }
 
     op_as_typed_op!();

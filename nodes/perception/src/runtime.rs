@@ -27,6 +27,10 @@ pub enum Kernels {
     /// layers), tract's for the rest; without either, as [`Kernels::Tract`].
     /// The default.
     Fastest,
+    /// Ours on AVX2 + FMA even where the CPU has AVX-512 (what an
+    /// AVX2-only CPU runs: `oil bench perception` times both); without AVX2
+    /// and FMA, as [`Kernels::Tract`].
+    Avx2,
     /// tract's only, the first convolution of a wide image one colour
     /// channel at a time ([`crate::first_conv`]).
     Tract,
@@ -36,12 +40,13 @@ pub enum Kernels {
 
 impl Kernels {
     /// The names `parse` takes, in order.
-    pub const NAMES: [&'static str; 3] = ["fastest", "tract", "tract_as_written"];
+    pub const NAMES: [&'static str; 4] = ["fastest", "avx2", "tract", "tract_as_written"];
 
-    /// `fastest`, `tract` or `tract_as_written`.
+    /// `fastest`, `avx2`, `tract` or `tract_as_written`.
     pub fn parse(s: &str) -> Result<Kernels, PerceptionError> {
         match s {
             "fastest" => Ok(Kernels::Fastest),
+            "avx2" => Ok(Kernels::Avx2),
             "tract" => Ok(Kernels::Tract),
             "tract_as_written" => Ok(Kernels::TractAsWritten),
             other => Err(PerceptionError::Onnx(format!("kernels `{other}`: one of {}", Kernels::NAMES.join(", ")))),
@@ -60,6 +65,7 @@ pub struct PerceptionModel {
     states: Arc<Mutex<Vec<TypedSimpleState>>>,
     first_conv_per_channel: bool,
     direct_layers: Vec<String>,
+    isa: Option<Isa>,
 }
 
 fn dim(v: &pb::ValueInfoProto, i: usize) -> Option<i64> {
@@ -141,7 +147,11 @@ impl PerceptionModel {
         let mut proto = pb::ModelProto::decode(bytes).map_err(|e| PerceptionError::Onnx(format!("not an ONNX model: {e}")))?;
         let (vehicle, input) = header(&proto)?;
         let (h, w) = (input.height, input.width);
-        let isa = if kernels == Kernels::Fastest { Isa::detect() } else { None };
+        let isa = match kernels {
+            Kernels::Fastest => Isa::detect(),
+            Kernels::Avx2 => Some(Isa::Avx2).filter(|isa| isa.available()),
+            Kernels::Tract | Kernels::TractAsWritten => None,
+        };
         let first_conv_per_channel =
             kernels != Kernels::TractAsWritten && isa.is_none() && crate::first_conv::split_per_channel(&mut proto, w)?;
         if first_conv_per_channel {
@@ -165,7 +175,8 @@ impl PerceptionModel {
             tracing::debug!("{input} input: {} on our kernels ({isa:?})", direct_layers.join(", "));
         }
         let plan = model.into_optimized().map_err(err)?.into_runnable().map_err(err)?;
-        Ok(PerceptionModel { vehicle, input, plan, states: Arc::default(), first_conv_per_channel, direct_layers })
+        let isa = isa.filter(|_| !direct_layers.is_empty());
+        Ok(PerceptionModel { vehicle, input, plan, states: Arc::default(), first_conv_per_channel, direct_layers, isa })
     }
 
     /// The vehicle the model predicts waypoints for.
@@ -185,6 +196,11 @@ impl PerceptionModel {
     /// without AVX-512 or AVX2.
     pub fn direct_layers(&self) -> &[String] {
         &self.direct_layers
+    }
+
+    /// The instructions our kernels run on; None where no layer runs on them.
+    pub fn isa(&self) -> Option<Isa> {
+        self.isa
     }
 
     /// The image size it takes.

@@ -401,8 +401,11 @@ fn layers_run_on_our_kernels_with_the_files_outputs() {
 #[test]
 fn wrong_images_and_models_are_clear_errors() {
     let err = Kernels::parse("gpu").unwrap_err().to_string();
-    assert!(err.contains("`gpu`") && err.contains("fastest, tract, tract_as_written"), "{err}");
-    assert_eq!(Kernels::NAMES.map(|n| Kernels::parse(n).unwrap()), [Kernels::Fastest, Kernels::Tract, Kernels::TractAsWritten]);
+    assert!(err.contains("`gpu`") && err.contains("fastest, avx2, tract, tract_as_written"), "{err}");
+    assert_eq!(
+        Kernels::NAMES.map(|n| Kernels::parse(n).unwrap()),
+        [Kernels::Fastest, Kernels::Avx2, Kernels::Tract, Kernels::TractAsWritten]
+    );
     let t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Uav), PerceptionTrainConfig::default()).unwrap();
     let model = PerceptionModel::from_bytes(&t.to_onnx(VehicleKind::Uav, "uav").unwrap()).unwrap();
     assert_eq!(model.vehicle(), VehicleKind::Uav);

@@ -7,7 +7,8 @@
 //! PyTorch is skipped and the bench says so), with the time of one epoch
 //! over 100,000 views from each; and single-image
 //! inference p50/p99 with tract-onnx against onnxruntime on the same ONNX
-//! file (one thread each), with their ratio and where each spends its time
+//! file (one thread each, taking turns round by round), with their ratio
+//! and where each spends its time
 //! layer by layer (tract timed node by node, onnxruntime by its own
 //! profiler). Where tract runs the first convolution one colour channel at
 //! a time (wide images), the file's own graph is timed too, as the baseline
@@ -193,62 +194,187 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// tract's p50 and p99 milliseconds for each of `models` on the image `one`,
-/// after a warm-up; the models take turns run by run, so a slow spell of
-/// the machine falls on all of them alike.
-fn tract_latency(models: &[&PerceptionModel], one: &[f32], runs: usize) -> Result<Vec<(f64, f64)>> {
-    for m in models {
-        for _ in 0..5 {
-            m.run(one)?;
-        }
+/// Rounds in which tract and onnxruntime take turns: each runs `runs /
+/// ROUNDS` images, then the other, so a slow spell of the machine falls on
+/// both alike.
+const ROUNDS: usize = 10;
+
+/// onnxruntime timing on request (`ort_latency.py --serve`, in its own
+/// process on the interop Python): it waits while tract runs.
+struct OrtPeer {
+    child: std::process::Child,
+    stdin: std::process::ChildStdin,
+    stdout: std::io::BufReader<std::process::ChildStdout>,
+    version: String,
+    script: PathBuf,
+}
+
+impl OrtPeer {
+    /// Starts it on `file`, or says why not.
+    fn start(file: &Path) -> Result<OrtPeer, String> {
+        use std::process::Stdio;
+        let py = python();
+        let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
+        std::fs::write(&script, ORT_LATENCY).map_err(|e| format!("writing {}: {e}", script.display()))?;
+        let spawned = std::process::Command::new(&py)
+            .arg(&script)
+            .arg(file)
+            .arg("--serve")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn();
+        let mut child = match spawned {
+            Ok(child) => child,
+            Err(e) => {
+                std::fs::remove_file(&script).ok();
+                return Err(format!("{} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()));
+            }
+        };
+        let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else { unreachable!("both were piped") };
+        let mut peer = OrtPeer { child, stdin, stdout: std::io::BufReader::new(stdout), version: String::new(), script };
+        let hello = peer.answer()?;
+        peer.version = hello["version"].as_str().unwrap_or("?").to_string();
+        Ok(peer)
     }
-    let mut times = vec![Vec::with_capacity(runs); models.len()];
-    for _ in 0..runs {
-        for (m, t) in models.iter().zip(&mut times) {
-            let start = Instant::now();
-            m.run(one)?;
-            t.push(start.elapsed().as_secs_f64() * 1e3);
+
+    /// The next JSON line it prints, or why there is none (its last error line).
+    fn answer(&mut self) -> Result<serde_json::Value, String> {
+        use std::io::{BufRead, Read};
+        let mut line = String::new();
+        let read = self.stdout.read_line(&mut line);
+        if matches!(read, Ok(n) if n > 0) {
+            let v: serde_json::Value = serde_json::from_str(&line).map_err(|e| format!("unreadable answer {line:?}: {e}"))?;
+            return match v.get("error").and_then(|e| e.as_str()) {
+                Some(error) => Err(error.to_string()),
+                None => Ok(v),
+            };
         }
+        let mut err = String::new();
+        if let Some(stderr) = self.child.stderr.as_mut() {
+            stderr.read_to_string(&mut err).ok();
+        }
+        Err(format!("failed: {}", err.lines().last().unwrap_or("it closed its output")))
     }
-    Ok(times.iter_mut().map(|t| (percentile(t, 0.5), percentile(t, 0.99))).collect())
+
+    fn ask(&mut self, request: &str) -> Result<serde_json::Value, String> {
+        use std::io::Write;
+        writeln!(self.stdin, "{request}").and_then(|_| self.stdin.flush()).map_err(|e| format!("failed: {e}"))?;
+        self.answer()
+    }
+
+    /// Milliseconds of each of `runs` runs.
+    fn times(&mut self, runs: usize) -> Result<Vec<f64>, String> {
+        let v = self.ask(&runs.to_string())?;
+        v["ms"].as_array().map(|ms| ms.iter().filter_map(|t| t.as_f64()).collect()).ok_or_else(|| "no times in its answer".into())
+    }
+
+    /// Mean milliseconds per layer over `runs` profiled runs.
+    fn layers(&mut self, runs: usize) -> Result<serde_json::Map<String, serde_json::Value>, String> {
+        let v = self.ask(&format!("layers {runs}"))?;
+        v["layers_ms"].as_object().cloned().ok_or_else(|| "no layers in its answer".into())
+    }
+}
+
+impl Drop for OrtPeer {
+    fn drop(&mut self) {
+        self.child.kill().ok();
+        self.child.wait().ok();
+        std::fs::remove_file(&self.script).ok();
+    }
 }
 
 /// Times `model` (loaded from `bytes`, the contents of `file`) on the image
-/// `one`: tract's p50/p99 and per layer, and, where `model` rewrites
-/// layers (our kernels, or tract's with the first convolution per colour
-/// channel), the file's graph on tract's kernels
-/// alone as the baseline, in turns with it; then onnxruntime's on the same
-/// file, printed under `label`.
+/// `one`: tract's p50/p99 and per layer; on a CPU with AVX-512, the same
+/// file on our AVX2 kernels as well (what an AVX2-only CPU runs); where
+/// `model` rewrites layers (our kernels, or tract's with the first
+/// convolution per colour channel), the file's graph on tract's kernels
+/// alone as the baseline; and onnxruntime's on the same file. Round by round
+/// ([`ROUNDS`]) each plan, then onnxruntime, runs its share of the images
+/// back to back, so a slow spell of the machine falls on all alike and no
+/// plan runs with another's weights in its caches. Printed under `label`.
 fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
-    let mut baselines: Vec<(&str, PerceptionModel)> = Vec::new();
+    use oil_perception::direct_conv::Isa;
+    let isa_name = |isa: Option<Isa>| match isa {
+        Some(Isa::Avx512) => "AVX-512",
+        Some(Isa::Avx2) => "AVX2+FMA",
+        None => "tract's",
+    };
+    let mut others: Vec<(String, PerceptionModel)> = Vec::new();
+    if model.isa() == Some(Isa::Avx512) {
+        others.push((
+            "our kernels on AVX2+FMA alone (as on an AVX2-only CPU)".into(),
+            PerceptionModel::from_bytes_with(bytes, Kernels::Avx2)?,
+        ));
+    }
+    let ours = 1 + others.len();
     if !model.direct_layers().is_empty() {
         let tract_only = PerceptionModel::from_bytes_with(bytes, Kernels::Tract)?;
         if tract_only.first_conv_per_channel() {
-            baselines.push(("tract's kernels alone, first convolution per colour channel", tract_only));
+            others.push(("tract's kernels alone, first convolution per colour channel".into(), tract_only));
         }
     }
     if !model.direct_layers().is_empty() || model.first_conv_per_channel() {
-        baselines.push(("tract's kernels alone, the graph as written (im2col)", PerceptionModel::from_bytes_as_written(bytes)?));
+        others.push(("tract's kernels alone, the graph as written (im2col)".into(), PerceptionModel::from_bytes_as_written(bytes)?));
     }
-    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(baselines.iter().map(|(_, m)| m)).collect();
-    let timed = tract_latency(&models, one, runs)?;
+    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(others.iter().map(|(_, m)| m)).collect();
+    let mut ort = OrtPeer::start(file);
+    let mut times = vec![Vec::with_capacity(runs); models.len()];
+    let mut ort_times = Vec::with_capacity(runs);
+    // per round, each of our plans' p50 over onnxruntime's
+    let mut round_ratios = vec![Vec::new(); ours];
+    let per_round = runs.max(1).div_ceil(ROUNDS);
+    let mut left = runs.max(1);
+    while left > 0 {
+        let n = per_round.min(left);
+        left -= n;
+        let mut p50s = Vec::new();
+        for (m, t) in models.iter().zip(&mut times) {
+            m.run(one)?; // its weights back into the caches
+            let mut round: Vec<f64> = (0..n)
+                .map(|_| {
+                    let start = Instant::now();
+                    m.run(one).map(|_| start.elapsed().as_secs_f64() * 1e3)
+                })
+                .collect::<Result<_, _>>()?;
+            t.extend_from_slice(&round);
+            p50s.push(percentile(&mut round, 0.5));
+        }
+        if let Ok(peer) = ort.as_mut() {
+            match peer.times(n + 1) {
+                Ok(t) => {
+                    let mut round = t[1..].to_vec();
+                    let o50 = percentile(&mut round, 0.5);
+                    round_ratios.iter_mut().zip(&p50s).for_each(|(r, p)| r.push(p / o50));
+                    ort_times.extend_from_slice(&round);
+                }
+                Err(why) => ort = Err(why),
+            }
+        }
+    }
+    let timed: Vec<(f64, f64)> = times.iter_mut().map(|t| (percentile(t, 0.5), percentile(t, 0.99))).collect();
     let (p50, p99) = timed[0];
     let how = match (model.direct_layers(), model.first_conv_per_channel()) {
         ([], true) => " (first convolution per colour channel)".to_string(),
         ([], false) => String::new(),
-        (direct, _) => format!(" ({} on our kernels)", direct.join(", ")),
+        (direct, _) => format!(" ({} on our kernels, {})", direct.join(", "), isa_name(model.isa())),
     };
     println!("{label}; tract p50 {p50:.2} ms, p99 {p99:.2} ms{how}");
     let tract_layers = model.layer_times(one, runs)?;
     let layer_ms = |layers: &[(String, f64)], name: &str| layers.iter().find(|(l, _)| l == name).map(|(_, ms)| *ms).unwrap_or(f64::NAN);
-    for ((what, baseline), &(b50, b99)) in baselines.iter().zip(&timed[1..]) {
-        let base_layers = baseline.layer_times(one, runs)?;
-        let rewritten: Vec<String> = match model.direct_layers() {
-            [] => vec!["conv0".to_string()],
-            direct => direct.to_vec(),
-        };
+    let rewritten: Vec<String> = match model.direct_layers() {
+        [] => vec!["conv0".to_string()],
+        direct => direct.to_vec(),
+    };
+    for (i, ((what, other), &(b50, b99))) in others.iter().zip(&timed[1..]).enumerate() {
+        let other_layers = other.layer_times(one, runs)?;
+        if i + 1 < ours {
+            let per_layer: Vec<String> = rewritten.iter().map(|l| format!("{l} {:.3} ms", layer_ms(&other_layers, l))).collect();
+            println!("  {what}: p50 {b50:.2} ms, p99 {b99:.2} ms; {}", per_layer.join(", "));
+            continue;
+        }
         let per_layer: Vec<String> =
-            rewritten.iter().map(|l| format!("{l} {:.3} -> {:.3} ms", layer_ms(&base_layers, l), layer_ms(&tract_layers, l))).collect();
+            rewritten.iter().map(|l| format!("{l} {:.3} -> {:.3} ms", layer_ms(&other_layers, l), layer_ms(&tract_layers, l))).collect();
         println!(
             "  {what}: p50 {b50:.2} ms, p99 {b99:.2} ms; this plan {:.2}x faster (p50), {:.2}x (p99); {}",
             b50 / p50,
@@ -256,28 +382,31 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
             per_layer.join(", ")
         );
     }
-    let py = python();
-    let script = std::env::temp_dir().join(format!("oil-ort-latency-{}.py", std::process::id()));
-    std::fs::write(&script, ORT_LATENCY)?;
     let mut ort_layers = serde_json::Map::new();
-    let ran = std::process::Command::new(&py).arg(&script).arg(file).arg(runs.to_string()).arg("--layers").output();
-    std::fs::remove_file(&script).ok();
-    match ran {
-        Ok(out) if out.status.success() => {
-            let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
-            let (o50, o99) = (v["p50_ms"].as_f64().unwrap_or(f64::NAN), v["p99_ms"].as_f64().unwrap_or(f64::NAN));
+    match ort.as_mut() {
+        Ok(peer) => {
+            let (o50, o99) = (percentile(&mut ort_times, 0.5), percentile(&mut ort_times, 0.99));
             println!(
-                "  onnxruntime {} p50 {o50:.2} ms, p99 {o99:.2} ms; tract / onnxruntime = {:.2} (p50), {:.2} (p99)",
-                v["version"].as_str().unwrap_or("?"),
-                p50 / o50,
-                p99 / o99
+                "  onnxruntime {} p50 {o50:.2} ms, p99 {o99:.2} ms ({} rounds in turns with tract)",
+                peer.version,
+                round_ratios[0].len()
             );
-            if let Some(m) = v["layers_ms"].as_object() {
-                ort_layers = m.clone();
+            let plans = std::iter::once(model.isa()).chain(others.iter().take(ours - 1).map(|(_, m)| m.isa()));
+            for ((isa, &(t50, t99)), ratios) in plans.zip(&timed).zip(&round_ratios) {
+                let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
+                println!(
+                    "  tract / onnxruntime = {:.2} (p50), {:.2} (p99) on {}; p50 by round {lo:.2}-{hi:.2}",
+                    t50 / o50,
+                    t99 / o99,
+                    isa_name(isa)
+                );
+            }
+            match peer.layers(runs) {
+                Ok(layers) => ort_layers = layers,
+                Err(why) => println!("  onnxruntime's layers not measured: {why}"),
             }
         }
-        Ok(out) => println!("  onnxruntime failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")),
-        Err(e) => println!("  onnxruntime not measured: {} ({e}); run tests/setup.sh or set OIL_PYTHON", py.display()),
+        Err(why) => println!("  onnxruntime not measured: {why}"),
     }
     print_layers(&tract_layers, &ort_layers);
     Ok(())
