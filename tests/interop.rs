@@ -39,19 +39,9 @@ fn onnxruntime_agrees_with_tract_on_a_trained_model() {
         }
         let cases = dir.join("cases.json");
         std::fs::write(&cases, serde_json::json!({ "inputs": inputs, "outputs": outputs }).to_string()).unwrap();
-        let out = std::process::Command::new(&py)
-            .arg(common::root().join("tests/interop/onnx_check.py"))
-            .arg(dir.join("model.onnx"))
-            .arg(&cases)
-            .arg("1e-5")
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "onnxruntime disagrees for the {vehicle} model: {}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
+        if let Err(why) = onnxruntime_check(&py, &dir.join("model.onnx"), &cases, "1e-5") {
+            panic!("onnxruntime disagrees for the {vehicle} model: {why}");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 }
@@ -77,6 +67,15 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
         // without either, the wide image's first convolution per colour channel on tract's
         use oil_perception::direct_conv::Isa;
         let plans = [Kernels::Fastest].into_iter().chain((Isa::detect() == Some(Isa::Avx512)).then_some(Kernels::Avx2));
+        let (h, w) = (input.height, input.width);
+        let xs: Vec<Vec<f32>> = (0..3).map(|i| (0..input.pixels()).map(|k| ((k * 31 + i * 17) % 255) as f32 / 255.0).collect()).collect();
+        let images: Vec<Vec<Vec<Vec<f32>>>> = xs
+            .iter()
+            .map(|x| (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect())
+            .collect();
+        let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}-{input}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
         for kernels in plans {
             let model = PerceptionModel::from_bytes_with(&bytes, kernels).unwrap();
             match Isa::detect() {
@@ -90,35 +89,32 @@ fn onnxruntime_agrees_with_tract_on_the_perception_network() {
                 }
                 None => assert_eq!(model.first_conv_per_channel(), input == wide),
             }
-            let (h, w) = (input.height, input.width);
-            let mut images = Vec::new();
-            let mut outputs = Vec::new();
-            for i in 0..3 {
-                let x: Vec<f32> = (0..input.pixels()).map(|k| ((k * 31 + i * 17) % 255) as f32 / 255.0).collect();
-                outputs.push(model.run(&x).unwrap());
-                let nested: Vec<Vec<Vec<f32>>> =
-                    (0..3).map(|c| (0..h).map(|r| x[c * h * w + r * w..c * h * w + (r + 1) * w].to_vec()).collect()).collect();
-                images.push(nested);
+            let outputs: Vec<Vec<f32>> = xs.iter().map(|x| model.run(x).unwrap()).collect();
+            let cases = dir.join(format!("cases-{kernels:?}.json"));
+            std::fs::write(&cases, serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
+            if let Err(why) = onnxruntime_check(&py, &dir.join("perception.onnx"), &cases, "1e-4") {
+                panic!("onnxruntime disagrees with tract ({kernels:?}) on the {vehicle} perception model at {input}: {why}");
             }
-            let dir = std::env::temp_dir().join(format!("oil-interop-perception-{}-{vehicle}-{input}-{kernels:?}", std::process::id()));
-            std::fs::create_dir_all(&dir).unwrap();
-            std::fs::write(dir.join("perception.onnx"), &bytes).unwrap();
-            std::fs::write(dir.join("cases.json"), serde_json::json!({ "inputs": images, "outputs": outputs }).to_string()).unwrap();
-            let out = std::process::Command::new(&py)
-                .arg(common::root().join("tests/interop/onnx_check.py"))
-                .arg(dir.join("perception.onnx"))
-                .arg(dir.join("cases.json"))
-                .arg("1e-4")
-                .output()
-                .unwrap();
-            assert!(
-                out.status.success(),
-                "onnxruntime disagrees with tract ({kernels:?}) on the {vehicle} perception model at {input}: {}{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            std::fs::remove_dir_all(&dir).ok();
         }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+/// Runs `onnx_check.py` (the ONNX checker, then onnxruntime on each case of
+/// `cases` against the outputs recorded there, within `tolerance`); what it
+/// printed if it failed.
+fn onnxruntime_check(py: &std::path::Path, model: &std::path::Path, cases: &std::path::Path, tolerance: &str) -> Result<(), String> {
+    let out = std::process::Command::new(py)
+        .arg(common::root().join("tests/interop/onnx_check.py"))
+        .arg(model)
+        .arg(cases)
+        .arg(tolerance)
+        .output()
+        .map_err(|e| format!("{}: {e}", py.display()))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
     }
 }
 

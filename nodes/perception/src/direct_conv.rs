@@ -144,24 +144,20 @@ impl RowLayout {
         let (oh, ow) = shape.output();
         let reach = (shape.kernel.1 - 1) / shape.stride.1;
         let row_tiles = ow.div_ceil(span);
-        let per_row = RowLayout {
-            across_rows: false,
-            row_len: row_tiles * span + reach,
-            starts: (0..oh).flat_map(|y| (0..row_tiles).map(move |t| y * (row_tiles * span + reach) + t * span)).collect(),
-            lane_use: ow as f32 / (row_tiles * span) as f32,
-        };
-        let row_len = ow + reach;
-        let tiles = ((oh - 1) * row_len + ow).div_ceil(span);
-        let across = RowLayout {
-            across_rows: true,
-            row_len,
-            starts: (0..tiles).map(|t| t * span).collect(),
-            lane_use: (oh * ow) as f32 / (tiles * span) as f32,
-        };
-        if across.lane_use > per_row.lane_use {
-            across
+        let per_row_use = ow as f32 / (row_tiles * span) as f32;
+        let across_tiles = ((oh - 1) * (ow + reach) + ow).div_ceil(span);
+        let across_use = (oh * ow) as f32 / (across_tiles * span) as f32;
+        if across_use > per_row_use {
+            RowLayout {
+                across_rows: true,
+                row_len: ow + reach,
+                starts: (0..across_tiles).map(|t| t * span).collect(),
+                lane_use: across_use,
+            }
         } else {
-            per_row
+            let row_len = row_tiles * span + reach;
+            let starts = (0..oh).flat_map(|y| (0..row_tiles).map(move |t| y * row_len + t * span)).collect();
+            RowLayout { across_rows: false, row_len, starts, lane_use: per_row_use }
         }
     }
 }

@@ -22,6 +22,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use oil_core::VehicleKind;
 use oil_perception::architecture::outputs;
+use oil_perception::direct_conv::Isa;
 use oil_perception::{InputSize, Kernels, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, TrainKernels};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -82,7 +83,7 @@ fn torch_training(input: InputSize, steps: usize, threads: usize) -> Result<(f64
 /// The instruction set of the trainer's kernels (gemm picks its kernels
 /// at run time, FMA with AVX2 else portable ones; our dense loops the same).
 fn gemm_isa() -> &'static str {
-    if oil_perception::direct_conv::Isa::Avx2.available() {
+    if Isa::Avx2.available() {
         "AVX2+FMA"
     } else {
         "portable"
@@ -122,10 +123,9 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         return Ok(());
     }
     let threads = rayon::current_num_threads();
-    let inference = match oil_perception::direct_conv::Isa::detect() {
-        Some(oil_perception::direct_conv::Isa::Avx512) => "our AVX-512 kernels",
-        Some(oil_perception::direct_conv::Isa::Avx2) => "our AVX2+FMA kernels",
-        None => "tract's kernels (no AVX2+FMA here)",
+    let inference = match Isa::detect() {
+        Some(isa) => format!("our {} kernels", isa_name(Some(isa))),
+        None => "tract's kernels (no AVX2+FMA here)".to_string(),
     };
     println!(
         "oil bench perception — car outputs, batch 16 training on {threads} threads (our kernels: gemm {}), inference on one thread ({inference})",
@@ -192,6 +192,23 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         time_fit(input, a.runs)?;
     }
     Ok(())
+}
+
+/// The instructions a plan's layers run on, as the bench prints them.
+fn isa_name(isa: Option<Isa>) -> &'static str {
+    match isa {
+        Some(Isa::Avx512) => "AVX-512",
+        Some(Isa::Avx2) => "AVX2+FMA",
+        None => "tract's",
+    }
+}
+
+/// A plan timed beside the model's own: ours on other instructions, or a
+/// baseline of tract's kernels alone.
+struct OtherPlan {
+    what: &'static str,
+    model: PerceptionModel,
+    baseline: bool,
 }
 
 /// Rounds in which tract and onnxruntime take turns: each runs `runs /
@@ -294,30 +311,29 @@ impl Drop for OrtPeer {
 /// back to back, so a slow spell of the machine falls on all alike and no
 /// plan runs with another's weights in its caches. Printed under `label`.
 fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Path, one: &[f32], runs: usize) -> Result<()> {
-    use oil_perception::direct_conv::Isa;
-    let isa_name = |isa: Option<Isa>| match isa {
-        Some(Isa::Avx512) => "AVX-512",
-        Some(Isa::Avx2) => "AVX2+FMA",
-        None => "tract's",
-    };
-    let mut others: Vec<(String, PerceptionModel)> = Vec::new();
+    let mut others: Vec<OtherPlan> = Vec::new();
     if model.isa() == Some(Isa::Avx512) {
-        others.push((
-            "our kernels on AVX2+FMA alone (as on an AVX2-only CPU)".into(),
-            PerceptionModel::from_bytes_with(bytes, Kernels::Avx2)?,
-        ));
+        let model = PerceptionModel::from_bytes_with(bytes, Kernels::Avx2)?;
+        others.push(OtherPlan { what: "our kernels on AVX2+FMA alone (as on an AVX2-only CPU)", model, baseline: false });
     }
-    let ours = 1 + others.len();
     if !model.direct_layers().is_empty() {
         let tract_only = PerceptionModel::from_bytes_with(bytes, Kernels::Tract)?;
         if tract_only.first_conv_per_channel() {
-            others.push(("tract's kernels alone, first convolution per colour channel".into(), tract_only));
+            others.push(OtherPlan {
+                what: "tract's kernels alone, first convolution per colour channel",
+                model: tract_only,
+                baseline: true,
+            });
         }
     }
     if !model.direct_layers().is_empty() || model.first_conv_per_channel() {
-        others.push(("tract's kernels alone, the graph as written (im2col)".into(), PerceptionModel::from_bytes_as_written(bytes)?));
+        let model = PerceptionModel::from_bytes_as_written(bytes)?;
+        others.push(OtherPlan { what: "tract's kernels alone, the graph as written (im2col)", model, baseline: true });
     }
-    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(others.iter().map(|(_, m)| m)).collect();
+    // our plans come first (the model's own, then ours on other instructions): each is compared with
+    // onnxruntime round by round; the baselines after them are compared with the model
+    let ours = 1 + others.iter().filter(|o| !o.baseline).count();
+    let models: Vec<&PerceptionModel> = std::iter::once(model).chain(others.iter().map(|o| &o.model)).collect();
     let mut ort = OrtPeer::start(file);
     let mut times = vec![Vec::with_capacity(runs); models.len()];
     let mut ort_times = Vec::with_capacity(runs);
@@ -366,9 +382,9 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
         [] => vec!["conv0".to_string()],
         direct => direct.to_vec(),
     };
-    for (i, ((what, other), &(b50, b99))) in others.iter().zip(&timed[1..]).enumerate() {
+    for (OtherPlan { what, model: other, baseline }, &(b50, b99)) in others.iter().zip(&timed[1..]) {
         let other_layers = other.layer_times(one, runs)?;
-        if i + 1 < ours {
+        if !baseline {
             let per_layer: Vec<String> = rewritten.iter().map(|l| format!("{l} {:.3} ms", layer_ms(&other_layers, l))).collect();
             println!("  {what}: p50 {b50:.2} ms, p99 {b99:.2} ms; {}", per_layer.join(", "));
             continue;
@@ -391,7 +407,7 @@ fn time_inference(label: &str, model: &PerceptionModel, bytes: &[u8], file: &Pat
                 peer.version,
                 round_ratios[0].len()
             );
-            let plans = std::iter::once(model.isa()).chain(others.iter().take(ours - 1).map(|(_, m)| m.isa()));
+            let plans = std::iter::once(model.isa()).chain(others.iter().filter(|o| !o.baseline).map(|o| o.model.isa()));
             for ((isa, &(t50, t99)), ratios) in plans.zip(&timed).zip(&round_ratios) {
                 let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
                 println!(
