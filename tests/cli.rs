@@ -243,6 +243,13 @@ fn benchmarks_run_and_report_rates() {
     assert_eq!(out.matches("tract / onnxruntime = ").count(), if avx512 { 4 } else { 2 }, "{out}");
     assert_eq!(out.matches("in turns with tract)").count(), 2, "{out}");
     assert_eq!(out.matches("fit_frames:").count(), 2, "a camera frame fitted to each size (or why not): {out}");
+    // Rendered views held raw and compressed, at each size: compressed takes less memory.
+    let held: Vec<&str> = out.lines().filter(|l| l.contains("views held for training (96 rendered UAV views)")).collect();
+    assert_eq!(held.len(), 2, "{out}");
+    for l in held {
+        let less: f64 = l.split("kB (").nth(1).and_then(|r| r.split('x').next()).and_then(|x| x.parse().ok()).unwrap_or(0.0);
+        assert!(less > 1.5 && l.contains("compressed / raw"), "{l}");
+    }
     for layer in ["conv0", "conv4", "fc0", "out"] {
         let timed = |l: &str| {
             let v: Vec<&str> = l.split_whitespace().collect();

@@ -17,6 +17,7 @@
 
 use crate::architecture::InputSize;
 use crate::labels::{image_input, label};
+use crate::view_store::{ViewStorage, ViewStore};
 use crate::PerceptionError;
 use oil_bag::{BagOptions, BagReader, BagWriter, QosDescription};
 use oil_core::{VehicleKind, Waypoint, Waypoints, NUM_WAYPOINTS};
@@ -32,6 +33,7 @@ use oil_sim::{SimConfig, Simulator, Track};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -448,13 +450,14 @@ pub fn announced_samples(headers: &[DatasetHeader]) -> u64 {
 }
 
 /// A dataset read back: images as rgb8 bytes (a quarter of the memory of
-/// floats), labels as the network's vectors.
+/// floats), held raw or compressed ([`ViewStorage`]), labels as the
+/// network's vectors.
 pub struct DatasetReader {
     /// The vehicle its labels are for.
     pub vehicle: VehicleKind,
     /// Its images' size.
     pub input: InputSize,
-    rgb: Vec<u8>,
+    views: ViewStore,
     labels: Vec<f32>,
     n: usize,
 }
@@ -476,23 +479,29 @@ impl DatasetReader {
     /// [`open_all`](Self::open_all), calling `progress` with the samples
     /// read so far (every 256 and at the end).
     pub fn open_all_with(paths: &[&Path], progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
-        DatasetReader::read_all(paths, &dataset_headers(paths)?, progress)
+        DatasetReader::read_all(paths, &dataset_headers(paths)?, ViewStorage::Raw, progress)
     }
 
     /// Reads the bags `paths` whose headers [`dataset_headers`] gave (for a
-    /// caller that looked at them first), calling `progress` as
-    /// [`open_all_with`](Self::open_all_with) does. The memory for the
-    /// samples the headers announce is taken once, up front (a bag holding
-    /// more grows it as it reads); where it cannot be had, a clear error
+    /// caller that looked at them first) into views held as `storage`,
+    /// calling `progress` as [`open_all_with`](Self::open_all_with) does.
+    /// The memory for the samples the headers announce is taken once, up
+    /// front (a bag holding more grows it as it reads; compressed views
+    /// grow it as they come); where it cannot be had, a clear error
     /// instead of an abort.
-    pub fn read_all(paths: &[&Path], headers: &[DatasetHeader], mut progress: impl FnMut(u64)) -> Result<DatasetReader, PerceptionError> {
+    pub fn read_all(
+        paths: &[&Path],
+        headers: &[DatasetHeader],
+        storage: ViewStorage,
+        mut progress: impl FnMut(u64),
+    ) -> Result<DatasetReader, PerceptionError> {
         let Some(h0) = headers.first().filter(|_| headers.len() == paths.len()) else {
             return Err(PerceptionError::Dataset(format!("{} headers for {} datasets", headers.len(), paths.len())));
         };
         let (vehicle, input) = (h0.vehicle, h0.input);
         let announced = announced_samples(headers);
         let label_len = NUM_WAYPOINTS * crate::architecture::coords(vehicle);
-        let mut all = DatasetReader { vehicle, input, rgb: Vec::new(), labels: Vec::new(), n: 0 };
+        let mut all = DatasetReader { vehicle, input, views: ViewStore::new(storage, input.pixels()), labels: Vec::new(), n: 0 };
         let reserve = |what: &str, r: Result<(), std::collections::TryReserveError>| {
             r.map_err(|e| {
                 PerceptionError::Dataset(format!(
@@ -502,7 +511,7 @@ impl DatasetReader {
             })
         };
         let count = usize::try_from(announced).unwrap_or(usize::MAX);
-        reserve("images", all.rgb.try_reserve_exact(count.saturating_mul(input.pixels())))?;
+        reserve("images", all.views.try_reserve(count))?;
         reserve("labels", all.labels.try_reserve_exact(count.saturating_mul(label_len)))?;
         for path in paths {
             all.read_bag(path, &mut progress)?;
@@ -544,7 +553,7 @@ impl DatasetReader {
                     }
                     let w = waypoints_of(&p)
                         .ok_or_else(|| PerceptionError::Dataset(format!("{}: sample {n}: unusable waypoints", path.display())))?;
-                    self.rgb.extend_from_slice(&data);
+                    self.views.push(&data)?;
                     self.labels.extend(label(self.vehicle, &w));
                     self.n += 1;
                     if self.n.is_multiple_of(256) {
@@ -577,10 +586,21 @@ impl DatasetReader {
         &self.labels
     }
 
+    /// How the views are held.
+    pub fn storage(&self) -> ViewStorage {
+        self.views.storage()
+    }
+
+    /// The bytes the views take in memory.
+    pub fn view_bytes(&self) -> usize {
+        self.views.bytes_held()
+    }
+
     /// The rgb8 bytes and label of sample `i`.
-    pub fn sample(&self, i: usize) -> (&[u8], &[f32]) {
-        let (p, l) = (self.input.pixels(), self.label_len());
-        (&self.rgb[i * p..(i + 1) * p], &self.labels[i * l..(i + 1) * l])
+    pub fn sample(&self, i: usize) -> Result<(Cow<'_, [u8]>, &[f32]), PerceptionError> {
+        let l = self.label_len();
+        let label = self.labels.get(i * l..(i + 1) * l).ok_or_else(|| PerceptionError::Dataset(format!("sample {i} of {}", self.n)))?;
+        Ok((self.views.get(i)?, label))
     }
 
     /// The network's inputs and labels of the samples `indices`.
@@ -588,8 +608,8 @@ impl DatasetReader {
         let mut x = Vec::with_capacity(indices.len() * self.input.pixels());
         let mut y = Vec::with_capacity(indices.len() * self.label_len());
         for &i in indices {
-            let (rgb, l) = self.sample(i);
-            image_input(rgb, self.input.height, self.input.width, &mut x)?;
+            let (rgb, l) = self.sample(i)?;
+            image_input(&rgb, self.input.height, self.input.width, &mut x)?;
             y.extend_from_slice(l);
         }
         Ok((x, y))

@@ -3,7 +3,8 @@
 //! mapping is unique, so the simulator labels the data for free: poses are
 //! sampled along the training tracks (on the centre line and perturbed, so
 //! that recovery views are covered), rendered, and stored with their
-//! ground-truth waypoints as a ROS 2 bag ([`dataset`]); views from drivers'
+//! ground-truth waypoints as a ROS 2 bag ([`dataset`]; read back into
+//! memory raw or compressed, [`view_store`]); views from drivers'
 //! flights — the states a driver reaches, with the network in the loop the
 //! states its errors lead to — add on-policy data ([`flights`]).
 //!
@@ -55,6 +56,7 @@ pub mod runtime;
 pub mod train_kernels;
 #[cfg(feature = "train")]
 pub mod trainer;
+pub mod view_store;
 #[cfg(feature = "train")]
 pub mod weights;
 
@@ -66,6 +68,7 @@ pub use labels::LabelScale;
 pub use runtime::{Kernels, PerceptionModel};
 #[cfg(feature = "train")]
 pub use trainer::{PerceptionTrainConfig, PerceptionTrainer, TrainKernels};
+pub use view_store::ViewStorage;
 
 /// What can go wrong in this crate.
 #[derive(Debug, thiserror::Error)]

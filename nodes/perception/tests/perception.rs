@@ -12,7 +12,7 @@ use oil_perception::dataset::{camera_for, generate, track_poses, track_samples};
 use oil_perception::direct_conv::Isa;
 use oil_perception::{
     announced_samples, dataset_headers, fly, fly_traced, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, KeepViews,
-    Kernels, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, Sample,
+    Kernels, LabelScale, PerceptionModel, PerceptionTrainConfig, PerceptionTrainer, Sample, ViewStorage,
 };
 use oil_sim::protocol::{evaluate, ProtocolConfig};
 use oil_sim::render::SceneRenderer;
@@ -87,7 +87,7 @@ fn a_dataset_is_deterministic_and_reads_back_with_its_labels() {
     assert_eq!((data.len(), data.input, data.vehicle, data.label_len()), (6, TINY, VehicleKind::Car, 10));
     let samples = track_samples(&tracks[0], &sim, &cfg, 0);
     for (i, s) in samples.iter().enumerate() {
-        let (rgb, label) = data.sample(i);
+        let (rgb, label) = data.sample(i).unwrap();
         assert_eq!(rgb, &s.rgb[..]);
         assert_eq!(label, &oil_perception::labels::label(VehicleKind::Car, &s.waypoints)[..]);
     }
@@ -182,12 +182,35 @@ fn a_share_of_the_uav_views_can_be_drawn_from_the_approaches_to_its_gates() {
     assert!(!out.exists());
 }
 
+/// A dataset of `samples` TINY car views in `d`, seeded.
+fn tiny_car_dataset(d: &tempfile::TempDir, samples: usize, seed: u64) -> std::path::PathBuf {
+    let cfg = DatasetConfig { input: TINY, samples_per_track: samples, seed, ..DatasetConfig::default() };
+    let path = d.path().join("tiny.mcap");
+    generate(VehicleKind::Car, &[car_track()], &SimConfig::for_vehicle(VehicleKind::Car), &cfg, &path, &mut |_| {}).unwrap();
+    path
+}
+
+#[test]
+fn training_on_compressed_views_is_training_on_raw_views() {
+    let d = dir("compressed");
+    let path = tiny_car_dataset(&d, 12, 2);
+    let headers = dataset_headers(&[&path]).unwrap();
+    let read = |storage| DatasetReader::read_all(&[&path], &headers, storage, |_| {}).unwrap();
+    let (raw, packed) = (read(ViewStorage::Raw), read(ViewStorage::Compressed));
+    let train = PerceptionTrainConfig { batch_size: 4, seed: 3, ..PerceptionTrainConfig::default() };
+    let run = |data: &DatasetReader| {
+        let mut t = PerceptionTrainer::new(TINY, outputs(VehicleKind::Car), train.clone()).unwrap();
+        let mut epochs = oil_perception::epochs::EpochLoop::new(data, Some(data));
+        let losses: Vec<_> = (0..2).map(|_| epochs.run_epoch(&mut t, &mut || {}).unwrap()).map(|r| (r.train_loss, r.test_loss)).collect();
+        (losses, t.predict(data.batch(&[0, 5]).unwrap().0, 2))
+    };
+    assert_eq!(run(&packed), run(&raw), "the same losses and the same network, bit for bit");
+}
+
 #[test]
 fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() {
     let d = dir("overfit");
-    let cfg = DatasetConfig { input: TINY, samples_per_track: 8, seed: 1, ..DatasetConfig::default() };
-    let path = d.path().join("tiny.mcap");
-    generate(VehicleKind::Car, &[car_track()], &SimConfig::for_vehicle(VehicleKind::Car), &cfg, &path, &mut |_| {}).unwrap();
+    let path = tiny_car_dataset(&d, 8, 1);
     let data = DatasetReader::open(&path).unwrap();
     let all: Vec<usize> = (0..data.len()).collect();
     let (x, y) = data.batch(&all).unwrap();
@@ -222,8 +245,8 @@ fn a_tiny_network_overfits_a_tiny_dataset_and_tract_runs_its_export_like_burn() 
         for (a, b) in tract.iter().zip(&burn[i * 10..(i + 1) * 10]) {
             assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "tract {a} vs burn {b}");
         }
-        let (rgb, _) = data.sample(i);
-        let w = model.predict_rgb(rgb, TINY.width as u32, TINY.height as u32).unwrap();
+        let (rgb, _) = data.sample(i).unwrap();
+        let w = model.predict_rgb(&rgb, TINY.width as u32, TINY.height as u32).unwrap();
         assert!((w.0[2].x - tract[4]).abs() < 1e-6 && w.0[2].z == 0.0);
     }
     std::fs::write(d.path().join("tiny.onnx"), &bytes).unwrap();
@@ -558,9 +581,9 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     generate(VehicleKind::Car, std::slice::from_ref(&track), &sim, &cfg, &sampled, &mut |_| {}).unwrap();
     let both = DatasetReader::open_all(&[&sampled, &path]).unwrap();
     assert_eq!(both.len(), 4 + flight.samples.len());
-    let (rgb, label) = both.sample(4);
+    let (rgb, label) = both.sample(4).unwrap();
     assert_eq!(
-        (rgb, label),
+        (&rgb[..], label),
         (&flight.samples[0].rgb[..], &oil_perception::labels::label(VehicleKind::Car, &flight.samples[0].waypoints)[..])
     );
     let small = d.path().join("small.mcap");
@@ -576,12 +599,19 @@ fn flight_views_are_written_read_back_with_sampled_ones_and_mismatches_refused()
     assert_eq!(headers.iter().filter_map(|h| h.samples).sum::<u64>(), both.len() as u64);
     let mut seen = Vec::new();
     let again = DatasetReader::open_all_with(&[&sampled, &path], |n| seen.push(n)).unwrap();
-    assert_eq!((again.len(), again.sample(4)), (both.len(), both.sample(4)));
+    assert_eq!((again.len(), again.sample(4).unwrap()), (both.len(), both.sample(4).unwrap()));
     assert_eq!(seen.last(), Some(&(both.len() as u64)), "the progress ends at every sample read");
     assert_eq!(announced_samples(&headers), both.len() as u64);
-    let read = DatasetReader::read_all(&[&sampled, &path], &headers, |_| {}).unwrap();
-    assert_eq!((read.len(), read.sample(4)), (both.len(), both.sample(4)), "the headers looked at first read the same");
-    let err = DatasetReader::read_all(&[&sampled], &headers, |_| {}).err().expect("headers of other bags").to_string();
+    let read = DatasetReader::read_all(&[&sampled, &path], &headers, ViewStorage::Raw, |_| {}).unwrap();
+    assert_eq!((read.len(), read.sample(4).unwrap()), (both.len(), both.sample(4).unwrap()), "the headers looked at first read the same");
+    // Held compressed: every view and label the same, in a fraction of the memory.
+    let packed = DatasetReader::read_all(&[&sampled, &path], &headers, ViewStorage::Compressed, |_| {}).unwrap();
+    assert_eq!((packed.len(), packed.storage(), read.storage()), (both.len(), ViewStorage::Compressed, ViewStorage::Raw));
+    for i in 0..both.len() {
+        assert_eq!(packed.sample(i).unwrap(), both.sample(i).unwrap(), "sample {i}");
+    }
+    assert!(packed.view_bytes() * 2 < read.view_bytes(), "{} of {} bytes", packed.view_bytes(), read.view_bytes());
+    let err = DatasetReader::read_all(&[&sampled], &headers, ViewStorage::Raw, |_| {}).err().expect("headers of other bags").to_string();
     assert!(err.contains("2 headers for 1 datasets"), "{err}");
 }
 

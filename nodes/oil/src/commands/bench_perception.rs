@@ -190,7 +190,55 @@ pub fn run(a: PerceptionBenchArgs) -> Result<()> {
         std::fs::remove_file(&file).ok();
         timed?;
         time_fit(input, a.runs)?;
+        time_held_views(input, batch as f64 * 1e3 / ours)?;
     }
+    Ok(())
+}
+
+/// Rendered UAV views held raw and compressed (`--hold-views`): the memory
+/// a view takes each way, and the time to make a training batch of 16 from
+/// them, beside a training step's `step_ms` (from the bench's own rate).
+fn time_held_views(input: InputSize, step_ms: f64) -> Result<()> {
+    use oil_perception::DatasetConfig;
+    let tracks = oil_nodes::tracks::load_tracks(VehicleKind::Uav, &[], oil_nodes::tracks::Split::Train)?;
+    let sim = oil_sim::SimConfig::for_vehicle(VehicleKind::Uav);
+    let cfg = DatasetConfig { input, samples_per_track: 16, gate_share: 0.5, seed: 7, ..DatasetConfig::default() };
+    let bag = std::env::temp_dir().join(format!("oil-bench-views-{}-{input}.mcap", std::process::id()));
+    let timed = oil_perception::dataset::generate(VehicleKind::Uav, &tracks, &sim, &cfg, &bag, &mut |_| {})
+        .map_err(anyhow::Error::from)
+        .and_then(|_| held_views(&bag, step_ms));
+    std::fs::remove_file(&bag).ok();
+    timed
+}
+
+/// [`time_held_views`] over the dataset bag `bag`.
+fn held_views(bag: &Path, step_ms: f64) -> Result<()> {
+    use oil_perception::{dataset_headers, DatasetReader, ViewStorage};
+    let headers = dataset_headers(&[bag])?;
+    let mut held = Vec::new();
+    for storage in [ViewStorage::Raw, ViewStorage::Compressed] {
+        let t = Instant::now();
+        let data = DatasetReader::read_all(&[bag], &headers, storage, |_| {})?;
+        let read_ms = t.elapsed().as_secs_f64() * 1e3 / data.len() as f64;
+        let batches: Vec<Vec<usize>> = (0..data.len()).collect::<Vec<_>>().chunks(16).map(|c| c.to_vec()).collect();
+        let mut times = Vec::new();
+        for _ in 0..5 {
+            for b in &batches {
+                let t = Instant::now();
+                std::hint::black_box(data.batch(b)?);
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        held.push((data.view_bytes() as f64 / data.len() as f64 / 1e3, read_ms, percentile(&mut times, 0.5)));
+    }
+    let ((raw_kb, raw_read, raw_batch), (kb, read, batch)) = (held[0], held[1]);
+    println!(
+        "  views held for training ({} rendered UAV views): raw {raw_kb:.1} kB a view, compressed {kb:.1} kB ({:.1}x less); read {raw_read:.2} / {read:.2} ms a view; a batch of 16 made in {raw_batch:.2} / {batch:.2} ms (compressed / raw {:.2}x; the difference {:.1}% of a {step_ms:.0} ms training step)",
+        headers[0].samples.unwrap_or(0),
+        raw_kb / kb,
+        batch / raw_batch,
+        100.0 * (batch - raw_batch) / step_ms
+    );
     Ok(())
 }
 

@@ -14,7 +14,7 @@ use oil_perception::epochs::EpochLoop;
 use oil_perception::labels::waypoint_errors;
 use oil_perception::{
     announced_samples, dataset_headers, DatasetConfig, DatasetHeader, DatasetReader, DatasetWriter, InputSize, LabelScale, PerceptionModel,
-    PerceptionTrainConfig, PerceptionTrainer, TrainKernels,
+    PerceptionTrainConfig, PerceptionTrainer, TrainKernels, ViewStorage,
 };
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -336,6 +336,11 @@ pub struct TrainPerceptionArgs {
     /// The kernels the training steps run on.
     #[arg(long, value_enum, default_value_t = TrainKernelsArg::Ours)]
     train_kernels: TrainKernelsArg,
+    /// How the views are held in memory: auto (raw where they fit easily,
+    /// else compressed), raw, or compressed (zstd, each view on its own:
+    /// about a sixth of the memory; the same bytes, the same training).
+    #[arg(long, value_enum, default_value_t = HoldViews::Auto)]
+    hold_views: HoldViews,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Go on training this network (a perception.onnx written by
@@ -345,35 +350,104 @@ pub struct TrainPerceptionArgs {
     init: Option<PathBuf>,
 }
 
-/// Mean squared error of `trainer` over all of `data`, in batches.
-/// Reads the training datasets into memory with a progress bar, after
-/// checking from their metadata that they (and the test set, read after
-/// them) fit in the memory this machine has left.
-fn read_datasets(paths: &[&std::path::Path], test: Option<&std::path::Path>) -> Result<DatasetReader> {
+/// Reads the training datasets and the test set into memory with a progress
+/// bar, held as `hold` says, after checking from their metadata and their
+/// files' sizes that they fit in the memory this machine has left.
+fn read_datasets(
+    paths: &[&std::path::Path],
+    test: Option<&std::path::Path>,
+    hold: HoldViews,
+) -> Result<(DatasetReader, Option<DatasetReader>)> {
     let headers = dataset_headers(paths)?;
     let samples = announced_samples(&headers);
-    let test_samples = test.map(DatasetHeader::read).transpose()?.and_then(|h| h.samples).unwrap_or(0);
-    let all = samples.saturating_add(test_samples);
-    let needed = headers[0].bytes_for(all);
+    let test_header = test.map(DatasetHeader::read).transpose()?;
+    let all = samples.saturating_add(test_header.and_then(|h| h.samples).unwrap_or(0));
+    let raw = headers[0].bytes_for(all);
+    let label_bytes = raw.saturating_sub(all.saturating_mul(headers[0].input.pixels() as u64));
+    let bag_bytes =
+        paths.iter().copied().chain(test).map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)).fold(0, u64::saturating_add);
     let what = format!("{all} views of {}", headers[0].input);
-    match crate::memory::available() {
-        Some(available) => crate::memory::check_fits(&what, needed, available)?,
-        None => tracing::warn!("cannot tell the memory left (no /proc/meminfo): reading {what}, {:.1} GB", needed as f64 / 1e9),
-    }
-    tracing::info!("reading {what} ({:.1} GB) from {} datasets", needed as f64 / 1e9, paths.len());
+    let need = ViewsNeed { raw, compressed: compressed_estimate(bag_bytes, label_bytes) };
+    let (storage, needed) = choose_storage(hold, need, crate::memory::available(), &what)?;
+    tracing::info!("reading {what} ({}, {:.1} GB) from {} datasets", storage.as_str(), needed as f64 / 1e9, paths.len());
     let bar = bar(samples, "views read");
-    let data = DatasetReader::read_all(paths, &headers, |n| bar.set_position(n))?;
+    let data = DatasetReader::read_all(paths, &headers, storage, |n| bar.set_position(n))?;
     bar.finish_and_clear();
-    Ok(data)
+    let test = match (test, test_header) {
+        (Some(p), Some(h)) => Some(DatasetReader::read_all(&[p], &[h], storage, |_| {})?),
+        _ => None,
+    };
+    let held = data.view_bytes() + test.as_ref().map_or(0, |t| t.view_bytes());
+    tracing::info!(
+        "{what} held in {:.2} GB ({}; raw {:.2} GB)",
+        held as f64 / 1e9,
+        storage.as_str(),
+        raw.saturating_sub(label_bytes) as f64 / 1e9
+    );
+    Ok((data, test))
+}
+
+/// `--hold-views`: how training holds the views in memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum HoldViews {
+    /// Raw where they take at most four fifths of the memory left, else compressed.
+    Auto,
+    /// As rgb8, 173 kB a view at 180x320: nothing to undo when a batch is made.
+    Raw,
+    /// Each view compressed on its own with zstd: about a sixth of that,
+    /// a fraction of a millisecond to undo per view.
+    Compressed,
+}
+
+/// The memory the views need, held either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct ViewsNeed {
+    raw: u64,
+    compressed: u64,
+}
+
+/// The bytes views held compressed need, estimated from their bags' sizes:
+/// a bag is mostly its views, zstd-compressed many to a chunk, and a view
+/// compressed on its own packs a little less tightly (28 kB against a
+/// bag's 25.5 kB for a 180x320 UAV view), so a quarter more, plus the labels.
+/// A bag written uncompressed overestimates: on the safe side.
+fn compressed_estimate(bag_bytes: u64, label_bytes: u64) -> u64 {
+    bag_bytes.saturating_add(bag_bytes / 4).saturating_add(label_bytes)
+}
+
+/// How to hold the views, and the bytes that takes: what was asked, if it
+/// fits in `available`; for `auto`, raw while it takes at most four fifths
+/// of it (room for the network and the batches), else compressed.
+fn choose_storage(hold: HoldViews, need: ViewsNeed, available: Option<u64>, what: &str) -> Result<(ViewStorage, u64)> {
+    let gb = |b: u64| b as f64 / 1e9;
+    let Some(available) = available else {
+        let storage = if hold == HoldViews::Compressed { ViewStorage::Compressed } else { ViewStorage::Raw };
+        let needed = if storage == ViewStorage::Raw { need.raw } else { need.compressed };
+        tracing::warn!("cannot tell the memory left (no /proc/meminfo): reading {what}, {:.1} GB", gb(needed));
+        return Ok((storage, needed));
+    };
+    match hold {
+        HoldViews::Raw => crate::memory::check_fits(what, need.raw, available).map(|_| (ViewStorage::Raw, need.raw)),
+        HoldViews::Compressed => {
+            crate::memory::check_fits(&format!("{what}, compressed,"), need.compressed, available).map(|_| (ViewStorage::Compressed, need.compressed))
+        }
+        HoldViews::Auto if need.raw <= available / 5 * 4 => Ok((ViewStorage::Raw, need.raw)),
+        HoldViews::Auto if need.compressed <= available => Ok((ViewStorage::Compressed, need.compressed)),
+        HoldViews::Auto => bail!(
+            "{what} need {:.1} GB of memory raw, about {:.1} GB compressed, and {:.1} GB is available: give fewer datasets (or a machine with more memory)",
+            gb(need.raw),
+            gb(need.compressed),
+            gb(available)
+        ),
+    }
 }
 
 pub fn train(a: TrainPerceptionArgs) -> Result<()> {
     let paths: Vec<&std::path::Path> = a.data.iter().map(|p| p.as_path()).collect();
-    let data = read_datasets(&paths, a.test_data.as_deref())?;
+    let (data, test) = read_datasets(&paths, a.test_data.as_deref(), a.hold_views)?;
     if data.is_empty() {
         bail!("{}: no samples", a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
     }
-    let test = a.test_data.as_ref().map(|p| DatasetReader::open(p)).transpose()?;
     if let Some(t) = &test {
         if (t.vehicle, t.input) != (data.vehicle, data.input) {
             bail!("the test data is {} {}, the training data {} {}", t.vehicle, t.input, data.vehicle, data.input);
@@ -409,6 +483,7 @@ pub fn train(a: TrainPerceptionArgs) -> Result<()> {
         "vehicle": data.vehicle.as_str(),
         "input": data.input.to_string(),
         "samples": data.len(),
+        "views_held": { "storage": data.storage().as_str(), "bytes": data.view_bytes() },
         "data": a.data.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "epochs": a.epochs,
         "updates": trainer.updates(),
@@ -640,6 +715,31 @@ impl ErrorTally {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn views_are_held_raw_while_they_fit_easily_then_compressed_then_refused() {
+        const GB: u64 = 1_000_000_000;
+        // 274,523 views of 180x320: 47.5 GB raw, ~7.8 GB of bags.
+        let big = ViewsNeed { raw: 47_500_000_000, compressed: compressed_estimate(7_800_000_000, 55_000_000) };
+        assert_eq!(big.compressed, 9_805_000_000);
+        let auto = |need, available| choose_storage(HoldViews::Auto, need, Some(available), "views");
+        assert_eq!(auto(big, 20 * GB).unwrap(), (ViewStorage::Compressed, big.compressed));
+        let small = ViewsNeed { raw: 8 * GB, compressed: 2 * GB };
+        assert_eq!(auto(small, 20 * GB).unwrap(), (ViewStorage::Raw, 8 * GB));
+        // Raw would fit, but not with room to spare: compressed.
+        assert_eq!(auto(small, 9 * GB).unwrap(), (ViewStorage::Compressed, 2 * GB));
+        let err = auto(big, 8 * GB).unwrap_err().to_string();
+        assert!(err.contains("47.5 GB of memory raw, about 9.8 GB compressed, and 8.0 GB is available"), "{err}");
+        // Asked for, either way is refused only where it does not fit.
+        assert_eq!(choose_storage(HoldViews::Raw, small, Some(9 * GB), "v").unwrap(), (ViewStorage::Raw, 8 * GB));
+        assert!(choose_storage(HoldViews::Raw, big, Some(20 * GB), "v").is_err());
+        assert_eq!(choose_storage(HoldViews::Compressed, small, Some(20 * GB), "v").unwrap(), (ViewStorage::Compressed, 2 * GB));
+        let err = choose_storage(HoldViews::Compressed, big, Some(9 * GB), "9 views").unwrap_err().to_string();
+        assert!(err.contains("9 views, compressed, need 9.8 GB"), "{err}");
+        // Where the memory left cannot be told, as asked (auto: raw).
+        assert_eq!(choose_storage(HoldViews::Auto, big, None, "v").unwrap(), (ViewStorage::Raw, big.raw));
+        assert_eq!(choose_storage(HoldViews::Compressed, big, None, "v").unwrap(), (ViewStorage::Compressed, big.compressed));
+    }
 
     #[test]
     fn the_eval_says_when_its_views_are_drawn_near_the_gates() {
