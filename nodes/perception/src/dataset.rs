@@ -459,7 +459,6 @@ pub struct DatasetReader {
     pub input: InputSize,
     views: ViewStore,
     labels: Vec<f32>,
-    n: usize,
 }
 
 impl DatasetReader {
@@ -501,7 +500,7 @@ impl DatasetReader {
         let (vehicle, input) = (h0.vehicle, h0.input);
         let announced = announced_samples(headers);
         let label_len = NUM_WAYPOINTS * crate::architecture::coords(vehicle);
-        let mut all = DatasetReader { vehicle, input, views: ViewStore::new(storage, input.pixels()), labels: Vec::new(), n: 0 };
+        let mut all = DatasetReader { vehicle, input, views: ViewStore::new(storage, input.pixels()), labels: Vec::new() };
         let reserve = |what: &str, r: Result<(), std::collections::TryReserveError>| {
             r.map_err(|e| {
                 PerceptionError::Dataset(format!(
@@ -516,7 +515,7 @@ impl DatasetReader {
         for path in paths {
             all.read_bag(path, &mut progress)?;
         }
-        progress(all.n as u64);
+        progress(all.len() as u64);
         Ok(all)
     }
 
@@ -524,11 +523,11 @@ impl DatasetReader {
     fn read_bag(&mut self, path: &Path, progress: &mut impl FnMut(u64)) -> Result<(), PerceptionError> {
         let bag = BagReader::open(path)?;
         let input = self.input;
-        let first = self.n;
+        let first = self.len();
         let mut pending: Option<(Time, Vec<u8>)> = None;
         for item in bag.messages() {
             let (m, _) = item?;
-            let n = self.n - first;
+            let n = self.len() - first;
             match m.topic.as_str() {
                 t if t == topics::CAMERA_IMAGE.name => {
                     let img: Image = m.decode()?;
@@ -555,9 +554,8 @@ impl DatasetReader {
                         .ok_or_else(|| PerceptionError::Dataset(format!("{}: sample {n}: unusable waypoints", path.display())))?;
                     self.views.push(&data)?;
                     self.labels.extend(label(self.vehicle, &w));
-                    self.n += 1;
-                    if self.n.is_multiple_of(256) {
-                        progress(self.n as u64);
+                    if self.len().is_multiple_of(256) {
+                        progress(self.len() as u64);
                     }
                 }
                 _ => {}
@@ -568,17 +566,17 @@ impl DatasetReader {
 
     /// Number of samples.
     pub fn len(&self) -> usize {
-        self.n
+        self.views.len()
     }
 
     /// True without samples.
     pub fn is_empty(&self) -> bool {
-        self.n == 0
+        self.views.is_empty()
     }
 
     /// Label values per sample.
     pub fn label_len(&self) -> usize {
-        self.labels.len() / self.n.max(1)
+        self.labels.len() / self.len().max(1)
     }
 
     /// Every sample's label, one after another.
@@ -599,7 +597,7 @@ impl DatasetReader {
     /// The rgb8 bytes and label of sample `i`.
     pub fn sample(&self, i: usize) -> Result<(Cow<'_, [u8]>, &[f32]), PerceptionError> {
         let l = self.label_len();
-        let label = self.labels.get(i * l..(i + 1) * l).ok_or_else(|| PerceptionError::Dataset(format!("sample {i} of {}", self.n)))?;
+        let label = self.labels.get(i * l..(i + 1) * l).ok_or_else(|| PerceptionError::Dataset(format!("sample {i} of {}", self.len())))?;
         Ok((self.views.get(i)?, label))
     }
 

@@ -1,10 +1,11 @@
 //! How a dataset reader holds its images in memory: as they came (rgb8,
 //! read back for free) or each compressed on its own with zstd, so that any
 //! one can be read back without the others. Rendered views compress about
-//! six times (a 180x320 UAV view: 173 kB raw, ~28 kB at level 1), which is
+//! six times (a 180x320 UAV view: 173 kB raw, 27.5 kB at level 1), which is
 //! what lets an aggregated round of ~270,000 views at the paper's input
 //! size (47 GB raw) be trained on a 24 GB machine; reading one back costs
-//! a fraction of a millisecond beside the ~10 ms its training step takes.
+//! a fraction of a millisecond beside the ~9 ms its share of a training
+//! step takes (`oil bench perception`: 1.5% more per step at 180x320).
 //! Either way a view reads back as the same bytes.
 
 use crate::PerceptionError;

@@ -363,7 +363,8 @@ fn read_datasets(
     let test_header = test.map(DatasetHeader::read).transpose()?;
     let all = samples.saturating_add(test_header.and_then(|h| h.samples).unwrap_or(0));
     let raw = headers[0].bytes_for(all);
-    let label_bytes = raw.saturating_sub(all.saturating_mul(headers[0].input.pixels() as u64));
+    let raw_views = all.saturating_mul(headers[0].input.pixels() as u64);
+    let label_bytes = raw.saturating_sub(raw_views);
     let bag_bytes =
         paths.iter().copied().chain(test).map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)).fold(0, u64::saturating_add);
     let what = format!("{all} views of {}", headers[0].input);
@@ -378,12 +379,7 @@ fn read_datasets(
         _ => None,
     };
     let held = data.view_bytes() + test.as_ref().map_or(0, |t| t.view_bytes());
-    tracing::info!(
-        "{what} held in {:.2} GB ({}; raw {:.2} GB)",
-        held as f64 / 1e9,
-        storage.as_str(),
-        raw.saturating_sub(label_bytes) as f64 / 1e9
-    );
+    tracing::info!("{what} held in {:.2} GB ({}; raw {:.2} GB)", held as f64 / 1e9, storage.as_str(), raw_views as f64 / 1e9);
     Ok((data, test))
 }
 
@@ -408,7 +404,7 @@ struct ViewsNeed {
 
 /// The bytes views held compressed need, estimated from their bags' sizes:
 /// a bag is mostly its views, zstd-compressed many to a chunk, and a view
-/// compressed on its own packs a little less tightly (28 kB against a
+/// compressed on its own packs a little less tightly (27.5 kB against a
 /// bag's 25.5 kB for a 180x320 UAV view), so a quarter more, plus the labels.
 /// A bag written uncompressed overestimates: on the safe side.
 fn compressed_estimate(bag_bytes: u64, label_bytes: u64) -> u64 {
