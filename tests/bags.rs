@@ -4,7 +4,7 @@
 //! with SIGKILL leaves a file that `oil bag recover` rescues; play -> record
 //! keeps every message in order with its timing; `oil bag eval` scores the
 //! recorded drive; bad files are clear errors. DDS on loopback, each test in
-//! its own domain (71-79). The Python peer comes from `OIL_PYTHON` (default
+//! its own domain (71-78). The Python peer comes from `OIL_PYTHON` (default
 //! `.venv/bin/python`, made by tests/setup.sh); without it the tests fail.
 
 mod common;
@@ -282,13 +282,74 @@ fn play_then_record_keeps_every_message_in_order_with_its_timing() {
     for t in topics {
         let a: Vec<&Vec<u8>> = original.iter().filter(|m| m.topic == t).map(|m| &m.data).collect();
         let b: Vec<&Vec<u8>> = copied.iter().filter(|m| m.topic == t).map(|m| &m.data).collect();
-        assert_eq!(a.len(), b.len(), "{t}: {} played, {} recorded", a.len(), b.len());
+        if a.len() != b.len() {
+            // Where the recording lost messages: at its start, its end or in between.
+            let mut missing: Vec<(usize, usize)> = Vec::new();
+            for i in (0..a.len()).filter(|i| !b.contains(&a[*i])) {
+                match missing.last_mut() {
+                    Some(run) if run.1 + 1 == i => run.1 = i,
+                    _ => missing.push((i, i)),
+                }
+            }
+            panic!("{t}: {} played, {} recorded; missing (first, last) runs {missing:?}", a.len(), b.len());
+        }
         assert!(a == b, "{t}: the payloads differ or changed order");
     }
     // Timing: the copy spans the original's duration at rate 2.
     let span = |v: &[oil_bag::BagMessage]| (v.last().unwrap().log_time - v[0].log_time) as f64 * 1e-9;
     let (want, got) = (span(&original) / 2.0, span(&copied));
     assert!((got - want).abs() < 0.25 * want + 0.3, "recorded span {got:.2} s, expected {want:.2} s");
+}
+
+/// The names of `pid`'s threads and whether each blocks SIGINT and SIGTERM (from /proc).
+fn threads_blocking_stop_signals(pid: u32) -> Vec<(String, bool)> {
+    let mut out = Vec::new();
+    for task in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
+        let dir = task.unwrap().path();
+        let (Ok(name), Ok(status)) = (std::fs::read_to_string(dir.join("comm")), std::fs::read_to_string(dir.join("status"))) else {
+            continue; // a thread that ended meanwhile
+        };
+        let blocked = status.lines().find_map(|l| l.strip_prefix("SigBlk:")).map(|m| u64::from_str_radix(m.trim(), 16).unwrap()).unwrap();
+        let stop = (1u64 << (libc::SIGINT - 1)) | (1u64 << (libc::SIGTERM - 1));
+        out.push((name.trim().to_string(), blocked & stop == stop));
+    }
+    out
+}
+
+#[test]
+fn a_stop_signal_is_taken_by_the_signal_thread_never_by_a_dds_thread() {
+    // Regression: rustdds 0.15's event loops end on any poll error, EINTR
+    // included, and SIGINT ran its handler on whichever thread the kernel
+    // chose: on a DDS thread, that participant heard nothing more (CI: a
+    // launch's recording missed commands at its end, 298 of 300 /cmd).
+    // Every thread of a running node blocks the stop signals; one takes them.
+    let d = temp("signals");
+    let copy = d.path().join("signals.mcap");
+    let ready = d.path().join("ready");
+    let recorder = oil_on(78)
+        .args(["bag", "record", "-o", copy.to_str().unwrap(), "-t", topics::ODOM.name, "--ready-file", ready.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let since = std::time::Instant::now();
+    while !ready.exists() && since.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(ready.exists(), "the recorder never listened");
+    let threads = threads_blocking_stop_signals(recorder.id());
+    assert!(
+        threads.iter().filter(|(n, _)| n == "signals").count() == 1 && threads.iter().any(|(n, _)| n.starts_with("RustDDS")),
+        "DDS threads and one signal thread: {threads:?}"
+    );
+    // The signal thread shows them unblocked while it waits in sigwait (the kernel lets them through to it there).
+    assert!(
+        threads.iter().filter(|(n, _)| n != "signals").all(|(_, blocked)| *blocked),
+        "a thread that would run a handler for SIGINT or SIGTERM: {threads:?}"
+    );
+    // Taken all the same: the recorder stops and finishes its bag.
+    interrupt(&recorder);
+    let done = finish(recorder, Duration::from_secs(20), "recorder");
+    assert_eq!(done["files"][0].as_str().unwrap(), copy.to_str().unwrap());
+    assert!(BagInfo::read(&copy).is_ok());
 }
 
 #[test]

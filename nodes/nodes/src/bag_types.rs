@@ -132,6 +132,28 @@ pub fn offered_qos(topic: &str, type_name: &str) -> QosDescription {
     QosDescription::of(by_name.or_else(by_type).map_or(QosClass::Commands, |t| t.qos))
 }
 
+/// Whether the player's writer and the recorder's reader of `topic`'s
+/// `type_name`, offered with `q`, keep a deep history ([`DEEP_HISTORY`]).
+/// rustdds keeps a reader's samples in its topic cache up to the history
+/// depth, taken or not, and drops the oldest beyond it; a reliable writer
+/// resends only what its own history still holds. So a reader that falls
+/// behind by more than either depth loses samples of a reliable topic for
+/// good: CI saw 11, then 41, of 4,200 /odom samples missing from the
+/// recording of a rate-2 replay (2,400 /odom a second, recorder and player
+/// sharing 2 cores with the tests). Reliable volatile topics of small
+/// messages — odometry, paths, commands, status, a few kB each at most —
+/// keep 4,000 (some 10 MB a topic, held for as long as the node lives).
+/// The rollout jobs (snapshots and labelled states, tens of kB each),
+/// latched topics (their history is what a late subscriber is sent) and
+/// best-effort ones, cameras among them, keep their usual depths.
+pub fn deep_history(type_name: &str, q: &QosDescription) -> bool {
+    const BULKY: [&str; 2] = ["oil_msgs/msg/RolloutRequest", "oil_msgs/msg/RolloutResult"];
+    q.reliable && !q.transient_local && !BULKY.contains(&type_name)
+}
+
+/// The history depth of [`deep_history`]'s topics.
+pub const DEEP_HISTORY: u32 = 4000;
+
 /// The DDS profile for a description; `depth` overrides its history depth.
 pub fn profile(q: &QosDescription, depth: u32) -> QosProfile {
     let p = QosProfile::publisher_default();
@@ -190,5 +212,29 @@ mod tests {
         // ... nor the track markers' onto a remapped per-frame marker topic.
         assert!(!offered_qos("/robot/waypoints/markers", "visualization_msgs/msg/MarkerArray").reliable);
         assert!(offered_qos("/track/markers", "visualization_msgs/msg/MarkerArray").transient_local);
+    }
+
+    #[test]
+    fn small_reliable_topics_keep_a_deep_history_bulky_latched_and_best_effort_ones_do_not() {
+        let deep = |topic: &str, ty: &str| deep_history(ty, &offered_qos(topic, ty));
+        for (topic, ty) in [
+            ("/odom", "nav_msgs/msg/Odometry"),
+            ("/waypoints", "nav_msgs/msg/Path"),
+            ("/cmd", "oil_msgs/msg/CarControl"),
+            ("/teacher_3/cmd", "oil_msgs/msg/UavControl"),
+            ("/oil/status", "oil_msgs/msg/OilStatus"),
+        ] {
+            assert!(deep(topic, ty), "{topic}");
+        }
+        for (topic, ty) in [
+            ("/rollout/request", "oil_msgs/msg/RolloutRequest"),
+            ("/rollout/result", "oil_msgs/msg/RolloutResult"),
+            ("/track", "oil_msgs/msg/TrackInfo"),
+            ("/control_model", "oil_msgs/msg/ControlModel"),
+            ("/camera/image_raw", "sensor_msgs/msg/Image"),
+            ("/clock", "rosgraph_msgs/msg/Clock"),
+        ] {
+            assert!(!deep(topic, ty), "{topic}");
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! `--ros-args -r FROM:=TO` remaps them (e.g. a recorded camera onto a live
 //! perception node's input).
 
-use crate::bag_types::{advertise, offered_qos, profile, RawPublisher};
+use crate::bag_types::{advertise, deep_history, offered_qos, profile, RawPublisher, DEEP_HISTORY};
 use crate::NodeError;
 use clap::Args;
 use oil_bag::{BagMessage, BagReader, ChannelSpec, Playback, QosDescription};
@@ -96,7 +96,7 @@ fn advertise_all(node: &mut RosNode, a: &PlayArgs, specs: &HashMap<(String, Stri
     let mut pubs: Publishers = HashMap::new();
     for ((topic, ty), spec) in specs {
         let q = QosDescription::from_rosbag2_yaml(&spec.offered_qos).unwrap_or_else(|| offered_qos(topic, ty));
-        match advertise(node, ty, topic, profile(&q, play_depth(&q))) {
+        match advertise(node, ty, topic, profile(&q, play_depth(ty, &q))) {
             Ok(p) => {
                 pubs.insert((topic.clone(), ty.clone()), p);
             }
@@ -183,24 +183,16 @@ pub fn run(a: PlayArgs) -> Result<(), NodeError> {
     Ok(())
 }
 
-/// History of a player's writer for a topic offered with `q`. A reliable
-/// writer can resend only what its history still holds: with the recorded
-/// depth (10 for our topics) a reader that fell a few frames behind on a
-/// busy machine lost samples for good (CI saw 11 of 4,200 /odom samples
-/// missing from a recording of a rate-2 replay). Reliable volatile topics
-/// keep 1,000 (8 s of 120 Hz odometry); latched ones (a history is what a
-/// late subscriber is sent) and best-effort ones, cameras among them, keep
-/// the recorded depth, at least 10, as before.
-fn play_depth(q: &QosDescription) -> u32 {
-    if q.reliable && !q.transient_local {
-        q.depth.max(RELIABLE_PLAY_DEPTH)
+/// History of a player's writer for a topic of `type_name` offered with
+/// `q`: deep for small reliable messages (see [`deep_history`]), else the
+/// recorded depth, at least 10.
+fn play_depth(type_name: &str, q: &QosDescription) -> u32 {
+    if deep_history(type_name, q) {
+        q.depth.max(DEEP_HISTORY)
     } else {
         q.depth.max(10)
     }
 }
-
-/// History depth of the player's reliable writers (see [`play_depth`]).
-const RELIABLE_PLAY_DEPTH: u32 = 1000;
 
 #[cfg(test)]
 mod tests {
@@ -211,9 +203,9 @@ mod tests {
         let odom = QosDescription { reliable: true, transient_local: false, depth: 10 };
         let camera = QosDescription { reliable: false, transient_local: false, depth: 5 };
         let track = QosDescription { reliable: true, transient_local: true, depth: 1 };
-        assert_eq!(play_depth(&odom), RELIABLE_PLAY_DEPTH);
-        assert_eq!(play_depth(&QosDescription { depth: 5000, ..odom }), 5000);
-        assert_eq!(play_depth(&camera), 10);
-        assert_eq!(play_depth(&track), 10, "what a late subscriber is sent stays as it was");
+        assert_eq!(play_depth("nav_msgs/msg/Odometry", &odom), DEEP_HISTORY);
+        assert_eq!(play_depth("nav_msgs/msg/Odometry", &QosDescription { depth: 5000, ..odom }), 5000);
+        assert_eq!(play_depth("sensor_msgs/msg/Image", &camera), 10);
+        assert_eq!(play_depth("oil_msgs/msg/TrackInfo", &track), 10, "what a late subscriber is sent stays as it was");
     }
 }

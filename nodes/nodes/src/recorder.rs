@@ -3,10 +3,10 @@
 //! seconds, so a killed recorder loses at most that much; SIGINT and
 //! SIGTERM finish the file (summary, indexes, `rosbag2` metadata).
 
-use crate::bag_types::{channel_spec, offered_qos, profile, subscribe, RawSubscription};
+use crate::bag_types::{channel_spec, deep_history, offered_qos, profile, subscribe, RawSubscription, DEEP_HISTORY};
 use crate::NodeError;
 use clap::Args;
-use oil_bag::{BagOptions, ChannelSpec, Compression, SplitPolicy, SplitRecorder};
+use oil_bag::{BagOptions, ChannelSpec, Compression, QosDescription, SplitPolicy, SplitRecorder};
 use oil_core::VehicleKind;
 use oil_msgs::oil_msgs::{CarControl, UavControl};
 use oil_msgs::topics::{self, TopicType};
@@ -95,8 +95,23 @@ fn quiet_wake_period(flush_every_s: f64) -> Duration {
     Duration::from_secs_f64(flush_every_s.min(1.0))
 }
 
-/// Subscription depth of the recorder: room for bursts while a chunk is compressed.
+/// History of the recorder's reader for a topic of `type_name` offered
+/// with `q`: deep for small reliable messages (see [`deep_history`]).
+fn record_depth(type_name: &str, q: &QosDescription) -> u32 {
+    if deep_history(type_name, q) {
+        DEEP_HISTORY
+    } else {
+        RECORD_DEPTH
+    }
+}
+
+/// History of the recorder's other readers: room for bursts while a chunk is compressed.
 const RECORD_DEPTH: u32 = 200;
+
+/// A stopped recorder records what still arrives until its topics have been quiet this long...
+const STOP_QUIET: Duration = Duration::from_millis(150);
+/// ...or this long has passed since the stop.
+const STOP_DRAIN: Duration = Duration::from_secs(2);
 
 impl RecordArgs {
     /// What `ros2 param list /recorder` shows: its settings, read only.
@@ -147,10 +162,10 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     let mut bag = SplitRecorder::create(&a.output, opts, policy)?;
     // A topic gets its channel with its first message, as rosbag2 records
     // only the topics it sees: no empty channels in the bag.
-    let mut taps: Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)> = Vec::new();
+    let mut taps: Taps = Vec::new();
     for (topic, ty) in &topics {
         let offered = offered_qos(topic, ty);
-        let mut sub = subscribe(&mut node, ty, topic, profile(&offered, RECORD_DEPTH))
+        let mut sub = subscribe(&mut node, ty, topic, profile(&offered, record_depth(ty, &offered)))
             .map_err(|e| NodeError::Config(format!("topic {topic}: {e}")))?;
         sub.watch(&mut exec)?;
         let spec = channel_spec(ty, &node.resolve(topic), &offered)?;
@@ -167,37 +182,72 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     }
     let start = Instant::now();
     let mut batch = Vec::new();
-    let mut done = false;
     let end = a.duration.map(|d| start + Duration::from_secs_f64(d.max(0.0)));
     let flush_every = quiet_wake_period(a.flush_every);
-    while !done {
+    let full = |bag: &SplitRecorder| a.max_messages.is_some_and(|m| bag.messages() >= m);
+    loop {
         // Wakes for samples, and at least once per flush period to flush what the bag holds.
-        match exec.wait(Some(end.map_or(Instant::now() + flush_every, |e| e.min(Instant::now() + flush_every))))? {
-            Wake::Stop | Wake::Idle => break,
-            Wake::Deadline if end.is_some_and(|e| Instant::now() >= e) => break,
-            Wake::Ready | Wake::Deadline => {}
+        let stop = match exec.wait(Some(end.map_or(Instant::now() + flush_every, |e| e.min(Instant::now() + flush_every))))? {
+            Wake::Stop | Wake::Idle => true,
+            Wake::Deadline => end.is_some_and(|e| Instant::now() >= e),
+            Wake::Ready => false,
+        };
+        if stop {
+            break;
         }
-        for (sub, spec, channel) in &mut taps {
-            batch.clear();
-            sub.take_all(&mut batch);
-            exec.health().received(&spec.topic, batch.len(), Instant::now());
-            for (data, sent) in batch.drain(..) {
-                let ch = match *channel {
-                    Some(c) => c,
-                    None => *channel.insert(bag.add_channel(spec.clone())?),
-                };
-                let log = crate::wall_clock_ns();
-                bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
-            }
-        }
+        record_waiting(&mut taps, &mut batch, &mut bag, &mut exec)?;
         bag.flush_if_due()?;
         services.serve(&mut table, &mut |_| Err("the recorder's settings take effect when it starts".into()));
         exec.health().total("messages_written", bag.messages());
-        done = a.max_messages.is_some_and(|m| bag.messages() >= m);
+        if full(&bag) {
+            break;
+        }
+    }
+    // What arrived with the stop is recorded too: samples waiting in the
+    // readers, and those still landing, until the topics have been quiet
+    // for STOP_QUIET (at most STOP_DRAIN). Regression: a recorder stopped
+    // while it was behind lost every sample it had not yet taken.
+    let stopped = Instant::now();
+    let mut last_sample = stopped;
+    while !full(&bag) && last_sample.elapsed() < STOP_QUIET && stopped.elapsed() < STOP_DRAIN {
+        if record_waiting(&mut taps, &mut batch, &mut bag, &mut exec)? > 0 {
+            last_sample = Instant::now();
+        } else {
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
     let messages = bag.messages();
     let files = bag.finish()?;
     let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
     exec.finish(&serde_json::json!({ "node": node.name(), "files": files, "messages": messages }));
     Ok(())
+}
+
+/// A recorder's taps: a subscription per topic, its bag channel spec, and
+/// the channel once the topic's first message made it.
+type Taps = Vec<(Box<dyn RawSubscription>, ChannelSpec, Option<usize>)>;
+
+/// Writes every sample waiting on `taps` to `bag`; how many there were.
+fn record_waiting(
+    taps: &mut Taps,
+    batch: &mut Vec<(Vec<u8>, Option<u64>)>,
+    bag: &mut SplitRecorder,
+    exec: &mut Executor,
+) -> Result<usize, NodeError> {
+    let mut taken = 0;
+    for (sub, spec, channel) in taps.iter_mut() {
+        batch.clear();
+        sub.take_all(batch);
+        exec.health().received(&spec.topic, batch.len(), Instant::now());
+        taken += batch.len();
+        for (data, sent) in batch.drain(..) {
+            let ch = match *channel {
+                Some(c) => c,
+                None => *channel.insert(bag.add_channel(spec.clone())?),
+            };
+            let log = crate::wall_clock_ns();
+            bag.write_cdr(ch, &data, log, sent.unwrap_or(log))?;
+        }
+    }
+    Ok(taken)
 }

@@ -67,6 +67,8 @@ enum Command {
 }
 
 fn main() -> Result<()> {
+    // Before any thread starts: SIGINT and SIGTERM go to one thread of their own (see oil_ros::signals).
+    oil_ros::signals::route_stop_signals()?;
     let cli = Cli::parse();
     oil_ros::rosout::init_logging(&cli.log)?;
     match cli.command {

@@ -77,7 +77,7 @@ impl Executor {
     /// after that long without input.
     pub fn new(idle_timeout: Option<Duration>) -> Result<Executor, RosError> {
         let exec = Executor::without_signals(idle_timeout)?;
-        set_on_signals(&exec.stop)?;
+        crate::signals::stop_on_signals(&exec.stop)?;
         Ok(exec)
     }
 
@@ -248,14 +248,6 @@ impl Executor {
             }
         }
     }
-}
-
-/// Sets `flag` when SIGINT or SIGTERM arrives (the handler does nothing else).
-pub fn set_on_signals(flag: &Arc<AtomicBool>) -> Result<(), RosError> {
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(flag)).map_err(|e| io("installing the signal handler", e))?;
-    }
-    Ok(())
 }
 
 /// Takes every sample `take` yields until it has none; a sample that cannot

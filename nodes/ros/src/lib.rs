@@ -5,9 +5,10 @@
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
 //! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), ROS 2's
-//! parameter services ([`parameters`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]), and
+//! parameter services ([`parameters`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]),
+//! the stop signals taken by one thread ([`signals`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
-//! polling; the stop signal, idle timeouts, rate-limited warnings). The nodes
+//! polling; the stop flag, idle timeouts, rate-limited warnings). The nodes
 //! themselves are types in `oil-nodes`.
 //!
 //! # Example
@@ -35,6 +36,7 @@ pub mod qos;
 pub mod qos_overrides;
 pub mod rosout;
 pub mod security;
+pub mod signals;
 pub mod sync;
 
 pub use args::RosArgs;

@@ -508,8 +508,11 @@ fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Durat
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let Children { procs, pumps, .. } = c;
-    for p in &procs {
+    let Children { mut procs, pumps, .. } = c;
+    // The recorder stops last, once the nodes have ended, so that it records
+    // what they publish as they stop (their last commands and health reports).
+    procs.sort_by_key(|p| p.name == "recorder");
+    for p in procs.iter().filter(|p| p.name != "recorder") {
         if let Some(child) = &p.child {
             interrupt(child);
         }
@@ -523,6 +526,13 @@ fn wait_and_stop(mut c: Children, stop: &AtomicBool, respawn: bool, delay: Durat
             restarted.push(format!("{} x{}", p.name, p.restarts));
         }
         let Some(mut child) = p.child.take() else { continue };
+        // The recorder has its own grace period, from its stop.
+        let deadline = if p.name == "recorder" {
+            interrupt(&child);
+            Instant::now() + Duration::from_secs(5)
+        } else {
+            deadline
+        };
         let status = loop {
             match child.try_wait()? {
                 Some(s) => break Some(s),

@@ -26,7 +26,7 @@ pub struct NodeArgs {
 /// Set when SIGINT or SIGTERM arrives (the executor's handler); whoever holds it finishes and exits cleanly.
 pub fn shutdown_flag() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
-    oil_ros::executor::set_on_signals(&flag)?;
+    oil_ros::signals::stop_on_signals(&flag)?;
     Ok(flag)
 }
 
