@@ -576,9 +576,13 @@ fn every_node_reports_its_rates_and_loop_time_on_diagnostics_to_a_cyclone_peer()
     // A full window in the middle of the run, when the teacher drove every frame.
     let full = &sim[1];
     assert_eq!((full["level"].as_u64(), full["hardware_id"].as_str()), (Some(0), Some("car")), "{full}");
+    // A frame sent again is answered again: its commands come on top of 60 Hz
+    // (CI: 76.8 Hz in /cmd in a window that resent 24 frames).
+    let resent_in_window = rate(full, "resent_frames") - rate(&sim[0], "resent_frames");
     for key in ["out /odom [Hz]", "out /waypoints [Hz]", "in /cmd [Hz]"] {
         let hz = rate(full, key);
-        assert!((40.0..=75.0).contains(&hz), "{key} = {hz} Hz, 60 expected: {full}");
+        let most = if key == "in /cmd [Hz]" { 75.0 + resent_in_window } else { 75.0 };
+        assert!((40.0..=most).contains(&hz), "{key} = {hz} Hz, 60 expected ({resent_in_window} frames resent): {full}");
     }
     // A frame's tick and its command's arrival each wake the loop.
     assert!(rate(full, "handled [Hz]") >= 40.0, "{full}");
