@@ -938,6 +938,33 @@ fn cpu_seconds(pid: u32) -> f64 {
 }
 
 #[test]
+fn a_command_that_does_not_decode_is_dropped_with_its_topic_named_and_the_simulator_drives_on() {
+    // Bad input from outside: a Cyclone peer sends, under CarControl's type
+    // name, samples that hold only a header. Each is dropped with a warning
+    // that names the topic; the simulator steps on with the safe command.
+    let domain = 102u16;
+    let peer = cyclone_peer("cyclone_malformed.py", &[domain.to_string(), "6".to_string()]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let sim = oil_node(domain, &["simulator", "--ros-args", "-p", "mode:=realtime", "-p", "max_steps:=180"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = sim.wait_with_output().unwrap();
+    let sent = finish(peer, Duration::from_secs(30), "cyclone malformed");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{stderr}{stdout}");
+    let summary: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert!(sent["sent"].as_u64().unwrap() > 100, "{sent}");
+    assert_eq!(summary["steps"], 180, "{summary}");
+    assert_eq!(summary["answered"], 0, "nothing that does not decode drives: {summary}");
+    assert!(
+        stderr.contains("sample dropped: could not be read") && stderr.contains("taking from /cmd"),
+        "the warning names the topic: {stderr}"
+    );
+}
+
+#[test]
 fn idle_nodes_sleep_in_the_executor_instead_of_polling() {
     // Before the executor each of these used 8% of a core doing nothing (a
     // 50 us sleep loop); now they block until an input arrives. A loose bound,

@@ -8,8 +8,9 @@ use oil_msgs::topics::{self, QosClass, TopicType};
 use oil_msgs::Message;
 use oil_ros::executor::drain;
 use oil_ros::{Executor, RosNode};
+use oil_ros::{Publisher, Subscription};
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{Publisher, QosProfile, Subscription};
+use ros2_client::QosProfile;
 
 /// A subscription handing out CDR payloads.
 pub trait RawSubscription {

@@ -12,7 +12,7 @@ use oil_msgs::topics;
 use oil_ros::convert::{self, ControlMsg};
 use oil_ros::executor::drain;
 use oil_ros::{qos, Executor, Health, RosNode};
-use ros2_client::{Publisher, Subscription};
+use oil_ros::{Publisher, Subscription};
 use std::time::Instant;
 
 enum Sub {

@@ -10,8 +10,8 @@ use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::nav_msgs::{Odometry, Path};
 use oil_msgs::topics;
 use oil_ros::executor::drain;
+use oil_ros::Subscription;
 use oil_ros::{Executor, ObservationSync, RosNode};
-use ros2_client::Subscription;
 
 /// A node's logic that takes waypoints and odometry, paired by its synchroniser.
 pub trait Observes {

@@ -16,9 +16,10 @@ use oil_msgs::services::{
 };
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
+use oil_ros::Publisher;
 use oil_ros::{Executor, RosNode, Srv};
 use ros2_client::service::RmwRequestId;
-use ros2_client::{Publisher, Server};
+use ros2_client::Server;
 
 /// The most frames one `/sim/step_frames` asks for (an hour at 60 Hz).
 pub const MAX_STEP_FRAMES: u32 = 216_000;

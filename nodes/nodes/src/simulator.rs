@@ -48,9 +48,9 @@ use oil_msgs::topics;
 use oil_msgs::visualization_msgs::MarkerArray;
 use oil_ros::executor::drain;
 use oil_ros::{convert, Executor, ParameterServices, ParameterTable, RosArgs, RosNode, Wake};
+use oil_ros::{Publisher, Subscription};
 use oil_sim::render::SceneRenderer;
 use oil_sim::{SimConfig, Simulator, Track};
-use ros2_client::{Publisher, Subscription};
 use std::collections::{BTreeMap, VecDeque};
 use std::time::{Duration, Instant};
 

@@ -4,10 +4,10 @@
 
 use crate::node::RosNode;
 use crate::RosError;
+use crate::Subscription;
 use oil_msgs::builtin_interfaces::Time;
 use oil_msgs::rosgraph_msgs::Clock;
 use oil_msgs::topics;
-use ros2_client::Subscription;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// System time or simulated time.

@@ -13,10 +13,10 @@
 //! waiting on each of its inputs (see [`drain`]) before it waits again.
 
 use crate::diagnostics::{Health, PERIOD};
+use crate::Publisher;
 use crate::{RosError, RosNode};
 use oil_msgs::diagnostic_msgs::DiagnosticArray;
 use oil_msgs::topics;
-use ros2_client::Publisher;
 use rustdds::mio1::{event::Source, Events, Interest, Poll, Token, Waker};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

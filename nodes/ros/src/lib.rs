@@ -5,7 +5,7 @@
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
 //! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), ROS 2's
-//! parameter services ([`parameters`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]),
+//! parameter services ([`parameters`]), publishers and subscriptions ([`pubsub`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]),
 //! the stop signals taken by one thread ([`signals`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
 //! polling; the stop flag, idle timeouts, rate-limited warnings). The nodes
@@ -32,6 +32,7 @@ pub mod env;
 pub mod executor;
 pub mod node;
 pub mod parameters;
+pub mod pubsub;
 pub mod qos;
 pub mod qos_overrides;
 pub mod rosout;
@@ -46,6 +47,7 @@ pub use env::DdsEnv;
 pub use executor::{Executor, Throttle, Wake};
 pub use node::{RosNode, Srv};
 pub use parameters::{ParameterServices, ParameterTable};
+pub use pubsub::{Publisher, Subscription};
 pub use qos_overrides::QosOverrides;
 pub use sync::ObservationSync;
 
@@ -67,4 +69,20 @@ pub enum RosError {
     /// DDS Security: an enclave that cannot be used under `ROS_SECURITY_STRATEGY=Enforce`.
     #[error("DDS Security: {0}")]
     Security(String),
+    /// A message that could not be sent.
+    #[error("publishing on {topic}: {reason}")]
+    Publish {
+        /// The topic's resolved name.
+        topic: String,
+        /// What the middleware said.
+        reason: String,
+    },
+    /// A sample that could not be taken (or decoded).
+    #[error("taking from {topic}: {reason}")]
+    Take {
+        /// The topic's resolved name.
+        topic: String,
+        /// What the middleware said.
+        reason: String,
+    },
 }

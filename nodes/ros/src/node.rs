@@ -7,15 +7,14 @@
 
 use crate::args::RosArgs;
 use crate::env::DdsEnv;
+use crate::pubsub::{Publisher, Subscription};
 use crate::qos_overrides::Endpoint;
 use crate::security::SecurityEnv;
 use crate::RosError;
 use oil_msgs::services::ServiceType;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
-use ros2_client::{
-    Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription,
-};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Server, ServiceMapping, ServiceTypeName};
 use rustdds::DomainParticipantBuilder;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -192,7 +191,7 @@ impl RosNode {
         let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
         let p = self.node.create_publisher::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("publisher on {full}"), e))?;
         tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "publishing");
-        Ok(p)
+        Ok(Publisher::dds(full, p))
     }
 
     /// A publisher of `M` on a catalogue topic (resolved), with its QoS.
@@ -215,7 +214,7 @@ impl RosNode {
         let topic = self.node.create_topic(&topic_name, Self::type_name::<M>(), &qos).map_err(|e| dds(&format!("topic {full}"), e))?;
         let s = self.node.create_subscription::<M>(&topic, Some(qos)).map_err(|e| dds(&format!("subscription to {full}"), e))?;
         tracing::debug!(topic = %full, r#type = M::SCHEMA.name, "subscribed");
-        Ok(s)
+        Ok(Subscription::dds(full, s))
     }
 }
 

@@ -244,8 +244,8 @@ pub fn peer() -> Result<()> {
 /// authentication handshakes), for up to [`DISCOVERY_TIMEOUT`].
 #[cfg_attr(not(feature = "security"), allow(dead_code))] // only `--secure` uses it
 fn wait_for_answers(
-    images: &ros2_client::Publisher<Image>,
-    commands: &ros2_client::Subscription<CarControl>,
+    images: &oil_ros::Publisher<Image>,
+    commands: &oil_ros::Subscription<CarControl>,
     now_ns: impl Fn() -> i64 + Copy,
 ) -> Result<()> {
     let discovery = Instant::now();
@@ -261,8 +261,8 @@ fn wait_for_answers(
 /// A warm-up second, then every rate of `a`; `hop(k)` gives the first hops measured meanwhile.
 fn rates(
     a: &GraphBenchArgs,
-    images: &ros2_client::Publisher<Image>,
-    commands: &ros2_client::Subscription<CarControl>,
+    images: &oil_ros::Publisher<Image>,
+    commands: &oil_ros::Subscription<CarControl>,
     now_ns: impl Fn() -> i64 + Copy,
     mut hop: impl FnMut(bool) -> Vec<f64>,
 ) -> Vec<RateResult> {
@@ -359,8 +359,8 @@ fn spawn_controller(
 /// Publishes `frames` 320x180 images at `rate`; returns each answered
 /// command's image -> command time, ms.
 fn send_frames(
-    images: &ros2_client::Publisher<Image>,
-    commands: &ros2_client::Subscription<CarControl>,
+    images: &oil_ros::Publisher<Image>,
+    commands: &oil_ros::Subscription<CarControl>,
     rate: f64,
     frames: usize,
     now_ns: impl Fn() -> i64,
