@@ -173,6 +173,15 @@ fn bad_flags_and_params_are_clear_errors() {
         assert!(!out.status.success() && err.contains(listed), "{args:?}: {err}");
     }
     assert!(!common::root().join("never.mcap").exists());
+    // A middleware the nodes do not speak is refused at once, not answered with DDS.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_oil"))
+        .args(["node", "teacher_pid"])
+        .env("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("RMW_IMPLEMENTATION=rmw_zenoh_cpp") && err.contains("DDS only"), "{err}");
 }
 
 /// Regression: the README's perception recipe (`oil dataset --out

@@ -1,7 +1,10 @@
 //! The DDS environment of a ROS 2 process, read from ROS 2's own variables
 //! (ros2-client reads none of them): `ROS_DOMAIN_ID` (0-232, default 0),
 //! and whether discovery must stay on this host — `ROS_LOCALHOST_ONLY=1` or
-//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (or `OFF`).
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (or `OFF`). `RMW_IMPLEMENTATION`
+//! may name any DDS middleware (it picks the service mapping:
+//! [`crate::node::service_mapping`]); one that names rmw_zenoh is refused
+//! rather than answered with DDS, where no Zenoh peer would hear the node.
 
 use crate::RosError;
 
@@ -29,6 +32,12 @@ impl DdsEnv {
                 _ => return Err(RosError::Env(format!("ROS_DOMAIN_ID=`{s}` is not a domain ID (0 to 232)"))),
             },
         };
+        if let Some(rmw) = get("RMW_IMPLEMENTATION").filter(|v| v.to_ascii_lowercase().contains("zenoh")) {
+            return Err(RosError::Env(format!(
+                "RMW_IMPLEMENTATION={rmw}: oil's nodes speak DDS only (as rmw_fastrtps_cpp or rmw_cyclonedds_cpp peers); \
+                 unset it or name a DDS middleware"
+            )));
+        }
         let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
             || get("ROS_AUTOMATIC_DISCOVERY_RANGE").is_some_and(|v| matches!(v.trim().to_ascii_uppercase().as_str(), "LOCALHOST" | "OFF"));
         Ok(DdsEnv { domain_id, localhost_only })
@@ -53,5 +62,13 @@ mod tests {
         assert!(!env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")]).unwrap().localhost_only);
         assert!(env(&[("ROS_DOMAIN_ID", "300")]).unwrap_err().to_string().contains("300"));
         assert!(env(&[("ROS_DOMAIN_ID", "abc")]).is_err());
+        assert!(env(&[("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")]).is_ok());
+        assert!(env(&[("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")]).is_ok());
+    }
+
+    #[test]
+    fn a_zenoh_middleware_is_refused_instead_of_answered_with_dds() {
+        let err = env(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap_err().to_string();
+        assert!(err.contains("RMW_IMPLEMENTATION=rmw_zenoh_cpp") && err.contains("DDS only"), "{err}");
     }
 }
