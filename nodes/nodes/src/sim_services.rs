@@ -16,17 +16,15 @@ use oil_msgs::services::{
 };
 use oil_msgs::std_msgs::Header;
 use oil_msgs::topics;
-use oil_ros::Publisher;
 use oil_ros::{Executor, RosNode, Srv};
-use ros2_client::service::RmwRequestId;
-use ros2_client::Server;
+use oil_ros::{Publisher, RequestId, Server};
 
 /// The most frames one `/sim/step_frames` asks for (an hour at 60 Hz).
 pub const MAX_STEP_FRAMES: u32 = 216_000;
 
 /// A `/sim/step_frames` request being carried out.
 struct Stepping {
-    id: RmwRequestId,
+    id: RequestId,
     asked: u32,
     left: u32,
 }
@@ -47,8 +45,8 @@ fn requests<
     Resp: serde::Serialize + serde::de::DeserializeOwned + 'static,
 >(
     server: &Server<Srv<Req>, Srv<Resp>>,
-) -> Vec<(RmwRequestId, Req)> {
-    oil_ros::node::take_requests(server, "simulation service").into_iter().map(|(id, Srv(req))| (id, req)).collect()
+) -> Vec<(RequestId, Req)> {
+    server.take_requests().into_iter().map(|(id, Srv(req))| (id, req)).collect()
 }
 
 fn reply<
@@ -56,11 +54,11 @@ fn reply<
     Resp: serde::Serialize + serde::de::DeserializeOwned + 'static,
 >(
     server: &Server<Srv<Req>, Srv<Resp>>,
-    id: RmwRequestId,
+    id: RequestId,
     resp: Resp,
 ) {
-    if let Err(e) = server.send_response(id, Srv(resp)) {
-        tracing::warn!(error = ?e, "service reply not sent");
+    if let Err(e) = server.respond(id, Srv(resp)) {
+        tracing::warn!(error = %e, "service reply not sent");
     }
 }
 

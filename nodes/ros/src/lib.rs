@@ -5,7 +5,7 @@
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
 //! `/rosout` ([`rosout`]), `/diagnostics` ([`diagnostics`]), ROS 2's
-//! parameter services ([`parameters`]), publishers and subscriptions ([`pubsub`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]),
+//! parameter services ([`parameters`]), publishers and subscriptions ([`pubsub`]), service servers ([`service`]), DDS Security from `ROS_SECURITY_*` ([`security`]), a node with typed, remapped topics ([`node`]),
 //! the stop signals taken by one thread ([`signals`]), and
 //! the one executor every node waits in ([`executor`]: readiness, not
 //! polling; the stop flag, idle timeouts, rate-limited warnings). The nodes
@@ -37,6 +37,7 @@ pub mod qos;
 pub mod qos_overrides;
 pub mod rosout;
 pub mod security;
+pub mod service;
 pub mod signals;
 pub mod sync;
 
@@ -49,6 +50,7 @@ pub use node::{RosNode, Srv};
 pub use parameters::{ParameterServices, ParameterTable};
 pub use pubsub::{Publisher, Subscription};
 pub use qos_overrides::QosOverrides;
+pub use service::{RequestId, Server};
 pub use sync::ObservationSync;
 
 /// What can go wrong setting up or running a node.
@@ -74,6 +76,14 @@ pub enum RosError {
     Publish {
         /// The topic's resolved name.
         topic: String,
+        /// What the middleware said.
+        reason: String,
+    },
+    /// A service response that could not be sent.
+    #[error("answering on {service}: {reason}")]
+    Respond {
+        /// The service's resolved name.
+        service: String,
         /// What the middleware said.
         reason: String,
     },

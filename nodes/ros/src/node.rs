@@ -10,11 +10,12 @@ use crate::env::DdsEnv;
 use crate::pubsub::{Publisher, Subscription};
 use crate::qos_overrides::Endpoint;
 use crate::security::SecurityEnv;
+use crate::service::Server;
 use crate::RosError;
 use oil_msgs::services::ServiceType;
 use oil_msgs::topics::{Topic, TopicType};
 use oil_msgs::Message;
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, Server, ServiceMapping, ServiceTypeName};
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile, ServiceMapping, ServiceTypeName};
 use rustdds::DomainParticipantBuilder;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -38,25 +39,6 @@ pub fn service_mapping() -> ServiceMapping {
 pub struct Srv<T>(pub T);
 
 impl<T: Serialize + DeserializeOwned> ros2_client::Message for Srv<T> {}
-
-/// The requests waiting at `server` (at most 1,000 a call, so a flood
-/// cannot hold the node's loop), in arrival order; an unreadable one is
-/// logged with `what` and skipped. The executor wakes a node on a request;
-/// this is what its handler takes.
-pub fn take_requests<Req: ros2_client::Message + Clone + 'static, Resp: ros2_client::Message + 'static>(
-    server: &ros2_client::Server<Req, Resp>,
-    what: &str,
-) -> Vec<(ros2_client::service::RmwRequestId, Req)> {
-    let mut out = Vec::new();
-    for _ in 0..1000 {
-        match server.receive_request() {
-            Ok(Some(request)) => out.push(request),
-            Ok(None) => break,
-            Err(e) => tracing::warn!(error = ?e, "{what} request unreadable"),
-        }
-    }
-    out
-}
 
 /// A running node.
 pub struct RosNode {
@@ -159,7 +141,7 @@ impl RosNode {
     {
         let fqn = self.fully_qualified_name();
         let name = Name::new(&fqn, service).map_err(|e| RosError::Args(format!("service `{fqn}/{service}`: {e}")))?;
-        self.server_on(&name, &ServiceTypeName::new("rcl_interfaces", type_name))
+        self.server_on(&name, format!("{fqn}/{service}"), &ServiceTypeName::new("rcl_interfaces", type_name))
     }
 
     /// A server of our service type `srv` on `name` (resolved: namespace and remaps, as topics are).
@@ -168,19 +150,23 @@ impl RosNode {
         Req: Serialize + DeserializeOwned + Clone + 'static,
         Resp: Serialize + DeserializeOwned + 'static,
     {
-        let (parsed, _) = self.topic(name)?;
-        self.server_on(&parsed, &ServiceTypeName::new(srv.package, srv.name))
+        let (parsed, full) = self.topic(name)?;
+        self.server_on(&parsed, full, &ServiceTypeName::new(srv.package, srv.name))
     }
 
     /// A server on `name`: reliable, keep last 10 (ROS 2's service QoS), with
     /// the request/reply mapping of the peers' middleware ([`service_mapping`]).
-    fn server_on<Req, Resp>(&mut self, name: &Name, type_name: &ServiceTypeName) -> Result<Server<Req, Resp>, RosError>
+    fn server_on<Req, Resp>(&mut self, name: &Name, full: String, type_name: &ServiceTypeName) -> Result<Server<Req, Resp>, RosError>
     where
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
         let qos = crate::qos::of(oil_msgs::topics::QosClass::Commands);
-        self.node.create_server(service_mapping(), name, type_name, qos.clone(), qos).map_err(|e| dds(&format!("service {name:?}"), e))
+        let server = self
+            .node
+            .create_server(service_mapping(), name, type_name, qos.clone(), qos)
+            .map_err(|e| dds(&format!("service {full}"), e))?;
+        Ok(Server::dds(full, server))
     }
 
     /// A publisher of `M` on topic `name` (resolved).

@@ -15,11 +15,12 @@
 //! Requests and replies use the service mapping of the ROS 2 middleware the
 //! peers use ([`crate::node::service_mapping`]).
 
+use crate::service::Server;
 use crate::{Executor, RosError, RosNode};
 use ros2_client::parameters::raw;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::rcl_interfaces::*;
-use ros2_client::{Message, Server};
+use ros2_client::Message;
 use std::collections::BTreeMap;
 
 /// A parameter's name and its new value.
@@ -217,9 +218,9 @@ pub struct ParameterServices {
 
 /// Answers every waiting request of `server` with `answer`.
 fn answer_all<Req: Message + Clone + 'static, Resp: Message + 'static>(server: &Server<Req, Resp>, mut answer: impl FnMut(Req) -> Resp) {
-    for (id, req) in crate::node::take_requests(server, "parameter service") {
-        if let Err(e) = server.send_response(id, answer(req)) {
-            tracing::warn!(error = ?e, "parameter service reply not sent");
+    for (id, req) in server.take_requests() {
+        if let Err(e) = server.respond(id, answer(req)) {
+            tracing::warn!(error = %e, "parameter service reply not sent");
         }
     }
 }
