@@ -1,6 +1,6 @@
 //! The ROS 2 node runtime of OIL, on ros2-client / rustdds: everything a
 //! node needs that ros2-client leaves to its user — `--ros-args` ([`args`]),
-//! ROS 2's environment switches ([`env`]), explicit QoS presets ([`qos`]),
+//! ROS 2's environment switches ([`env`](mod@env)), explicit QoS presets ([`qos`]),
 //! `use_sim_time` with rosgraph_msgs/Clock ([`clock`]),
 //! conversions between the library's types and the messages ([`convert`]),
 //! stamp-matched pairing of waypoints and odometry ([`sync`]), our logs on
@@ -23,6 +23,26 @@
 //! ```
 
 #![warn(missing_docs)]
+
+/// `impl Source for $ty` by handing the registration to its field `$field`
+/// (the middleware's endpoint, a mio source itself).
+macro_rules! source_through {
+    ($ty:ty, $field:ident, $($bounds:tt)*) => {
+        impl<$($bounds)*> rustdds::mio1::event::Source for $ty {
+            fn register(&mut self, registry: &rustdds::mio1::Registry, token: rustdds::mio1::Token, interests: rustdds::mio1::Interest) -> std::io::Result<()> {
+                rustdds::mio1::event::Source::register(&mut self.$field, registry, token, interests)
+            }
+
+            fn reregister(&mut self, registry: &rustdds::mio1::Registry, token: rustdds::mio1::Token, interests: rustdds::mio1::Interest) -> std::io::Result<()> {
+                rustdds::mio1::event::Source::reregister(&mut self.$field, registry, token, interests)
+            }
+
+            fn deregister(&mut self, registry: &rustdds::mio1::Registry) -> std::io::Result<()> {
+                rustdds::mio1::event::Source::deregister(&mut self.$field, registry)
+            }
+        }
+    };
+}
 
 pub mod args;
 pub mod clock;

@@ -3,12 +3,11 @@
 //! no middleware type and a second backend (Zenoh, rmw_zenoh's mapping) can
 //! sit behind the same two types. Each knows its topic's resolved name, and
 //! its errors say which topic failed ([`RosError::Publish`],
-//! [`RosError::Take`]). A subscription is a mio [`Source`]: the executor
+//! [`RosError::Take`]). A subscription is a mio source: the executor
 //! wakes when it becomes readable ([`crate::Executor::watch`]).
 
 use crate::RosError;
 use ros2_client::MessageInfo;
-use rustdds::mio1::{event::Source, Interest, Registry, Token};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -60,16 +59,4 @@ impl<M: DeserializeOwned + 'static> Subscription<M> {
     }
 }
 
-impl<M: DeserializeOwned> Source for Subscription<M> {
-    fn register(&mut self, registry: &Registry, token: Token, interests: Interest) -> std::io::Result<()> {
-        Source::register(&mut self.dds, registry, token, interests)
-    }
-
-    fn reregister(&mut self, registry: &Registry, token: Token, interests: Interest) -> std::io::Result<()> {
-        Source::reregister(&mut self.dds, registry, token, interests)
-    }
-
-    fn deregister(&mut self, registry: &Registry) -> std::io::Result<()> {
-        Source::deregister(&mut self.dds, registry)
-    }
-}
+source_through!(Subscription<M>, dds, M: DeserializeOwned);

@@ -3,12 +3,11 @@
 //! that the nodes name no middleware type. A server knows its service's
 //! name; it hands out the waiting requests ([`Server::take_requests`]) and
 //! answers one by its [`RequestId`] ([`Server::respond`]). It is a mio
-//! [`Source`]: the executor wakes on a request.
+//! source: the executor wakes on a request.
 
 use crate::RosError;
 use ros2_client::service::RmwRequestId;
 use ros2_client::Message;
-use rustdds::mio1::{event::Source, Interest, Registry, Token};
 
 /// Which request a response answers: the client's identity and its sequence number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,16 +55,4 @@ impl<Req: Message + Clone + 'static, Resp: Message + 'static> Server<Req, Resp> 
     }
 }
 
-impl<Req: Message + 'static, Resp: Message + 'static> Source for Server<Req, Resp> {
-    fn register(&mut self, registry: &Registry, token: Token, interests: Interest) -> std::io::Result<()> {
-        Source::register(&mut self.dds, registry, token, interests)
-    }
-
-    fn reregister(&mut self, registry: &Registry, token: Token, interests: Interest) -> std::io::Result<()> {
-        Source::reregister(&mut self.dds, registry, token, interests)
-    }
-
-    fn deregister(&mut self, registry: &Registry) -> std::io::Result<()> {
-        Source::deregister(&mut self.dds, registry)
-    }
-}
+source_through!(Server<Req, Resp>, dds, Req: Message + 'static, Resp: Message + 'static);
