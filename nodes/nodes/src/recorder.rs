@@ -187,13 +187,10 @@ pub fn run(a: RecordArgs) -> Result<(), NodeError> {
     let full = |bag: &SplitRecorder| a.max_messages.is_some_and(|m| bag.messages() >= m);
     loop {
         // Wakes for samples, and at least once per flush period to flush what the bag holds.
-        let stop = match exec.wait(Some(end.map_or(Instant::now() + flush_every, |e| e.min(Instant::now() + flush_every))))? {
-            Wake::Stop | Wake::Idle => true,
-            Wake::Deadline => end.is_some_and(|e| Instant::now() >= e),
-            Wake::Ready => false,
-        };
-        if stop {
-            break;
+        match exec.wait(Some(end.map_or(Instant::now() + flush_every, |e| e.min(Instant::now() + flush_every))))? {
+            Wake::Stop | Wake::Idle => break,
+            Wake::Deadline if end.is_some_and(|e| Instant::now() >= e) => break,
+            Wake::Ready | Wake::Deadline => {}
         }
         record_waiting(&mut taps, &mut batch, &mut bag, &mut exec)?;
         bag.flush_if_due()?;

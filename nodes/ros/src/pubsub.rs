@@ -27,11 +27,6 @@ impl<M: Serialize> Publisher<M> {
     pub fn publish(&self, message: M) -> Result<(), RosError> {
         self.dds.publish(message).map_err(|e| RosError::Publish { topic: self.topic.clone(), reason: e.to_string() })
     }
-
-    /// The topic's resolved name.
-    pub fn topic(&self) -> &str {
-        &self.topic
-    }
 }
 
 /// Takes `M` from one topic.
@@ -51,11 +46,6 @@ impl<M: DeserializeOwned + 'static> Subscription<M> {
     /// are still there to take.
     pub fn take(&self) -> Result<Option<(M, MessageInfo)>, RosError> {
         self.dds.take().map_err(|e| RosError::Take { topic: self.topic.clone(), reason: e.to_string() })
-    }
-
-    /// The topic's resolved name.
-    pub fn topic(&self) -> &str {
-        &self.topic
     }
 }
 

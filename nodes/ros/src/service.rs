@@ -48,11 +48,6 @@ impl<Req: Message + Clone + 'static, Resp: Message + 'static> Server<Req, Resp> 
     pub fn respond(&self, id: RequestId, response: Resp) -> Result<(), RosError> {
         self.dds.send_response(id.0, response).map_err(|e| RosError::Respond { service: self.service.clone(), reason: e.to_string() })
     }
-
-    /// The service's resolved name.
-    pub fn service(&self) -> &str {
-        &self.service
-    }
 }
 
 source_through!(Server<Req, Resp>, dds, Req: Message + 'static, Resp: Message + 'static);

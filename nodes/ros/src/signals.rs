@@ -28,21 +28,17 @@ pub const STOP_SIGNALS: [libc::c_int; 2] = [libc::SIGINT, libc::SIGTERM];
 /// The flags to set on a stop signal, once [`route_stop_signals`] ran.
 static ROUTED: OnceLock<Mutex<Vec<Arc<AtomicBool>>>> = OnceLock::new();
 
-/// The stop signals as a signal set.
-fn stop_set() -> libc::sigset_t {
+/// `signals` as a signal set.
+fn signal_set(signals: &[libc::c_int]) -> libc::sigset_t {
     // SAFETY: sigemptyset and sigaddset only write the set they are given, a local one.
     unsafe {
         let mut set: libc::sigset_t = std::mem::zeroed();
         libc::sigemptyset(&mut set);
-        for s in STOP_SIGNALS {
-            libc::sigaddset(&mut set, s);
+        for s in signals {
+            libc::sigaddset(&mut set, *s);
         }
         set
     }
-}
-
-fn os(what: &str, code: libc::c_int) -> RosError {
-    RosError::Executor(format!("{what}: {}", std::io::Error::from_raw_os_error(code)))
 }
 
 /// Blocks SIGINT and SIGTERM in the calling thread (and so in every thread
@@ -52,11 +48,11 @@ pub fn route_stop_signals() -> Result<(), RosError> {
     if ROUTED.get().is_some() {
         return Ok(());
     }
-    let set = stop_set();
+    let set = signal_set(&STOP_SIGNALS);
     // SAFETY: pthread_sigmask changes only the calling thread's mask; `set` is a valid set.
     let rc = unsafe { libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) };
     if rc != 0 {
-        return Err(os("blocking the stop signals", rc));
+        return Err(RosError::Executor(format!("blocking the stop signals: {}", std::io::Error::from_raw_os_error(rc))));
     }
     ROUTED.get_or_init(|| Mutex::new(Vec::new()));
     std::thread::Builder::new()
@@ -81,14 +77,12 @@ pub fn route_stop_signals() -> Result<(), RosError> {
 
 /// Ends the process by `sig`'s default action, as if nobody had taken it.
 fn end_as_by_default(sig: libc::c_int) -> ! {
+    let one = signal_set(&[sig]);
     // SAFETY: resets `sig` to its default action, unblocks it in this thread
-    // and sends it to this thread, which then ends the process; the abort
+    // and sends it to this thread, which then ends the process; the exit
     // after it is only reached if the default action did not end it.
     unsafe {
         libc::signal(sig, libc::SIG_DFL);
-        let mut one: libc::sigset_t = std::mem::zeroed();
-        libc::sigemptyset(&mut one);
-        libc::sigaddset(&mut one, sig);
         libc::pthread_sigmask(libc::SIG_UNBLOCK, &one, std::ptr::null_mut());
         libc::raise(sig);
     }
@@ -111,7 +105,8 @@ pub fn stop_on_signals(flag: &Arc<AtomicBool>) -> Result<(), RosError> {
 }
 
 /// Whether the calling thread blocks every stop signal.
-pub fn stop_signals_blocked_here() -> bool {
+#[cfg(test)]
+fn stop_signals_blocked_here() -> bool {
     // SAFETY: pthread_sigmask with a null new set only reads the calling thread's mask into `now`.
     unsafe {
         let mut now: libc::sigset_t = std::mem::zeroed();
