@@ -326,7 +326,7 @@ fn a_stop_signal_is_taken_by_the_signal_thread_never_by_a_dds_thread() {
     let d = temp("signals");
     let copy = d.path().join("signals.mcap");
     let ready = d.path().join("ready");
-    let recorder = oil_on(78)
+    let mut recorder = oil_on(78)
         .args(["bag", "record", "-o", copy.to_str().unwrap(), "-t", topics::ODOM.name, "--ready-file", ready.to_str().unwrap()])
         .spawn()
         .unwrap();
@@ -334,8 +334,15 @@ fn a_stop_signal_is_taken_by_the_signal_thread_never_by_a_dds_thread() {
     while !ready.exists() && since.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(20));
     }
-    assert!(ready.exists(), "the recorder never listened");
+    if !ready.exists() {
+        recorder.kill().ok();
+        panic!("the recorder never listened");
+    }
     let threads = threads_blocking_stop_signals(recorder.id());
+    // Taken all the same: the recorder stops and finishes its bag (stopped
+    // before the checks, so that a failing one leaves no recorder running).
+    interrupt(&recorder);
+    let done = finish(recorder, Duration::from_secs(20), "recorder");
     assert!(
         threads.iter().filter(|(n, _)| n == "signals").count() == 1 && threads.iter().any(|(n, _)| n.starts_with("RustDDS")),
         "DDS threads and one signal thread: {threads:?}"
@@ -345,9 +352,6 @@ fn a_stop_signal_is_taken_by_the_signal_thread_never_by_a_dds_thread() {
         threads.iter().filter(|(n, _)| n != "signals").all(|(_, blocked)| *blocked),
         "a thread that would run a handler for SIGINT or SIGTERM: {threads:?}"
     );
-    // Taken all the same: the recorder stops and finishes its bag.
-    interrupt(&recorder);
-    let done = finish(recorder, Duration::from_secs(20), "recorder");
     assert_eq!(done["files"][0].as_str().unwrap(), copy.to_str().unwrap());
     assert!(BagInfo::read(&copy).is_ok());
 }
